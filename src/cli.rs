@@ -1,0 +1,206 @@
+//! The `flexlink` command line (parsing only; `main` calls [`run`]).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+use crate::beam::{BeamSpec, Damping, Layout};
+use crate::model::BeamProperties;
+use crate::modes::{report, MeasureParams};
+use crate::urdf::{load_urdf, write_urdf};
+
+/// flexlink: simulate single-link flexible manipulators.
+#[derive(Debug, Parser)]
+#[command(name = "flexlink", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write models.
+    #[command(subcommand)]
+    Model(ModelCommand),
+    /// Print the first four flexible modes (Hz) of a URDF: rapier engine, lumped model, beam.
+    Modes(ModesArgs),
+}
+
+/// `flexlink model ...`
+#[derive(Debug, Subcommand)]
+pub enum ModelCommand {
+    /// Write a URDF for a hub and a strip of N rigid segments from physical properties.
+    Beam(BeamArgs),
+}
+
+/// Arguments of `flexlink model beam`. Defaults: the default device (steel 0.5 m x 20 mm x 1 mm).
+#[derive(Debug, Args)]
+pub struct BeamArgs {
+    /// Output URDF file (refuses to overwrite unless --force).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Number of elastic elements N.
+    #[arg(long, default_value_t = 8)]
+    pub elements: usize,
+    /// Segment layout: midpoint (springs at segment midpoints, 2nd order), naive (first spring at the
+    /// root, 1st order), root-2ei (naive with a 2EI/d root spring, 2nd order).
+    #[arg(long, default_value = "midpoint")]
+    pub layout: String,
+    /// Link length (m).
+    #[arg(long, default_value_t = 0.5)]
+    pub length_m: f64,
+    /// Strip width, out of the bending plane (m).
+    #[arg(long, default_value_t = 0.020)]
+    pub width_m: f64,
+    /// Strip thickness, in the bending plane (m).
+    #[arg(long, default_value_t = 0.001)]
+    pub thickness_m: f64,
+    /// Density (kg/m^3).
+    #[arg(long, default_value_t = 7850.0)]
+    pub density_kgpm3: f64,
+    /// Young's modulus (Pa).
+    #[arg(long, default_value_t = 200e9)]
+    pub youngs_modulus_pa: f64,
+    /// Hub inertia about the axis (kg m^2).
+    #[arg(long, default_value_t = 2e-3)]
+    pub hub_inertia_kgm2: f64,
+    /// Tip point mass (kg).
+    #[arg(long, default_value_t = 0.0)]
+    pub tip_mass_kg: f64,
+    /// Tip payload inertia about its centre (kg m^2).
+    #[arg(long, default_value_t = 0.0)]
+    pub tip_inertia_kgm2: f64,
+    /// Structural damping as the damping ratio of the first free-hub mode (stiffness-proportional).
+    #[arg(long, conflicts_with = "joint_damping_nms")]
+    pub damping_ratio: Option<f64>,
+    /// Structural damping as the same viscous damping on every elastic joint (N m s/rad).
+    #[arg(long)]
+    pub joint_damping_nms: Option<f64>,
+}
+
+/// Arguments of `flexlink modes`.
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    /// The URDF model.
+    pub model: PathBuf,
+    /// Print JSON: {"elements", "rapier_hz", "lumped_hz", "beam_hz"}.
+    #[arg(long)]
+    pub json: bool,
+    /// Hold the hub still.
+    #[arg(long)]
+    pub clamped: bool,
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder and a rename, so a failure
+/// never leaves a half-written file; refuses to replace an existing file unless `force`.
+pub fn write_atomically(path: &Path, text: &[u8], force: bool) -> Result<()> {
+    if path.exists() && !force {
+        bail!("{} exists; pass --force to overwrite it", path.display());
+    }
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .context("output path has no file name")?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}
+
+fn model_beam(a: &BeamArgs) -> Result<()> {
+    let layout = Layout::from_name(&a.layout).with_context(|| {
+        format!(
+            "--layout {:?}: expected one of midpoint, naive, root-2ei",
+            a.layout
+        )
+    })?;
+    let damping = match (a.damping_ratio, a.joint_damping_nms) {
+        (Some(z), _) => Damping::FirstModeRatio(z),
+        (_, Some(c)) => Damping::PerJoint(c),
+        _ => Damping::None,
+    };
+    let spec = BeamSpec {
+        props: BeamProperties {
+            length_m: a.length_m,
+            width_m: a.width_m,
+            thickness_m: a.thickness_m,
+            density_kgpm3: a.density_kgpm3,
+            youngs_modulus_pa: a.youngs_modulus_pa,
+            hub_inertia_kgm2: a.hub_inertia_kgm2,
+            tip_mass_kg: a.tip_mass_kg,
+            tip_inertia_kgm2: a.tip_inertia_kgm2,
+        },
+        elements: a.elements,
+        layout,
+        damping,
+    };
+    let model = spec.build().context("flexlink model beam")?;
+    let comment = format!(
+        "flexlink model beam: layout {}, {} elements, damping {:?}. Edit the properties, not the chain: regenerate with `flexlink model beam`.",
+        layout.name(),
+        a.elements,
+        damping
+    );
+    write_atomically(&a.out, write_urdf(&model, &comment).as_bytes(), a.force)?;
+    eprintln!(
+        "wrote {} ({} elements, layout {})",
+        a.out.display(),
+        a.elements,
+        layout.name()
+    );
+    Ok(())
+}
+
+fn modes(a: &ModesArgs) -> Result<()> {
+    let model = load_urdf(&a.model)?;
+    let r = report(&model, a.clamped, 4, &MeasureParams::default())
+        .with_context(|| format!("measuring {}", a.model.display()))?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        let hub = if a.clamped { "clamped hub" } else { "free hub" };
+        println!("{}: {} elements, {hub}", a.model.display(), r.elements);
+        println!(
+            "{:>6} {:>12} {:>12} {:>12} {:>10}",
+            "mode", "rapier Hz", "lumped Hz", "beam Hz", "vs beam"
+        );
+        for i in 0..r.lumped_hz.len().max(r.rapier_hz.len()) {
+            let cell = |v: Option<&f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+            let err = match (r.rapier_hz.get(i), r.beam_hz.get(i)) {
+                (Some(a), Some(b)) => format!("{:+.3}%", 100.0 * (a / b - 1.0)),
+                _ => "-".into(),
+            };
+            println!(
+                "{:>6} {:>12} {:>12} {:>12} {:>10}",
+                i + 1,
+                cell(r.rapier_hz.get(i)),
+                cell(r.lumped_hz.get(i)),
+                cell(r.beam_hz.get(i)),
+                err
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Model(ModelCommand::Beam(a)) => model_beam(a),
+        Command::Modes(a) => modes(a),
+    }
+}

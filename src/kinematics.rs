@@ -1,0 +1,236 @@
+//! Exact planar kinematics of the chain from its generalised coordinates.
+//!
+//! Body `b` turns by the absolute angle `Theta_b = theta + phi_1 + .. + phi_b`. A point fixed on body
+//! `b` at rest offset `o` from joint `b` is at `p = sum_{j<b} R(Theta_j) l_j + R(Theta_b) o`, where
+//! `l_j = a_{j+1} - a_j` joins consecutive joints; differentiating,
+//! `p' = sum Theta_j' J R l` and `p'' = sum (Theta_j'' J R l - Theta_j'^2 R l)` (`J` = rotation by
+//! +90 degrees). These are exact (not linearised): the rapier backend reports its coordinates and
+//! these functions turn them into poses, tip motion and energy, identically for every backend.
+
+use crate::model::LinkModel;
+
+/// Planar vector.
+pub type V2 = [f64; 2];
+
+fn rot(a: f64, v: V2) -> V2 {
+    let (s, c) = a.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+fn perp(v: V2) -> V2 {
+    [-v[1], v[0]]
+}
+
+/// Position, velocity and acceleration of the tip point, and the acceleration resolved in the tip
+/// body's frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TipKinematics {
+    /// Position in the plane frame (m).
+    pub position_m: V2,
+    /// Velocity (m/s).
+    pub velocity_mps: V2,
+    /// Acceleration (m/s^2).
+    pub acceleration_mps2: V2,
+    /// Acceleration along the tip body's `+y` (tangential, positive with increasing angle) (m/s^2).
+    pub tangential_mps2: f64,
+    /// Acceleration along the tip body's `+x` (radial, positive outwards) (m/s^2).
+    pub radial_mps2: f64,
+    /// Deflection of the tip from the line through the hub at angle `theta` (m).
+    pub deflection_m: f64,
+}
+
+/// Pose of one body's joint frame in the plane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlanarPose {
+    /// Joint position (m).
+    pub position_m: V2,
+    /// Absolute angle (rad).
+    pub angle_rad: f64,
+}
+
+/// Precomputed planar geometry of a [`LinkModel`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarChain {
+    /// `l_b`: from joint b to joint b+1 (the tip for the last body), rest frame (m).
+    pub links_m: Vec<V2>,
+    /// Centre of mass of body b relative to joint b (m).
+    pub com_offset_m: Vec<V2>,
+    /// Mass of body b (kg).
+    pub mass_kg: Vec<f64>,
+    /// Centroidal inertia of body b about the axis (kg m^2).
+    pub izz_kgm2: Vec<f64>,
+    /// Joint stiffnesses, hub first (N m/rad).
+    pub stiffness: Vec<f64>,
+    /// Spring rest angles, hub first (rad).
+    pub reference_rad: Vec<f64>,
+}
+
+impl PlanarChain {
+    /// Geometry of `model`.
+    pub fn new(model: &LinkModel) -> Self {
+        let nb = model.bodies.len();
+        let a = |j: usize| {
+            let p = model.joint_position_m(j);
+            [p[0], p[1]]
+        };
+        let links = (0..nb)
+            .map(|b| {
+                let next = if b + 1 < nb {
+                    a(b + 1)
+                } else {
+                    [model.tip_m[0], model.tip_m[1]]
+                };
+                [next[0] - a(b)[0], next[1] - a(b)[1]]
+            })
+            .collect();
+        let com = model
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(b, body)| [body.mass.com_m[0] - a(b)[0], body.mass.com_m[1] - a(b)[1]])
+            .collect();
+        Self {
+            links_m: links,
+            com_offset_m: com,
+            mass_kg: model.bodies.iter().map(|b| b.mass.mass_kg).collect(),
+            izz_kgm2: model
+                .bodies
+                .iter()
+                .map(|b| b.mass.inertia_kgm2[2][2])
+                .collect(),
+            stiffness: model.stiffness_vector(),
+            reference_rad: std::iter::once(0.0)
+                .chain(model.elastic.iter().map(|j| j.spring_reference_rad))
+                .collect(),
+        }
+    }
+
+    /// Absolute angle of every body, and its first two derivatives, into the given buffers.
+    fn absolute(q: &[f64], out: &mut [f64]) {
+        let mut acc = 0.0;
+        for (o, v) in out.iter_mut().zip(q) {
+            acc += v;
+            *o = acc;
+        }
+    }
+
+    /// Joint-frame poses of every body.
+    pub fn poses(&self, q: &[f64]) -> Vec<PlanarPose> {
+        let mut th = vec![0.0; q.len()];
+        Self::absolute(q, &mut th);
+        let mut p = [0.0, 0.0];
+        let mut out = Vec::with_capacity(q.len());
+        for (b, &t) in th.iter().enumerate() {
+            out.push(PlanarPose {
+                position_m: p,
+                angle_rad: t,
+            });
+            let l = rot(t, self.links_m[b]);
+            p = [p[0] + l[0], p[1] + l[1]];
+        }
+        out
+    }
+
+    /// Kinematics of a point on body `body` at rest offset `offset_m` from its joint.
+    fn point(&self, body: usize, offset_m: V2, q: &[f64], qd: &[f64], qdd: &[f64]) -> (V2, V2, V2) {
+        let (mut th, mut w, mut al) = (0.0, 0.0, 0.0);
+        let (mut p, mut v, mut a) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        for b in 0..=body {
+            th += q[b];
+            w += qd[b];
+            al += qdd[b];
+            let l = rot(th, if b == body { offset_m } else { self.links_m[b] });
+            let jl = perp(l);
+            for i in 0..2 {
+                p[i] += l[i];
+                v[i] += w * jl[i];
+                a[i] += al * jl[i] - w * w * l[i];
+            }
+        }
+        (p, v, a)
+    }
+
+    /// Tip kinematics.
+    pub fn tip(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> TipKinematics {
+        let last = q.len() - 1;
+        let (p, v, a) = self.point(last, self.links_m[last], q, qd, qdd);
+        let theta_tip: f64 = q.iter().sum();
+        let ex = rot(theta_tip, [1.0, 0.0]);
+        let ey = perp(ex);
+        let hub_y = rot(q[0], [0.0, 1.0]);
+        TipKinematics {
+            position_m: p,
+            velocity_mps: v,
+            acceleration_mps2: a,
+            tangential_mps2: a[0] * ey[0] + a[1] * ey[1],
+            radial_mps2: a[0] * ex[0] + a[1] * ex[1],
+            deflection_m: p[0] * hub_y[0] + p[1] * hub_y[1],
+        }
+    }
+
+    /// Exact kinetic energy (J).
+    pub fn kinetic_energy_j(&self, q: &[f64], qd: &[f64]) -> f64 {
+        let zeros = vec![0.0; q.len()];
+        let mut w = 0.0;
+        let mut e = 0.0;
+        for b in 0..q.len() {
+            w += qd[b];
+            let (_, v, _) = self.point(b, self.com_offset_m[b], q, qd, &zeros);
+            e += 0.5 * self.mass_kg[b] * (v[0] * v[0] + v[1] * v[1])
+                + 0.5 * self.izz_kgm2[b] * w * w;
+        }
+        e
+    }
+
+    /// Spring energy (J).
+    pub fn spring_energy_j(&self, q: &[f64]) -> f64 {
+        q.iter()
+            .zip(&self.stiffness)
+            .zip(&self.reference_rad)
+            .map(|((q, k), r)| 0.5 * k * (q - r) * (q - r))
+            .sum()
+    }
+
+    /// Centre of mass of every body in the plane (m).
+    pub fn com_positions_m(&self, q: &[f64]) -> Vec<V2> {
+        let zeros = vec![0.0; q.len()];
+        (0..q.len())
+            .map(|b| self.point(b, self.com_offset_m[b], q, &zeros, &zeros).0)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::beam::BeamSpec;
+    use crate::lumped::LumpedModel;
+
+    #[test]
+    fn kinetic_energy_at_rest_configuration_equals_the_lumped_quadratic_form() {
+        // At q = 0 the exact kinetic energy is q'^T M q' / 2 with the linearised M.
+        let model = BeamSpec::default_device(4).build().unwrap();
+        let chain = PlanarChain::new(&model);
+        let lm = LumpedModel::from_model(&model);
+        let q = vec![0.0; 5];
+        let qd = [0.3, -0.2, 0.5, 0.1, -0.4];
+        let exact = chain.kinetic_energy_j(&q, &qd);
+        let linear = lm.kinetic_energy_j(&qd);
+        assert!((exact / linear - 1.0).abs() < 1e-12, "{exact} vs {linear}");
+    }
+
+    #[test]
+    fn rigid_rotation_gives_centripetal_tip_acceleration() {
+        // Straight link spinning at w: radial acceleration -w^2 L, tangential alpha L.
+        let model = BeamSpec::default_device(3).build().unwrap();
+        let chain = PlanarChain::new(&model);
+        let tip = chain.tip(
+            &[0.7, 0.0, 0.0, 0.0],
+            &[2.0, 0.0, 0.0, 0.0],
+            &[3.0, 0.0, 0.0, 0.0],
+        );
+        assert!((tip.radial_mps2 + 4.0 * 0.5).abs() < 1e-12);
+        assert!((tip.tangential_mps2 - 3.0 * 0.5).abs() < 1e-12);
+        assert!(tip.deflection_m.abs() < 1e-15);
+    }
+}

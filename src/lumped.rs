@@ -1,0 +1,410 @@
+//! The linearised lumped models: `M q'' + D q' + K q = b tau`, its modes, an exact (zero-order-hold)
+//! discretisation used as the fast backend, and the paper's two-DOF model.
+//!
+//! `q = [theta, phi_1 .. phi_N]`, `b = [1, 0, .., 0]`. `M` is built from the [`LinkModel`] with the
+//! general form of physics.md section 1: for every body with mass `m`, centroid `c` and centroidal
+//! inertia `I_c`, and every joint `j` inboard of it at `a_j`, `r_j = c - a_j`; then
+//! `M_jk += m r_j . r_k + I_c`. This is the kinetic energy of the chain linearised about the straight
+//! configuration (exact for small relative angles and slow hub rates: no centrifugal terms).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::model::LinkModel;
+
+/// Linear model of the chain about its rest configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LumpedModel {
+    /// Mass matrix, `(1 + N) x (1 + N)` (kg m^2).
+    pub mass: DMatrix<f64>,
+    /// Diagonal of `K`: 0 for the hub, then the joint springs (N m/rad).
+    pub stiffness: DVector<f64>,
+    /// Diagonal of `D`: hub bearing, then the joint dampers (N m s/rad).
+    pub damping: DVector<f64>,
+}
+
+/// Natural modes, lowest first; the hub's rigid-body mode (free hub) is left out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modes {
+    /// Undamped natural angular frequencies (rad/s).
+    pub omega_radps: Vec<f64>,
+    /// Mass-normalised mode shapes as columns over all `1 + N` coordinates (hub row 0 when clamped).
+    pub shapes: DMatrix<f64>,
+    /// Modal damping ratios `phi^T D phi / (2 omega)` (exact for proportional damping).
+    pub damping_ratio: Vec<f64>,
+}
+
+impl Modes {
+    /// Frequencies in Hz.
+    pub fn hz(&self) -> Vec<f64> {
+        self.omega_radps
+            .iter()
+            .map(|w| w / (2.0 * std::f64::consts::PI))
+            .collect()
+    }
+}
+
+impl LumpedModel {
+    /// Builds the linear model of a chain.
+    pub fn from_model(model: &LinkModel) -> Self {
+        let n = model.dofs();
+        let mut mass = DMatrix::zeros(n, n);
+        for (b, body) in model.bodies.iter().enumerate() {
+            let c = body.mass.com_m;
+            let m = body.mass.mass_kg;
+            let izz = body.mass.inertia_kgm2[2][2];
+            let r: Vec<[f64; 2]> = (0..=b)
+                .map(|j| {
+                    let a = model.joint_position_m(j);
+                    [c[0] - a[0], c[1] - a[1]]
+                })
+                .collect();
+            for j in 0..=b {
+                for k in 0..=b {
+                    mass[(j, k)] += m * (r[j][0] * r[k][0] + r[j][1] * r[k][1]) + izz;
+                }
+            }
+        }
+        Self {
+            mass,
+            stiffness: DVector::from_vec(model.stiffness_vector()),
+            damping: DVector::from_vec(model.damping_vector()),
+        }
+    }
+
+    /// Number of coordinates.
+    pub fn dofs(&self) -> usize {
+        self.stiffness.len()
+    }
+
+    /// Natural modes with the hub free (`clamped = false`) or held (`clamped = true`).
+    pub fn modes(&self, clamped: bool) -> Modes {
+        let n = self.dofs();
+        let first = usize::from(clamped);
+        let m = self
+            .mass
+            .view((first, first), (n - first, n - first))
+            .into_owned();
+        let k = DMatrix::from_diagonal(&self.stiffness.rows(first, n - first).into_owned());
+        // M = L L^T; L^-1 K L^-T is symmetric with the same eigenvalues as M^-1 K.
+        let chol = m
+            .clone()
+            .cholesky()
+            .expect("the lumped mass matrix is positive definite");
+        let l = chol.l();
+        let linv = l
+            .clone()
+            .try_inverse()
+            .expect("Cholesky factor is invertible");
+        let a = &linv * &k * linv.transpose();
+        let a = 0.5 * (&a + a.transpose());
+        let eig = a.symmetric_eigen();
+        let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+        // The free hub has one rigid-body mode (K has one zero on its diagonal).
+        let skip = usize::from(!clamped);
+        let keep: Vec<usize> = order.into_iter().skip(skip).collect();
+        let mut shapes = DMatrix::zeros(n, keep.len());
+        let mut omega = Vec::with_capacity(keep.len());
+        let mut zeta = Vec::with_capacity(keep.len());
+        for (col, &i) in keep.iter().enumerate() {
+            let v = linv.transpose() * eig.eigenvectors.column(i);
+            let w = eig.eigenvalues[i].max(0.0).sqrt();
+            for r in 0..v.len() {
+                shapes[(r + first, col)] = v[r];
+            }
+            let full = shapes.column(col);
+            let d: f64 = (0..n).map(|r| self.damping[r] * full[r] * full[r]).sum();
+            omega.push(w);
+            zeta.push(if w > 0.0 { d / (2.0 * w) } else { 0.0 });
+        }
+        Modes {
+            omega_radps: omega,
+            shapes,
+            damping_ratio: zeta,
+        }
+    }
+
+    /// Kinetic energy `q'^T M q' / 2` (J).
+    pub fn kinetic_energy_j(&self, qd: &[f64]) -> f64 {
+        let v = DVector::from_column_slice(qd);
+        0.5 * (v.transpose() * &self.mass * &v)[(0, 0)]
+    }
+
+    /// Spring energy `sum k q^2 / 2` (J).
+    pub fn spring_energy_j(&self, q: &[f64]) -> f64 {
+        q.iter()
+            .zip(self.stiffness.iter())
+            .map(|(q, k)| 0.5 * k * q * q)
+            .sum()
+    }
+
+    /// The exact zero-order-hold discretisation at step `dt_secs`: `x[k+1] = Phi x[k] + Gamma tau[k]`
+    /// with `x = [q, q']`, computed from one matrix exponential of the augmented system.
+    pub fn discretize(&self, dt_secs: f64) -> Discrete {
+        let n = self.dofs();
+        let minv = self
+            .mass
+            .clone()
+            .try_inverse()
+            .expect("the lumped mass matrix is invertible");
+        let mut aug = DMatrix::zeros(2 * n + 1, 2 * n + 1);
+        for i in 0..n {
+            aug[(i, n + i)] = 1.0;
+        }
+        for r in 0..n {
+            for c in 0..n {
+                aug[(n + r, c)] = -minv[(r, c)] * self.stiffness[c];
+                aug[(n + r, n + c)] = -minv[(r, c)] * self.damping[c];
+            }
+            aug[(n + r, 2 * n)] = minv[(r, 0)];
+        }
+        let e = (aug * dt_secs).exp();
+        Discrete {
+            phi: e.view((0, 0), (2 * n, 2 * n)).into_owned(),
+            gamma: e.view((0, 2 * n), (2 * n, 1)).column(0).into_owned(),
+            minv,
+        }
+    }
+}
+
+/// A discretised lumped model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discrete {
+    /// State transition over one step.
+    pub phi: DMatrix<f64>,
+    /// Input (hub torque, held over the step) to state.
+    pub gamma: DVector<f64>,
+    /// `M^-1`, to report accelerations.
+    pub minv: DMatrix<f64>,
+}
+
+/// The lumped model as a simulation backend: exact for piecewise-constant torque.
+#[derive(Clone, Debug)]
+pub struct LumpedSim {
+    model: LumpedModel,
+    disc: Discrete,
+    x: DVector<f64>,
+    next: DVector<f64>,
+    dt_secs: f64,
+    time_secs: f64,
+}
+
+impl LumpedSim {
+    /// Starts at rest at `q = 0`.
+    pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
+        let disc = model.discretize(dt_secs);
+        let n = model.dofs();
+        Self {
+            model,
+            disc,
+            x: DVector::zeros(2 * n),
+            next: DVector::zeros(2 * n),
+            dt_secs,
+            time_secs: 0.0,
+        }
+    }
+
+    /// Advances one step with the hub torque held (N m).
+    pub fn step(&mut self, hub_torque_nm: f64) {
+        self.next.gemv(1.0, &self.disc.phi, &self.x, 0.0);
+        self.next.axpy(hub_torque_nm, &self.disc.gamma, 1.0);
+        std::mem::swap(&mut self.x, &mut self.next);
+        self.time_secs += self.dt_secs;
+    }
+
+    /// Generalised coordinates.
+    pub fn q(&self) -> &[f64] {
+        &self.x.as_slice()[..self.model.dofs()]
+    }
+
+    /// Generalised velocities.
+    pub fn qd(&self) -> &[f64] {
+        &self.x.as_slice()[self.model.dofs()..]
+    }
+
+    /// Generalised accelerations under hub torque `tau`: `M^-1 (b tau - D q' - K q)`.
+    pub fn qdd(&self, hub_torque_nm: f64) -> Vec<f64> {
+        let n = self.model.dofs();
+        let mut f = DVector::zeros(n);
+        f[0] = hub_torque_nm;
+        for i in 0..n {
+            f[i] -= self.model.damping[i] * self.x[n + i] + self.model.stiffness[i] * self.x[i];
+        }
+        (&self.disc.minv * f).iter().copied().collect()
+    }
+
+    /// Simulation time (s).
+    pub fn time_secs(&self) -> f64 {
+        self.time_secs
+    }
+
+    /// The model being simulated.
+    pub fn model(&self) -> &LumpedModel {
+        &self.model
+    }
+}
+
+/// How the paper's two-DOF model picks its equivalent stiffness (physics.md section 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StiffnessRule {
+    /// `k = EI/L` (first mode about -50%).
+    EiOverL,
+    /// `k = 3 EI/L`, the static tip stiffness (-10..-15%).
+    ThreeEiOverL,
+    /// `k = 4.1208 EI/L`, the clamped first mode.
+    ClampedFirstMode,
+    /// `k` such that the two-DOF free-hub frequency equals the beam's first free-hub mode.
+    FreeFirstMode,
+}
+
+/// The paper's reduced model: hub angle and one elastic coordinate, spring at the root.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoDof {
+    /// Hub inertia `J_h` (kg m^2).
+    pub hub_inertia_kgm2: f64,
+    /// Link inertia about the hub `J_l` (kg m^2).
+    pub link_inertia_kgm2: f64,
+    /// Equivalent torsional stiffness (N m/rad).
+    pub stiffness_nm_per_rad: f64,
+    /// Elastic damping (N m s/rad).
+    pub damping_nms_per_rad: f64,
+    /// Hub bearing damping (N m s/rad).
+    pub hub_damping_nms_per_rad: f64,
+}
+
+impl TwoDof {
+    /// From beam properties with a stiffness rule; no damping.
+    pub fn from_beam(props: &crate::model::BeamProperties, rule: StiffnessRule) -> Self {
+        let jh = props.hub_inertia_kgm2;
+        let jl = props.link_inertia_about_hub_kgm2();
+        let ei_l = props.ei_nm2() / props.length_m;
+        let k = match rule {
+            StiffnessRule::EiOverL => ei_l,
+            StiffnessRule::ThreeEiOverL => 3.0 * ei_l,
+            StiffnessRule::ClampedFirstMode => 4.1208 * ei_l,
+            StiffnessRule::FreeFirstMode => {
+                let f = crate::beam::EulerBernoulli { props: *props }
+                    .frequencies_hz(1, crate::beam::HubCondition::Free)[0];
+                let w = 2.0 * std::f64::consts::PI * f;
+                w * w * jh * jl / (jh + jl)
+            }
+        };
+        Self {
+            hub_inertia_kgm2: jh,
+            link_inertia_kgm2: jl,
+            stiffness_nm_per_rad: k,
+            damping_nms_per_rad: 0.0,
+            hub_damping_nms_per_rad: 0.0,
+        }
+    }
+
+    /// Closed-form flexible frequency `sqrt(k (J_h + J_l) / (J_h J_l))` (rad/s).
+    pub fn omega_radps(&self) -> f64 {
+        let (jh, jl) = (self.hub_inertia_kgm2, self.link_inertia_kgm2);
+        (self.stiffness_nm_per_rad * (jh + jl) / (jh * jl)).sqrt()
+    }
+
+    /// Frequency of the transfer-function zero `sqrt(k / J_l)` (rad/s): the clamped-hub mode.
+    pub fn zero_radps(&self) -> f64 {
+        (self.stiffness_nm_per_rad / self.link_inertia_kgm2).sqrt()
+    }
+
+    /// As a lumped model: `M = [[J_h + J_l, J_l], [J_l, J_l]]`, `K = diag(0, k)`.
+    pub fn lumped(&self) -> LumpedModel {
+        let (jh, jl) = (self.hub_inertia_kgm2, self.link_inertia_kgm2);
+        LumpedModel {
+            mass: DMatrix::from_row_slice(2, 2, &[jh + jl, jl, jl, jl]),
+            stiffness: DVector::from_vec(vec![0.0, self.stiffness_nm_per_rad]),
+            damping: DVector::from_vec(vec![
+                self.hub_damping_nms_per_rad,
+                self.damping_nms_per_rad,
+            ]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::beam::{BeamSpec, Layout};
+
+    /// The naive layout's `M` in units of `m d^2`, hub inertia removed.
+    fn naive_a(l: usize) -> DMatrix<f64> {
+        let mut spec = BeamSpec::default_device(l);
+        spec.layout = Layout::Naive;
+        let model = spec.build().unwrap();
+        let lm = LumpedModel::from_model(&model);
+        let p = model.beam.unwrap();
+        let d = p.length_m / l as f64;
+        let md2 = p.rho_a_kgpm() * d * d * d;
+        let a = lm.mass.view((1, 1), (l, l)).into_owned() / md2;
+        // The theta row equals the phi_1 row plus J_h (physics.md section 1).
+        let jh = model.bodies[0].mass.inertia_kgm2[2][2];
+        assert!((lm.mass[(0, 0)] - lm.mass[(1, 1)] - jh).abs() < 1e-12);
+        for c in 1..=l {
+            assert!((lm.mass[(0, c)] - lm.mass[(1, c)]).abs() < 1e-15);
+        }
+        a
+    }
+
+    #[test]
+    fn closed_form_mass_matrix_for_two_and_three_segments() {
+        // physics.md section 1, the segment strips are 1 mm thick so the centroidal inertia carries
+        // a (t/d)^2 = O(1e-5) term the closed form (slender bars) leaves out.
+        let want2 = [[8.0 / 3.0, 5.0 / 6.0], [5.0 / 6.0, 1.0 / 3.0]];
+        let want3 = [
+            [9.0, 14.0 / 3.0, 4.0 / 3.0],
+            [14.0 / 3.0, 8.0 / 3.0, 5.0 / 6.0],
+            [4.0 / 3.0, 5.0 / 6.0, 1.0 / 3.0],
+        ];
+        let a2 = naive_a(2);
+        let a3 = naive_a(3);
+        for r in 0..2 {
+            for c in 0..2 {
+                assert!(
+                    (a2[(r, c)] - want2[r][c]).abs() < 1e-4,
+                    "l=2 ({r},{c}) {}",
+                    a2[(r, c)]
+                );
+            }
+        }
+        for r in 0..3 {
+            for c in 0..3 {
+                assert!(
+                    (a3[(r, c)] - want3[r][c]).abs() < 1e-4,
+                    "l=3 ({r},{c}) {}",
+                    a3[(r, c)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn two_dof_lumped_modes_match_the_closed_form() {
+        let t = TwoDof::from_beam(
+            &crate::model::BeamProperties::default_device(),
+            StiffnessRule::ThreeEiOverL,
+        );
+        let m = t.lumped().modes(false);
+        assert!((m.omega_radps[0] / t.omega_radps() - 1.0).abs() < 1e-12);
+        let c = t.lumped().modes(true);
+        assert!((c.omega_radps[0] / t.zero_radps() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zoh_conserves_the_angular_momentum_balance() {
+        // The springs are internal, so the angular momentum about the hub axis, (M q')_0, grows
+        // exactly as tau t under a held torque: 0.01 N m for 0.5 s gives 5e-3 N m s.
+        let t = TwoDof::from_beam(
+            &crate::model::BeamProperties::default_device(),
+            StiffnessRule::EiOverL,
+        );
+        let mut sim = LumpedSim::new(t.lumped(), 1e-3);
+        for _ in 0..500 {
+            sim.step(0.01);
+        }
+        let qd = sim.qd();
+        let h = sim.model().mass[(0, 0)] * qd[0] + sim.model().mass[(0, 1)] * qd[1];
+        assert!((h - 0.01 * 0.5).abs() < 1e-12, "{h}");
+    }
+}

@@ -1,0 +1,134 @@
+//! Natural frequencies of a model three ways: measured from the rapier engine, from the lumped model,
+//! and from the continuous beam. This is what `flexlink modes` prints.
+
+use serde::Serialize;
+
+use crate::beam::{EulerBernoulli, HubCondition};
+use crate::chain::{ChainError, ChainParams, RapierChain};
+use crate::lumped::LumpedModel;
+use crate::model::LinkModel;
+use crate::spectral::peak_frequencies_hz;
+
+/// How the engine's frequencies are measured: free vibration after a short torque pulse on the tip
+/// segment, recorded at every step, then a spectral peak fit ([`crate::spectral`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasureParams {
+    /// Engine settings for the measurement. A fine substep keeps numerical damping and the
+    /// frequency error of the integrator small. (default: `dt 2e-4`, 2 iterations, `beta 0.5`)
+    pub chain: ChainParams,
+    /// Length of the record (s). (default: `2.0`)
+    pub duration_secs: f64,
+    /// Angular impulse of the pulse on the tip segment (N m s). (default: `1e-6`)
+    pub impulse_nms: f64,
+}
+
+impl Default for MeasureParams {
+    fn default() -> Self {
+        Self {
+            chain: ChainParams {
+                dt_secs: 2e-4,
+                solver_iterations: 2,
+                spring_theta: 0.5,
+                clamped: false,
+            },
+            duration_secs: 2.0,
+            impulse_nms: 1e-6,
+        }
+    }
+}
+
+/// Free vibration of the engine's chain after a tip pulse: the elastic channels every step.
+pub fn free_vibration(
+    model: &LinkModel,
+    params: &MeasureParams,
+) -> Result<Vec<Vec<f64>>, ChainError> {
+    let mut chain = RapierChain::new(model, params.chain)?;
+    let dt = params.chain.dt_secs;
+    let steps = (params.duration_secs / dt).round() as usize;
+    let n = model.elements();
+    // Channels: the tip deflection and every elastic angle (a mode has nodes in some, never in all).
+    let mut channels = vec![Vec::with_capacity(steps); n + 1];
+    let pulse_steps = 2;
+    for s in 0..steps {
+        let tip_torque = if s < pulse_steps {
+            params.impulse_nms / (pulse_steps as f64 * dt)
+        } else {
+            0.0
+        };
+        chain.step_with(0.0, tip_torque);
+        channels[0].push(chain.tip().deflection_m);
+        for (c, phi) in channels[1..].iter_mut().zip(&chain.state().q[1..]) {
+            c.push(*phi);
+        }
+    }
+    Ok(channels)
+}
+
+/// The lowest `count` flexible frequencies of the engine's chain (Hz), measured.
+pub fn rapier_frequencies_hz(
+    model: &LinkModel,
+    params: &MeasureParams,
+    count: usize,
+) -> Result<Vec<f64>, ChainError> {
+    let channels = free_vibration(model, params)?;
+    let dt = params.chain.dt_secs;
+    let min_hz = 0.2;
+    let max_hz = 0.4 / dt;
+    Ok(peak_frequencies_hz(
+        &channels,
+        dt,
+        min_hz,
+        max_hz,
+        count.min(model.elements()),
+    ))
+}
+
+/// The three sets of frequencies `flexlink modes` reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModesReport {
+    /// Number of elastic elements.
+    pub elements: usize,
+    /// Hub held still.
+    pub clamped: bool,
+    /// Measured from the rapier engine (Hz).
+    pub rapier_hz: Vec<f64>,
+    /// Eigenvalues of the linearised lumped model (Hz).
+    pub lumped_hz: Vec<f64>,
+    /// The Euler-Bernoulli beam with the model's physical properties (Hz); empty when the model
+    /// does not record them.
+    pub beam_hz: Vec<f64>,
+}
+
+/// Computes the report for the first `count` modes.
+pub fn report(
+    model: &LinkModel,
+    clamped: bool,
+    count: usize,
+    params: &MeasureParams,
+) -> Result<ModesReport, ChainError> {
+    let mut p = *params;
+    p.chain.clamped = clamped;
+    let rapier_hz = rapier_frequencies_hz(model, &p, count)?;
+    let lumped_hz: Vec<f64> = LumpedModel::from_model(model)
+        .modes(clamped)
+        .hz()
+        .into_iter()
+        .take(count)
+        .collect();
+    let hub = if clamped {
+        HubCondition::Clamped
+    } else {
+        HubCondition::Free
+    };
+    let beam_hz = model
+        .beam
+        .map(|props| EulerBernoulli { props }.frequencies_hz(count, hub))
+        .unwrap_or_default();
+    Ok(ModesReport {
+        elements: model.elements(),
+        clamped,
+        rapier_hz,
+        lumped_hz,
+        beam_hz,
+    })
+}

@@ -1,0 +1,161 @@
+//! Spectral peak fitting: natural frequencies measured from free-vibration records.
+//!
+//! Each channel is de-meaned and windowed with a 4-term Blackman-Harris window (sidelobes below
+//! -92 dB, so a strong mode's leakage is never taken for a weak one); the summed power spectrum of
+//! all channels (zero-padded FFT) is searched for local maxima, and each is refined by a golden-section
+//! search of the windowed DTFT, which puts the estimate well inside one frequency bin.
+
+use rustfft::num_complex::Complex;
+use rustfft::FftPlanner;
+
+fn blackman_harris(n: usize) -> Vec<f64> {
+    let (a0, a1, a2, a3) = (0.35875, 0.48829, 0.14128, 0.01168);
+    let m = (n - 1).max(1) as f64;
+    (0..n)
+        .map(|i| {
+            let x = 2.0 * std::f64::consts::PI * i as f64 / m;
+            a0 - a1 * x.cos() + a2 * (2.0 * x).cos() - a3 * (3.0 * x).cos()
+        })
+        .collect()
+}
+
+fn prepare(channels: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = channels.first().map_or(0, Vec::len);
+    let w = blackman_harris(n);
+    channels
+        .iter()
+        .map(|c| {
+            let mean = c.iter().sum::<f64>() / n as f64;
+            let rms = (c.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+            let scale = if rms > 0.0 { 1.0 / rms } else { 0.0 };
+            c.iter()
+                .zip(&w)
+                .map(|(v, w)| (v - mean) * scale * w)
+                .collect()
+        })
+        .collect()
+}
+
+fn dtft_power(signals: &[Vec<f64>], f_hz: f64, dt_secs: f64) -> f64 {
+    // Goertzel-like direct sum by a rotating phasor (recomputed every 1024 samples to bound drift).
+    let w = 2.0 * std::f64::consts::PI * f_hz * dt_secs;
+    let mut total = 0.0;
+    for s in signals {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (chunk_i, chunk) in s.chunks(1024).enumerate() {
+            let start = (chunk_i * 1024) as f64 * w;
+            let (mut ps, mut pc) = (-start).sin_cos();
+            let (ds, dc) = (-w).sin_cos();
+            for v in chunk {
+                re += v * pc;
+                im += v * ps;
+                let npc = pc * dc - ps * ds;
+                ps = ps * dc + pc * ds;
+                pc = npc;
+            }
+        }
+        total += re * re + im * im;
+    }
+    total
+}
+
+/// The lowest `count` spectral peaks (Hz) of the channels, sampled every `dt_secs`, between
+/// `min_hz` and `max_hz`. Peaks below `1e-8` of the strongest are ignored.
+pub fn peak_frequencies_hz(
+    channels: &[Vec<f64>],
+    dt_secs: f64,
+    min_hz: f64,
+    max_hz: f64,
+    count: usize,
+) -> Vec<f64> {
+    let n = channels.first().map_or(0, Vec::len);
+    if n < 16 || count == 0 {
+        return vec![];
+    }
+    let signals = prepare(channels);
+    let pad = (4 * n).next_power_of_two();
+    let fft = FftPlanner::<f64>::new().plan_fft_forward(pad);
+    let mut power = vec![0.0; pad / 2];
+    let mut buf = vec![Complex::new(0.0, 0.0); pad];
+    for s in &signals {
+        buf.iter_mut().for_each(|c| *c = Complex::new(0.0, 0.0));
+        for (b, v) in buf.iter_mut().zip(s) {
+            b.re = *v;
+        }
+        fft.process(&mut buf);
+        for (p, c) in power.iter_mut().zip(&buf) {
+            *p += c.norm_sqr();
+        }
+    }
+    let df = 1.0 / (pad as f64 * dt_secs);
+    let duration = n as f64 * dt_secs;
+    // The Blackman-Harris main lobe is +-4 bins of 1/duration wide.
+    let half = ((4.0 / duration) / df).ceil() as usize;
+    let lo = ((min_hz / df).floor() as usize).max(half + 1);
+    let hi = ((max_hz / df).ceil() as usize).min(power.len().saturating_sub(half + 1));
+    if lo >= hi {
+        return vec![];
+    }
+    let strongest = power[lo..hi].iter().cloned().fold(0.0, f64::max);
+    let mut peaks = Vec::new();
+    let mut i = lo;
+    while i < hi && peaks.len() < count {
+        let p = power[i];
+        let is_max = p > 1e-8 * strongest && (i - half..=i + half).all(|j| j == i || power[j] < p);
+        if is_max {
+            // Golden-section refinement of the DTFT power within one padded bin.
+            let (mut a, mut b) = ((i as f64 - 1.0) * df, (i as f64 + 1.0) * df);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            let mut c = b - g * (b - a);
+            let mut d = a + g * (b - a);
+            let mut fc = dtft_power(&signals, c, dt_secs);
+            let mut fd = dtft_power(&signals, d, dt_secs);
+            for _ in 0..60 {
+                if fc > fd {
+                    b = d;
+                    d = c;
+                    fd = fc;
+                    c = b - g * (b - a);
+                    fc = dtft_power(&signals, c, dt_secs);
+                } else {
+                    a = c;
+                    c = d;
+                    fc = fd;
+                    d = a + g * (b - a);
+                    fd = dtft_power(&signals, d, dt_secs);
+                }
+                if b - a < 1e-9 * b {
+                    break;
+                }
+            }
+            peaks.push(0.5 * (a + b));
+            i += half;
+        } else {
+            i += 1;
+        }
+    }
+    peaks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_two_decaying_sinusoids_to_a_small_fraction_of_a_bin() {
+        // 6.4 Hz and 21.3 Hz, lightly damped, 2 s at 1 kHz: bins are 0.5 Hz wide; the fit must land
+        // within 1e-4 relative.
+        let dt = 1e-3;
+        let s: Vec<f64> = (0..2000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                (-0.2 * t).exp() * (2.0 * std::f64::consts::PI * 6.4 * t).sin()
+                    + 0.1 * (-0.5 * t).exp() * (2.0 * std::f64::consts::PI * 21.3 * t + 0.3).sin()
+            })
+            .collect();
+        let f = peak_frequencies_hz(&[s], dt, 1.0, 100.0, 4);
+        assert_eq!(f.len(), 2, "{f:?}");
+        assert!((f[0] / 6.4 - 1.0).abs() < 1e-4, "{f:?}");
+        assert!((f[1] / 21.3 - 1.0).abs() < 1e-4, "{f:?}");
+    }
+}
