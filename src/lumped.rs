@@ -34,6 +34,26 @@ pub struct Modes {
 }
 
 impl Modes {
+    /// Modal coordinates of a state: `eta = Phi^T M q` (mass-normalised shapes make this exact for a
+    /// state built from the modes). `mass` is the model's full mass matrix.
+    pub fn project(&self, mass: &DMatrix<f64>, q: &[f64]) -> Vec<f64> {
+        let mq = mass * DVector::from_column_slice(q);
+        (0..self.shapes.ncols())
+            .map(|c| self.shapes.column(c).dot(&mq))
+            .collect()
+    }
+
+    /// Energy in each mode, `(eta'^2 + omega^2 eta^2) / 2` (J).
+    pub fn modal_energy_j(&self, mass: &DMatrix<f64>, q: &[f64], qd: &[f64]) -> Vec<f64> {
+        let eta = self.project(mass, q);
+        let etad = self.project(mass, qd);
+        eta.iter()
+            .zip(&etad)
+            .zip(&self.omega_radps)
+            .map(|((e, ed), w)| 0.5 * (ed * ed + w * w * e * e))
+            .collect()
+    }
+
     /// Frequencies in Hz.
     pub fn hz(&self) -> Vec<f64> {
         self.omega_radps

@@ -20,6 +20,9 @@ pub struct MeasureParams {
     pub duration_secs: f64,
     /// Angular impulse of the pulse on the tip segment (N m s). (default: `1e-6`)
     pub impulse_nms: f64,
+    /// Initial rate of the whole straight link about the hub (rad/s), to measure the spinning link.
+    /// (default: `0`)
+    pub hub_rate_radps: f64,
 }
 
 impl Default for MeasureParams {
@@ -33,6 +36,7 @@ impl Default for MeasureParams {
             },
             duration_secs: 2.0,
             impulse_nms: 1e-6,
+            hub_rate_radps: 0.0,
         }
     }
 }
@@ -43,6 +47,11 @@ pub fn free_vibration(
     params: &MeasureParams,
 ) -> Result<Vec<Vec<f64>>, ChainError> {
     let mut chain = RapierChain::new(model, params.chain)?;
+    if params.hub_rate_radps != 0.0 {
+        let mut qd = vec![0.0; model.dofs()];
+        qd[0] = params.hub_rate_radps;
+        chain.set_velocities(&qd);
+    }
     let dt = params.chain.dt_secs;
     let steps = (params.duration_secs / dt).round() as usize;
     let n = model.elements();
@@ -131,4 +140,34 @@ pub fn report(
         lumped_hz,
         beam_hz,
     })
+}
+
+/// Damping ratio of each of the first `count` modes as the engine integrates them, measured from the
+/// decay of the modal energy (projection on the lumped mode shapes) over `duration_secs` of free
+/// vibration after a tip pulse: `zeta_n = ln(E_n(t0) / E_n(t1)) / (2 omega_n (t1 - t0))`. With zero
+/// physical damping this is the integrator's numerical damping.
+pub fn engine_damping_ratios(
+    model: &LinkModel,
+    chain: ChainParams,
+    duration_secs: f64,
+    count: usize,
+) -> Result<Vec<f64>, ChainError> {
+    let lumped = LumpedModel::from_model(model);
+    let modes = lumped.modes(chain.clamped);
+    let mut c = RapierChain::new(model, chain)?;
+    let dt = chain.dt_secs;
+    let steps = (duration_secs / dt).round() as usize;
+    let t0_step = (0.1 / dt).round() as usize;
+    let mut e0 = vec![];
+    for s in 0..steps {
+        c.step_with(0.0, if s < 2 { 1e-6 / (2.0 * dt) } else { 0.0 });
+        if s + 1 == t0_step {
+            e0 = modes.modal_energy_j(&lumped.mass, &c.state().q, &c.state().qd);
+        }
+    }
+    let e1 = modes.modal_energy_j(&lumped.mass, &c.state().q, &c.state().qd);
+    let span = (steps - t0_step) as f64 * dt;
+    Ok((0..count.min(modes.omega_radps.len()))
+        .map(|n| (e0[n] / e1[n]).ln() / (2.0 * modes.omega_radps[n] * span))
+        .collect())
 }

@@ -1,0 +1,437 @@
+//! The flexible link against its closed forms (physics.md sections 1-4). Each test states the
+//! expected value and why.
+
+use flexlink::beam::{BeamSpec, Damping, EulerBernoulli, HubCondition, Layout};
+use flexlink::chain::{ChainParams, RapierChain};
+use flexlink::lumped::{LumpedModel, LumpedSim, StiffnessRule, TwoDof};
+use flexlink::model::{BeamProperties, LinkModel};
+use flexlink::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
+
+fn spec(n: usize, layout: Layout) -> BeamSpec {
+    BeamSpec {
+        layout,
+        ..BeamSpec::default_device(n)
+    }
+}
+
+fn fine(clamped: bool) -> ChainParams {
+    ChainParams {
+        dt_secs: 1e-4,
+        solver_iterations: 4,
+        spring_theta: 0.5,
+        clamped,
+    }
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (s / n as f64).sqrt()
+}
+
+fn peak(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// Test 1. One naive element (spring at the hub root, `k = EI/L`) is exactly the paper's two-DOF
+/// model: `J_l = rho A L^3 / 3`. A 50 ms torque pulse of 5 mN m, 2 s: the engine's hub and elastic
+/// angles must follow the exact (ZOH) two-DOF solution within 1% of their peaks (RMS), its frequency
+/// within 0.1% of `sqrt(k (J_h + J_l) / (J_h J_l))`. The step (h = 2.5e-5 s) keeps the numerical
+/// damping at `beta omega h / 2 = 1.3e-4`, which costs 0.5% of amplitude over 2 s.
+#[test]
+fn one_element_chain_follows_the_two_dof_model() {
+    let props = BeamProperties::default_device();
+    let model = spec(1, Layout::Naive).build().unwrap();
+    let two = TwoDof::from_beam(&props, StiffnessRule::EiOverL);
+    assert!((model.elastic[0].stiffness_nm_per_rad / two.stiffness_nm_per_rad - 1.0).abs() < 1e-12);
+
+    let p = fine(false);
+    let mut chain = RapierChain::new(&model, p).unwrap();
+    let mut sim = LumpedSim::new(two.lumped(), p.dt_secs);
+    let steps = (2.0 / p.dt_secs) as usize;
+    let (mut th_c, mut th_l, mut ph_c, mut ph_l) = (vec![], vec![], vec![], vec![]);
+    for s in 0..steps {
+        let tau = if (s as f64) * p.dt_secs < 0.05 {
+            5e-3
+        } else {
+            0.0
+        };
+        chain.step(tau);
+        sim.step(tau);
+        th_c.push(chain.state().q[0]);
+        ph_c.push(chain.state().q[1]);
+        th_l.push(sim.q()[0]);
+        ph_l.push(sim.q()[1]);
+    }
+    let e_th = rms(th_c.iter().zip(&th_l).map(|(a, b)| a - b)) / peak(&th_l);
+    let e_ph = rms(ph_c.iter().zip(&ph_l).map(|(a, b)| a - b)) / peak(&ph_l);
+    assert!(e_th < 0.01, "hub angle RMS error {e_th:.2e} of peak");
+    assert!(e_ph < 0.01, "elastic angle RMS error {e_ph:.2e} of peak");
+
+    let f = rapier_frequencies_hz(&model, &MeasureParams::default(), 1).unwrap();
+    let want = two.omega_radps() / (2.0 * std::f64::consts::PI);
+    assert!((f[0] / want - 1.0).abs() < 1e-3, "{} Hz vs {want} Hz", f[0]);
+}
+
+/// Test 2. The engine's chain and the linear N-element model are the same discrete system, so their
+/// first three modes must agree within 0.2% for N = 2..16 (what is left is the integrator's period
+/// error, about `(omega h)^2 / 12`).
+#[test]
+fn engine_modes_match_the_linear_model() {
+    for n in [2, 3, 4, 8, 16] {
+        for clamped in [false, true] {
+            let model = spec(n, Layout::Midpoint).build().unwrap();
+            let mut mp = MeasureParams::default();
+            mp.chain.clamped = clamped;
+            let got = rapier_frequencies_hz(&model, &mp, 3).unwrap();
+            let want = LumpedModel::from_model(&model).modes(clamped).hz();
+            assert_eq!(got.len(), n.min(3), "N={n}: found {got:?}");
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (g / w - 1.0).abs() < 2e-3,
+                    "N={n} clamped={clamped}: {g} vs {w}"
+                );
+            }
+        }
+    }
+}
+
+fn rel_errors(layout: Layout, n: usize, hub: HubCondition) -> Vec<f64> {
+    let model = spec(n, layout).build().unwrap();
+    let lumped = LumpedModel::from_model(&model)
+        .modes(hub == HubCondition::Clamped)
+        .hz();
+    let beam = EulerBernoulli {
+        props: model.beam.unwrap(),
+    }
+    .frequencies_hz(3, hub);
+    lumped.iter().zip(&beam).map(|(l, b)| l / b - 1.0).collect()
+}
+
+/// Test 3. physics.md section 4: the midpoint layout converges from above as `+c_n / N^2`
+/// (clamped c_1 = 0.23: +0.36% at N = 8, +0.09% at N = 16); the naive layout as `-1/N`, from below.
+/// The observed order `log2(e_8 / e_16)` must be 1.8..2.2 (midpoint) and about 1 (naive).
+#[test]
+fn chain_converges_to_the_beam_at_the_expected_order() {
+    for hub in [HubCondition::Clamped, HubCondition::Free] {
+        let e8 = rel_errors(Layout::Midpoint, 8, hub);
+        let e16 = rel_errors(Layout::Midpoint, 16, hub);
+        assert!(
+            e8[0] > 0.0 && e8[0] < 4e-3,
+            "{hub:?} N=8 mode-1 error {:+.3e}",
+            e8[0]
+        );
+        assert!(
+            e16[0] > 0.0 && e16[0] < 1e-3,
+            "{hub:?} N=16 mode-1 error {:+.3e}",
+            e16[0]
+        );
+        for m in 0..3 {
+            let order = (e8[m] / e16[m]).log2();
+            assert!(
+                (1.8..=2.2).contains(&order),
+                "{hub:?} midpoint mode {} order {order:.3}",
+                m + 1
+            );
+        }
+        let n8 = rel_errors(Layout::Naive, 8, hub);
+        let n16 = rel_errors(Layout::Naive, 16, hub);
+        for m in 0..3 {
+            assert!(
+                n8[m] < 0.0 && n16[m] < 0.0,
+                "{hub:?} naive mode {} must be too soft",
+                m + 1
+            );
+            let order = (n8[m] / n16[m]).log2();
+            assert!(
+                (0.8..=1.2).contains(&order),
+                "{hub:?} naive mode {} order {order:.3}",
+                m + 1
+            );
+        }
+        // Root-2EI layout: second order from below.
+        let b8 = rel_errors(Layout::RootDouble, 8, hub);
+        let b16 = rel_errors(Layout::RootDouble, 16, hub);
+        assert!(
+            b8[0] < 0.0 && (1.8..=2.2).contains(&(b8[0] / b16[0]).log2()),
+            "{hub:?} root-2EI {b8:?} {b16:?}"
+        );
+    }
+    // And the engine itself, not only the lumped model: clamped N = 8 and 16, mode 1.
+    for (n, bound) in [(8, 4e-3), (16, 1e-3)] {
+        let model = spec(n, Layout::Midpoint).build().unwrap();
+        let mut mp = MeasureParams::default();
+        mp.chain.clamped = true;
+        let f = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
+        let b = EulerBernoulli {
+            props: model.beam.unwrap(),
+        }
+        .frequencies_hz(1, HubCondition::Clamped)[0];
+        let e = f / b - 1.0;
+        assert!(e > 0.0 && e < bound, "engine N={n}: {e:+.3e}");
+    }
+}
+
+/// Physics.md section 4 check values: clamped-free relative error at N = 8, layout C
+/// +3.6e-3, +1.3e-2, +2.0e-2; layout B -7.1e-3, -2.4e-2, -3.9e-2.
+#[test]
+fn layout_errors_match_the_published_check_values() {
+    let c = rel_errors(Layout::Midpoint, 8, HubCondition::Clamped);
+    let b = rel_errors(Layout::RootDouble, 8, HubCondition::Clamped);
+    for (got, want) in c
+        .iter()
+        .zip([3.6e-3, 1.3e-2, 2.0e-2])
+        .chain(b.iter().zip([-7.1e-3, -2.4e-2, -3.9e-2]))
+    {
+        assert!((got / want - 1.0).abs() < 0.06, "{got:+.3e} vs {want:+.3e}");
+    }
+}
+
+/// Test 4a. No physical damping: the work done by the hub torque, the power `tau theta'` integrated
+/// by trapezoid, equals kinetic + spring energy just after a 20 ms pulse, within 0.5% (measured:
+/// 0.1-0.2% at the default step). At the default step the numerical damping (zeta_1 = 5e-3) removes
+/// about `2 zeta omega t_pulse` = 0.02% over the pulse. (`tau (theta[k+1] - theta[k])` is not the
+/// work of this integrator: its positions lead by a substep, a bias of `1/n` over n substeps.)
+#[test]
+fn work_in_equals_energy_after_a_pulse() {
+    for n in [1, 4, 8] {
+        let model = spec(n, Layout::Midpoint).build().unwrap();
+        let p = ChainParams::default();
+        let mut chain = RapierChain::new(&model, p).unwrap();
+        let mut work = 0.0;
+        for _ in 0..20 {
+            let before = chain.state().qd[0];
+            chain.step(0.02);
+            work += 0.02 * 0.5 * (before + chain.state().qd[0]) * p.dt_secs;
+        }
+        let e = chain.energy_j();
+        assert!(
+            (e / work - 1.0).abs() < 5e-3,
+            "N={n}: energy {e:.6e} vs work {work:.6e}"
+        );
+    }
+}
+
+/// Test 4b. With structural damping (zeta_1 = 1%) the energy after the pulse never rises.
+#[test]
+fn damped_energy_falls_monotonically() {
+    let model = BeamSpec {
+        damping: Damping::FirstModeRatio(0.01),
+        ..BeamSpec::default_device(8)
+    }
+    .build()
+    .unwrap();
+    let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
+    for _ in 0..20 {
+        chain.step(0.02);
+    }
+    let mut last = chain.energy_j();
+    for s in 0..3000 {
+        chain.step(0.0);
+        let e = chain.energy_j();
+        assert!(
+            e <= last * (1.0 + 1e-12),
+            "energy rose at step {s}: {last} -> {e}"
+        );
+        last = e;
+    }
+}
+
+/// The generator's modal damping lands where it was asked: the lumped model's first mode has
+/// zeta = 0.02 exactly (stiffness-proportional damping is classical).
+#[test]
+fn modal_damping_ratio_is_honoured() {
+    let model = BeamSpec {
+        damping: Damping::FirstModeRatio(0.02),
+        ..BeamSpec::default_device(8)
+    }
+    .build()
+    .unwrap();
+    let z = LumpedModel::from_model(&model).modes(false).damping_ratio;
+    assert!((z[0] - 0.02).abs() < 1e-12, "{z:?}");
+}
+
+/// The numerical damping of the default step, which the README quotes: `zeta_n = beta omega_n h / 2`
+/// with `h = dt / iterations` (about 5.1e-3 and 1.7e-2 for the default device's first two modes at
+/// N = 8). Pins the claim that the spring compensation turns rapier's backward Euler (beta = 1) into
+/// a scheme with half the damping.
+#[test]
+fn numerical_damping_is_beta_omega_h_over_two() {
+    let model = spec(8, Layout::Midpoint).build().unwrap();
+    let w = LumpedModel::from_model(&model).modes(false).omega_radps;
+    for p in [
+        ChainParams::default(),
+        ChainParams {
+            spring_theta: 1.0,
+            ..ChainParams::default()
+        },
+    ] {
+        let h = p.dt_secs / p.solver_iterations as f64;
+        let z = engine_damping_ratios(&model, p, 3.0, 2).unwrap();
+        for m in 0..2 {
+            let want = p.spring_theta * w[m] * h / 2.0;
+            assert!(
+                (z[m] / want - 1.0).abs() < 0.03,
+                "beta={} mode {}: {:.3e} vs {want:.3e}",
+                p.spring_theta,
+                m + 1,
+                z[m]
+            );
+        }
+    }
+}
+
+/// Centrifugal potential of a chain spinning at `omega` with the hub held: `V = -omega^2/2 sum m |c|^2`;
+/// its Hessian in the elastic angles at the straight configuration is the geometric stiffness.
+fn geometric_stiffness(model: &LinkModel, omega: f64) -> nalgebra::DMatrix<f64> {
+    let chain = flexlink::kinematics::PlanarChain::new(model);
+    let n = model.elements();
+    let v = |q: &[f64]| -> f64 {
+        let c = chain.com_positions_m(q);
+        -0.5 * omega
+            * omega
+            * c.iter()
+                .zip(&chain.mass_kg)
+                .map(|(c, m)| m * (c[0] * c[0] + c[1] * c[1]))
+                .sum::<f64>()
+    };
+    let h = 1e-4;
+    let mut k = nalgebra::DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            let at = |di: f64, dj: f64| {
+                let mut q = vec![0.0; n + 1];
+                q[i + 1] += di;
+                q[j + 1] += dj;
+                v(&q)
+            };
+            k[(i, j)] = (at(h, h) - at(h, -h) - at(-h, h) + at(-h, -h)) / (4.0 * h * h);
+        }
+    }
+    k
+}
+
+/// Test 5. Spinning at 12 rad/s (hub inertia made 1e3 kg m^2 so the rate stays constant), the
+/// chain's first frequency rises above the linear model's. Hand estimates of the rise: the rotating
+/// cantilever's Southwell coefficient for bending *in the plane of rotation* (lead-lag), where the
+/// centrifugal softening `-Omega^2` takes most of the flapwise stiffening `1.193 Omega^2` back:
+/// `omega^2 = omega_0^2 + (1.193 - 1) Omega^2`; and the chain's own geometric stiffness (Hessian of
+/// the centrifugal potential). The engine must land within 10% of the latter's frequency rise and 20%
+/// of the Southwell one.
+#[test]
+fn spinning_link_stiffens() {
+    let mut model = spec(8, Layout::Midpoint).build().unwrap();
+    model.bodies[0].mass.inertia_kgm2[2][2] = 1e3;
+    let omega = 12.0;
+    let lumped = LumpedModel::from_model(&model);
+    let f0 = lumped.modes(true).hz()[0];
+    let mut mp = MeasureParams {
+        duration_secs: 3.0,
+        ..MeasureParams::default()
+    };
+    let still = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
+    mp.hub_rate_radps = omega;
+    let spinning = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
+    assert!(
+        spinning > still * 1.02,
+        "no stiffening: {still} -> {spinning} Hz"
+    );
+
+    let n = model.elements();
+    let m = lumped.mass.view((1, 1), (n, n)).into_owned();
+    let k = nalgebra::DMatrix::from_diagonal(&lumped.stiffness.rows(1, n).into_owned())
+        + geometric_stiffness(&model, omega);
+    let chol = m.cholesky().unwrap();
+    let linv = chol.l().try_inverse().unwrap();
+    let a = &linv * k * linv.transpose();
+    let w2 = a
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let f_hand = w2.sqrt() / (2.0 * std::f64::consts::PI);
+    let w0 = 2.0 * std::f64::consts::PI * f0;
+    let f_southwell =
+        (w0 * w0 + (1.193 - 1.0) * omega * omega).sqrt() / (2.0 * std::f64::consts::PI);
+    let rise = spinning - still;
+    assert!(
+        (rise / (f_hand - f0) - 1.0).abs() < 0.10,
+        "rise {rise:.4} Hz vs geometric-stiffness {:.4} Hz",
+        f_hand - f0
+    );
+    assert!(
+        (rise / (f_southwell - f0) - 1.0).abs() < 0.20,
+        "rise {rise:.4} Hz vs Southwell {:.4} Hz",
+        f_southwell - f0
+    );
+}
+
+/// Test 7 (in-process half). The same model and input give bit-identical trajectories twice.
+#[test]
+fn trajectories_are_bit_identical_in_one_process() {
+    let model = spec(8, Layout::Midpoint).build().unwrap();
+    let run = || {
+        let mut c = RapierChain::new(&model, ChainParams::default()).unwrap();
+        let mut out = Vec::new();
+        for s in 0..2000 {
+            c.step(0.01 * (s as f64 * 0.01).sin());
+            out.extend(c.state().q.iter().chain(&c.state().qd).map(|v| v.to_bits()));
+        }
+        out
+    };
+    assert_eq!(run(), run());
+}
+
+/// The engine's bodies carry exactly the generated mass properties, and their colliders are the
+/// segment boxes the URDF shows.
+#[test]
+fn engine_bodies_carry_the_model_mass_properties() {
+    let model = spec(4, Layout::Midpoint).build().unwrap();
+    let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
+    // Rapier settles a body's mass properties at the start of its first step.
+    chain.step(0.0);
+    for (b, (body, (m, com, izz))) in model
+        .bodies
+        .iter()
+        .zip(chain.body_mass_properties())
+        .enumerate()
+    {
+        let origin = model.joint_position_m(b);
+        assert!((m / body.mass.mass_kg - 1.0).abs() < 1e-12, "body {b}");
+        assert!(
+            (com[0] - (body.mass.com_m[0] - origin[0])).abs() < 1e-12,
+            "body {b}"
+        );
+        assert!(
+            (izz / body.mass.inertia_kgm2[2][2] - 1.0).abs() < 1e-9,
+            "body {b}"
+        );
+        let boxes = chain.collider_half_extents(b);
+        assert_eq!(boxes.len(), body.visuals.len());
+        for (h, v) in boxes.iter().zip(&body.visuals) {
+            for k in 0..3 {
+                assert!((2.0 * h[k] - v.size_m[k]).abs() < 1e-15);
+            }
+        }
+    }
+}
+
+/// The engine's link poses agree with the planar kinematics the rest of flexlink uses.
+#[test]
+fn engine_poses_agree_with_planar_kinematics() {
+    let model = spec(4, Layout::Midpoint).build().unwrap();
+    let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
+    for _ in 0..300 {
+        chain.step(0.05);
+    }
+    let fk = chain.planar().poses(&chain.state().q);
+    for (b, (r, k)) in chain.body_poses().iter().zip(&fk).enumerate() {
+        assert!(
+            (r[0] - k.position_m[0]).abs() < 1e-9 && (r[1] - k.position_m[1]).abs() < 1e-9,
+            "body {b}: {r:?} vs {k:?}"
+        );
+        let d = (r[2] - k.angle_rad + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        assert!(d.abs() < 1e-9, "body {b} angle {} vs {}", r[2], k.angle_rad);
+    }
+}
