@@ -1,0 +1,139 @@
+//! The scalar type: `f32` on the microcontroller (Cortex-M4F has a single-precision FPU), `f64` where
+//! a reference run is wanted. Math goes through `libm`, so host and target compute the same thing.
+
+use core::fmt::Debug;
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A floating-point scalar the controllers are generic over.
+pub trait Real:
+    Copy
+    + Debug
+    + Default
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// From an `f64` constant (rounded for `f32`).
+    fn c(x: f64) -> Self;
+    /// To `f64`.
+    fn to_f64(self) -> f64;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// `e^x`.
+    fn exp(self) -> Self;
+    /// `x^y`.
+    fn powf(self, y: Self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Cosine.
+    fn cos(self) -> Self;
+    /// Sine.
+    fn sin(self) -> Self;
+    /// Finite (not NaN or infinite).
+    fn is_finite(self) -> bool;
+    /// -1, 0 or 1 (0 at 0, unlike `f32::signum`).
+    fn sign(self) -> Self {
+        if self > Self::ZERO {
+            Self::ONE
+        } else if self < Self::ZERO {
+            -Self::ONE
+        } else {
+            Self::ZERO
+        }
+    }
+    /// The smaller of two (NaN-free inputs).
+    fn min(self, o: Self) -> Self {
+        if o < self {
+            o
+        } else {
+            self
+        }
+    }
+    /// The larger of two (NaN-free inputs).
+    fn max(self, o: Self) -> Self {
+        if o > self {
+            o
+        } else {
+            self
+        }
+    }
+    /// Clamp into `[lo, hi]`.
+    fn clamp_to(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
+}
+
+macro_rules! real_impl {
+    ($t:ty, $sqrt:path, $exp:path, $pow:path, $abs:path, $cos:path, $sin:path) => {
+        impl Real for $t {
+            const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
+            #[inline]
+            fn c(x: f64) -> Self {
+                x as $t
+            }
+            #[inline]
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                $sqrt(self)
+            }
+            #[inline]
+            fn exp(self) -> Self {
+                $exp(self)
+            }
+            #[inline]
+            fn powf(self, y: Self) -> Self {
+                $pow(self, y)
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                $abs(self)
+            }
+            #[inline]
+            fn cos(self) -> Self {
+                $cos(self)
+            }
+            #[inline]
+            fn sin(self) -> Self {
+                $sin(self)
+            }
+            #[inline]
+            fn is_finite(self) -> bool {
+                <$t>::is_finite(self)
+            }
+        }
+    };
+}
+
+real_impl!(f32, libm::sqrtf, libm::expf, libm::powf, libm::fabsf, libm::cosf, libm::sinf);
+real_impl!(f64, libm::sqrt, libm::exp, libm::pow, libm::fabs, libm::cos, libm::sin);
+
+/// `sat(x) = clamp(x, -1, 1)`, the boundary-layer saturation of the sliding-mode law.
+#[inline]
+pub fn sat<F: Real>(x: F) -> F {
+    x.clamp_to(-F::ONE, F::ONE)
+}
+
+/// `|x|^p sign(x)`.
+#[inline]
+pub fn signed_pow<F: Real>(x: F, p: F) -> F {
+    if x == F::ZERO {
+        F::ZERO
+    } else {
+        x.abs().powf(p) * x.sign()
+    }
+}

@@ -1,0 +1,169 @@
+//! The laws against values computed by hand from the paper's equations.
+
+use flexlink_controller::network::{Adaptive, DisturbanceEstimate, GaussianNetwork, NeuronLayout};
+use flexlink_controller::real::sat;
+use flexlink_controller::smc::{AdaptiveSmc, ErrorSign, Intelligent, SmcParams};
+use flexlink_controller::{Estimates, Reference};
+
+fn est(theta: f64, dtheta: f64, ddtheta: f64, phi: f64, dphi: f64, ddphi: f64) -> Estimates<f64> {
+    Estimates {
+        dt_secs: 1e-3,
+        theta_rad: theta,
+        theta_dot_radps: dtheta,
+        theta_ddot_radps2: ddtheta,
+        tip_accel_mps2: 0.0,
+        phi_rad: phi,
+        phi_dot_radps: dphi,
+        phi_ddot_radps2: ddphi,
+    }
+}
+
+const R: Reference<f64> = Reference { pos_rad: 0.05, vel_radps: 0.1, acc_radps2: -0.2, jerk_radps3: 1.0 };
+
+fn close(a: f64, b: f64) {
+    assert!((a - b).abs() < 1e-12 * b.abs().max(1.0), "{a} vs {b}");
+}
+
+#[test]
+fn sat_at_its_corners() {
+    assert_eq!(sat(1.0f64), 1.0);
+    assert_eq!(sat(-1.0f64), -1.0);
+    assert_eq!(sat(1.0 + 1e-12f64), 1.0);
+    assert_eq!(sat(-7.0f64), -1.0);
+    assert_eq!(sat(0.5f64), 0.5);
+    assert_eq!(sat(0.0f64), 0.0);
+}
+
+/// Outside the boundary layer, published gains. By hand (e = q - q_d):
+/// e = 0.05, e' = 0.1, e'' = 0.5, phi = 0.01, phi' = 0.02, phi'' = 0.5;
+/// s_r = -0.017(-0.2) + 2(1.3)(0.1) + 1.69(0.05) + 2(1.3)(0.02) + 1.69(0.01) = 0.4168;
+/// s = 0.017(0.3) + 0.017(0.5) + 0.4168 = 0.4304 > varphi, so sat = 1 and the switching term is 20;
+/// s_r' = -0.017(1) + 2(1.3)(0.5) + 1.69(0.1) + 2(1.3)(0.5) + 1.69(0.02) = 2.7858;
+/// adaptive, first sample: d_hat = 0, so u = -(0 + 2.7858 + 20) / 12.5 = -1.82286.
+#[test]
+fn adaptive_law_outside_the_boundary_layer() {
+    let mut c = AdaptiveSmc::<f64>::adaptive(SmcParams::default()).unwrap();
+    let (u, t) = c.law(&est(0.1, 0.2, 0.3, 0.01, 0.02, 0.5), &R);
+    close(t.s_r, 0.4168);
+    close(t.s, 0.4304);
+    close(t.s_r_dot, 2.7858);
+    close(t.switching, 20.0);
+    close(t.d_hat, 0.0);
+    close(u, -(2.7858 + 20.0) / 12.5);
+    // Next sample: d_hat[1] = 0 + 1.8 * 0.4304 * 1e-3.
+    let (_, t) = c.law(&est(0.1, 0.2, 0.3, 0.01, 0.02, 0.5), &R);
+    close(t.d_hat, 1.8 * 0.4304e-3);
+}
+
+/// Inside the boundary layer: theta = 0.05 (e = 0), theta' = 0.1 (e' = 0), theta'' = 0.1, no
+/// elastic motion. s_r = 0.0034, s = 0.017(0.1) + 0.0034 = 0.0051; sat = 0.0051/0.25 = 0.0204, the
+/// switching term 20 * 0.0204 = 0.408; e'' = 0.3, s_r' = -0.017 + 2.6(0.3) = 0.763.
+/// Intelligent, first sample: w_i = 1.8 s psi_i dt, d_hat = sum w_i psi_i.
+#[test]
+fn intelligent_law_inside_the_boundary_layer() {
+    let mut c = Intelligent::<f64, 7>::intelligent(SmcParams::default()).unwrap();
+    let (u, t) = c.law(&est(0.05, 0.1, 0.1, 0.0, 0.0, 0.0), &R);
+    close(t.s_r, 0.0034);
+    close(t.s, 0.0051);
+    close(t.switching, 0.408);
+    close(t.s_r_dot, 0.763);
+    let vp: f64 = 0.25;
+    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
+    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
+    let psi: Vec<f64> = (0..7).map(|i| (-0.5 * ((0.0051 - mu[i]) / sg[i]).powi(2)).exp()).collect();
+    let d: f64 = psi.iter().map(|p| 1.8 * 0.0051 * p * 1e-3 * p).sum();
+    close(t.d_hat, d);
+    close(u, -(d + 0.763 + 0.408) / 12.5);
+}
+
+/// On the corners of the boundary layer: s = +-varphi exactly gives sat = +-1.
+#[test]
+fn switching_term_at_the_layer_edges() {
+    let mut c = AdaptiveSmc::<f64>::adaptive(SmcParams { alpha_a: 0.0, alpha_u: 0.0, lambda_u: 0.0, lambda_a: 1.0, ..SmcParams::default() }).unwrap();
+    // With alpha = 0 and lambda_a = 1: s = 2 e' + e; choose e' = 0, e = +-0.25.
+    for (theta, want) in [(0.05 + 0.25, 20.0), (0.05 - 0.25, -20.0), (0.05 + 0.125, 10.0)] {
+        let (_, t) = c.law(&est(theta, 0.1, 0.0, 0.0, 0.0, 0.0), &R);
+        close(t.switching, want);
+    }
+}
+
+/// The other error sign flips e, s and s_r' (and so the command) exactly.
+#[test]
+fn desired_minus_actual_flips_the_law() {
+    let p = SmcParams { error_sign: ErrorSign::DesiredMinusActual, ..SmcParams::default() };
+    let mut a = AdaptiveSmc::<f64>::adaptive(p).unwrap();
+    let mut b = AdaptiveSmc::<f64>::adaptive(SmcParams::default()).unwrap();
+    let x = est(0.1, 0.2, 0.3, 0.01, 0.02, 0.5);
+    let (ua, ta) = a.law(&x, &R);
+    let (ub, tb) = b.law(&x, &R);
+    close(ta.s, -tb.s);
+    close(ta.s_r_dot, -tb.s_r_dot);
+    close(ua, -ub);
+}
+
+/// Eq. 12 by Euler over a sequence of (s, dt): each step `w += nu s psi(s) dt` then
+/// `d_hat = w . psi(s)`, written out independently here.
+#[test]
+fn network_update_matches_eq_12_exactly() {
+    let vp = 0.25;
+    let (c, w) = GaussianNetwork::<f64, 7>::layout(NeuronLayout::Published, vp).unwrap();
+    let mut net = GaussianNetwork::new(1.8, c, w);
+    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
+    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
+    let mut weights = [0.0f64; 7];
+    for k in 0..200 {
+        let s = 0.4 * (k as f64 * 0.07).sin();
+        let dt = 8e-4 + 1e-4 * (k % 5) as f64;
+        let mut d = 0.0;
+        for i in 0..7 {
+            let psi = (-0.5 * ((s - mu[i]) / sg[i]) * ((s - mu[i]) / sg[i])).exp();
+            weights[i] += 1.8 * s * psi * dt;
+            d += weights[i] * psi;
+        }
+        let got = net.update(s, dt);
+        assert!((got - d).abs() <= 1e-15 * d.abs().max(1e-12), "step {k}: {got} vs {d}");
+    }
+    for i in 0..7 {
+        assert!((net.weights[i] - weights[i]).abs() <= 1e-15 * weights[i].abs().max(1e-12));
+    }
+}
+
+#[test]
+fn network_with_zero_rate_stays_zero() {
+    let (c, w) = GaussianNetwork::<f64, 7>::layout(NeuronLayout::Published, 0.25).unwrap();
+    let mut net = GaussianNetwork::new(0.0, c, w);
+    for k in 0..100 {
+        assert_eq!(net.update(0.3 * k as f64, 1e-3), 0.0);
+    }
+    assert_eq!(net.weights, [0.0; 7]);
+}
+
+#[test]
+fn adaptive_matches_its_recurrence() {
+    let mut a = Adaptive::new(1.8f64);
+    let mut d = 0.0;
+    for k in 0..100 {
+        let s = (k as f64 * 0.3).cos();
+        let dt = 1e-3 * (1.0 + 0.1 * (k % 3) as f64);
+        assert_eq!(a.update(s, dt), d, "uses d_hat[k]");
+        d += 1.8 * s * dt;
+    }
+}
+
+#[test]
+fn published_layout_needs_seven_neurons_and_params_are_checked() {
+    use flexlink_controller::ParamError;
+    assert_eq!(Intelligent::<f32, 5>::intelligent(SmcParams::default()).err(), Some(ParamError::NeuronCount { expected: 7, got: 5 }));
+    let uniform = SmcParams { neurons: NeuronLayout::Uniform { span_varphi: 1.2, width_varphi: 0.4 }, ..SmcParams::default() };
+    assert!(Intelligent::<f32, 5>::intelligent(uniform).is_ok());
+    for (p, e) in [
+        (SmcParams { nu: -1.0, ..SmcParams::default() }, ParamError::Negative("nu")),
+        (SmcParams { varphi: 0.0, ..SmcParams::default() }, ParamError::NotPositive("varphi")),
+        (SmcParams { kappa: f64::NAN, ..SmcParams::default() }, ParamError::NotFinite("kappa")),
+        (SmcParams { ms_hat: 0.0, ..SmcParams::default() }, ParamError::Zero("ms_hat")),
+        (SmcParams { neurons: NeuronLayout::Uniform { span_varphi: 1.0, width_varphi: 0.0 }, ..SmcParams::default() }, ParamError::NotPositive("width_varphi")),
+        (SmcParams { u_limit: Some(-1.0), ..SmcParams::default() }, ParamError::NotPositive("u_limit")),
+    ] {
+        assert_eq!(p.validate(), Err(e));
+    }
+}
