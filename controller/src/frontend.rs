@@ -1,7 +1,10 @@
 //! What every controller does first: check the sample, take the measured sample time, run the
 //! estimators.
 
-use crate::estimators::{ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2, LowPass};
+use crate::estimators::{
+    ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2,
+    LowPass,
+};
 use crate::real::Real;
 use crate::{Measurement, Reject};
 
@@ -49,11 +52,20 @@ impl<F: Real> Frontend<F> {
     /// A front end with validated parameters.
     pub fn new(p: &EstimatorParams) -> Self {
         let hub = match p.hub {
-            HubDifferentiator::Levant2 { lipschitz_radps3 } => Hub::Levant2(Levant2::new(F::c(lipschitz_radps3))),
-            HubDifferentiator::Levant1Cascade { vel_lipschitz_radps2, acc_lipschitz_radps3 } => {
-                Hub::Cascade(Levant1::new(F::c(vel_lipschitz_radps2)), Levant1::new(F::c(acc_lipschitz_radps3)))
+            HubDifferentiator::Levant2 { lipschitz_radps3 } => {
+                Hub::Levant2(Levant2::new(F::c(lipschitz_radps3)))
             }
-            HubDifferentiator::Filtered { vel_bandwidth_radps, acc_bandwidth_radps } => Hub::Filtered(
+            HubDifferentiator::Levant1Cascade {
+                vel_lipschitz_radps2,
+                acc_lipschitz_radps3,
+            } => Hub::Cascade(
+                Levant1::new(F::c(vel_lipschitz_radps2)),
+                Levant1::new(F::c(acc_lipschitz_radps3)),
+            ),
+            HubDifferentiator::Filtered {
+                vel_bandwidth_radps,
+                acc_bandwidth_radps,
+            } => Hub::Filtered(
                 FilteredDerivative::new(F::c(vel_bandwidth_radps)),
                 FilteredDerivative::new(F::c(acc_bandwidth_radps)),
             ),
@@ -62,7 +74,11 @@ impl<F: Real> Frontend<F> {
             hub,
             hub_filter: LowPass::new(F::c(p.hub_filter_secs)),
             accel_filter: LowPass::new(F::c(p.accel_filter_secs)),
-            elastic: ElasticEstimator::new(F::c(p.link_length_m), F::c(p.accel_dc_block_secs), F::c(p.elastic_leak_secs)),
+            elastic: ElasticEstimator::new(
+                F::c(p.link_length_m),
+                F::c(p.accel_dc_block_secs),
+                F::c(p.elastic_leak_secs),
+            ),
             last_us: None,
             estimates: Estimates::default(),
         }

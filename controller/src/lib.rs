@@ -110,14 +110,23 @@ pub struct Command<F> {
 
 impl<F: Real> Command<F> {
     fn rejected(&self, why: Reject) -> Command<F> {
-        Command { status: Status::Rejected(why), ..*self }
+        Command {
+            status: Status::Rejected(why),
+            ..*self
+        }
     }
 }
 
 /// Applies the optional limit; a non-finite law output becomes a zero command with [`Status::Fault`].
 pub(crate) fn finish<F: Real>(u: F, limit: Option<f64>, terms: Terms<F>) -> Command<F> {
     if !u.is_finite() {
-        return Command { u: F::ZERO, u_unlimited: F::ZERO, saturated: false, status: Status::Fault, terms };
+        return Command {
+            u: F::ZERO,
+            u_unlimited: F::ZERO,
+            saturated: false,
+            status: Status::Fault,
+            terms,
+        };
     }
     let (applied, saturated) = match limit {
         Some(l) => {
@@ -127,7 +136,13 @@ pub(crate) fn finish<F: Real>(u: F, limit: Option<f64>, terms: Terms<F>) -> Comm
         }
         None => (u, false),
     };
-    Command { u: applied, u_unlimited: u, saturated, status: Status::Ok, terms }
+    Command {
+        u: applied,
+        u_unlimited: u,
+        saturated,
+        status: Status::Ok,
+        terms,
+    }
 }
 
 /// A controller: one sample in, one command out.
@@ -170,7 +185,10 @@ impl core::fmt::Display for ParamError {
             ParamError::NotPositive(n) => write!(f, "`{n}` must be finite and > 0"),
             ParamError::Negative(n) => write!(f, "`{n}` must be finite and >= 0"),
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
-            ParamError::NeuronCount { expected, got } => write!(f, "the published neuron layout has {expected} neurons, the controller {got}"),
+            ParamError::NeuronCount { expected, got } => write!(
+                f,
+                "the published neuron layout has {expected} neurons, the controller {got}"
+            ),
         }
     }
 }

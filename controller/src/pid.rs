@@ -3,9 +3,9 @@
 
 use crate::estimators::EstimatorParams;
 use crate::frontend::Frontend;
+use crate::real::Real;
 use crate::smc::ErrorSign;
 use crate::{finish, Command, Controller, Measurement, ParamError, Reference, Terms};
-use crate::real::Real;
 
 /// Parameters of the hub PID. `Default` is a stiff-ish PD for the default device.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,14 +30,27 @@ pub struct PidParams {
 
 impl Default for PidParams {
     fn default() -> Self {
-        Self { kp: 6.0, kd: 0.4, ki: 0.0, integral_limit: 0.5, error_sign: ErrorSign::ActualMinusDesired, u_limit: None, estimator: EstimatorParams::default() }
+        Self {
+            kp: 6.0,
+            kd: 0.4,
+            ki: 0.0,
+            integral_limit: 0.5,
+            error_sign: ErrorSign::ActualMinusDesired,
+            u_limit: None,
+            estimator: EstimatorParams::default(),
+        }
     }
 }
 
 impl PidParams {
     /// Checks ranges: finite, non-negative gains.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (name, v) in [("kp", self.kp), ("kd", self.kd), ("ki", self.ki), ("integral_limit", self.integral_limit)] {
+        for (name, v) in [
+            ("kp", self.kp),
+            ("kd", self.kd),
+            ("ki", self.ki),
+            ("integral_limit", self.integral_limit),
+        ] {
             if !v.is_finite() {
                 return Err(ParamError::NotFinite(name));
             }
@@ -67,7 +80,12 @@ impl<F: Real> HubPid<F> {
     /// A PID with validated parameters.
     pub fn new(params: PidParams) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self { params, frontend: Frontend::new(&params.estimator), integral: F::ZERO, last: Command::default() })
+        Ok(Self {
+            params,
+            frontend: Frontend::new(&params.estimator),
+            integral: F::ZERO,
+            last: Command::default(),
+        })
     }
 }
 
@@ -91,7 +109,14 @@ impl<F: Real> Controller<F> for HubPid<F> {
         let lim = F::c(p.integral_limit);
         self.integral = (self.integral + e * est.dt_secs).clamp_to(-lim, lim);
         let u = -(F::c(p.kp) * e + F::c(p.kd) * ed + F::c(p.ki) * self.integral);
-        let terms = Terms { e, e_dot: ed, e_ddot: edd, u_equivalent: u, estimates: est, ..Terms::default() };
+        let terms = Terms {
+            e,
+            e_dot: ed,
+            e_ddot: edd,
+            u_equivalent: u,
+            estimates: est,
+            ..Terms::default()
+        };
         self.last = finish(u, p.u_limit, terms);
         if self.last.status == crate::Status::Fault {
             self.integral = F::ZERO;

@@ -117,7 +117,12 @@ impl SmcParams {
         if self.ms_hat == 0.0 {
             return Err(E::Zero("ms_hat"));
         }
-        for (name, v) in [("kappa", self.kappa), ("nu", self.nu), ("lambda_a", self.lambda_a), ("lambda_u", self.lambda_u)] {
+        for (name, v) in [
+            ("kappa", self.kappa),
+            ("nu", self.nu),
+            ("lambda_a", self.lambda_a),
+            ("lambda_u", self.lambda_u),
+        ] {
             if v < 0.0 {
                 return Err(E::Negative(name));
             }
@@ -132,7 +137,11 @@ impl SmcParams {
                 }
             }
         }
-        if let NeuronLayout::Uniform { span_varphi, width_varphi } = self.neurons {
+        if let NeuronLayout::Uniform {
+            span_varphi,
+            width_varphi,
+        } = self.neurons
+        {
             if !span_varphi.is_finite() || span_varphi < 0.0 {
                 return Err(E::Negative("span_varphi"));
             }
@@ -164,8 +173,16 @@ impl<F: Real, const N: usize> SlidingMode<F, GaussianNetwork<F, N>> {
     /// The intelligent controller; the neuron layout must fit N.
     pub fn intelligent(params: SmcParams) -> Result<Self, ParamError> {
         params.validate()?;
-        let (c, w) = GaussianNetwork::<F, N>::layout(params.neurons, F::c(params.varphi)).ok_or(ParamError::NeuronCount { expected: 7, got: N })?;
-        Ok(Self::with_estimate(params, GaussianNetwork::new(F::c(params.nu), c, w)))
+        let (c, w) = GaussianNetwork::<F, N>::layout(params.neurons, F::c(params.varphi)).ok_or(
+            ParamError::NeuronCount {
+                expected: 7,
+                got: N,
+            },
+        )?;
+        Ok(Self::with_estimate(
+            params,
+            GaussianNetwork::new(F::c(params.nu), c, w),
+        ))
     }
 }
 
@@ -203,16 +220,30 @@ impl<F: Real, D: DisturbanceEstimate<F>> SlidingMode<F, D> {
     /// The law itself, from estimates: what [`Controller::step`] runs after the front end.
     pub fn law(&mut self, est: &Estimates<F>, r: &Reference<F>) -> (F, Terms<F>) {
         let p = &self.params;
-        let (aa, la, au, lu) = (F::c(p.alpha_a), F::c(p.lambda_a), F::c(p.alpha_u), F::c(p.lambda_u));
+        let (aa, la, au, lu) = (
+            F::c(p.alpha_a),
+            F::c(p.lambda_a),
+            F::c(p.alpha_u),
+            F::c(p.lambda_u),
+        );
         let two = F::c(2.0);
         let sg = self.sign;
         let e = sg * (est.theta_rad - r.pos_rad);
         let ed = sg * (est.theta_dot_radps - r.vel_radps);
         let edd = sg * (est.theta_ddot_radps2 - r.acc_radps2);
-        let (ep, epd, epdd) = (sg * est.phi_rad, sg * est.phi_dot_radps, sg * est.phi_ddot_radps2);
-        let s_r = -sg * aa * r.acc_radps2 + two * la * ed + la * la * e + two * lu * epd + lu * lu * ep;
+        let (ep, epd, epdd) = (
+            sg * est.phi_rad,
+            sg * est.phi_dot_radps,
+            sg * est.phi_ddot_radps2,
+        );
+        let s_r =
+            -sg * aa * r.acc_radps2 + two * la * ed + la * la * e + two * lu * epd + lu * lu * ep;
         let s = sg * (aa * est.theta_ddot_radps2 + au * est.phi_ddot_radps2) + s_r;
-        let s_r_dot = -sg * aa * r.jerk_radps3 + two * la * edd + la * la * ed + two * lu * epdd + lu * lu * epd;
+        let s_r_dot = -sg * aa * r.jerk_radps3
+            + two * la * edd
+            + la * la * ed
+            + two * lu * epdd
+            + lu * lu * epd;
         let mut d_hat = self.estimate.update(s, est.dt_secs);
         if let Some(l) = p.d_hat_limit {
             d_hat = d_hat.clamp_to(-F::c(l), F::c(l));

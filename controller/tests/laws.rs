@@ -18,7 +18,12 @@ fn est(theta: f64, dtheta: f64, ddtheta: f64, phi: f64, dphi: f64, ddphi: f64) -
     }
 }
 
-const R: Reference<f64> = Reference { pos_rad: 0.05, vel_radps: 0.1, acc_radps2: -0.2, jerk_radps3: 1.0 };
+const R: Reference<f64> = Reference {
+    pos_rad: 0.05,
+    vel_radps: 0.1,
+    acc_radps2: -0.2,
+    jerk_radps3: 1.0,
+};
 
 fn close(a: f64, b: f64) {
     assert!((a - b).abs() < 1e-12 * b.abs().max(1.0), "{a} vs {b}");
@@ -68,9 +73,27 @@ fn intelligent_law_inside_the_boundary_layer() {
     close(t.switching, 0.408);
     close(t.s_r_dot, 0.763);
     let vp: f64 = 0.25;
-    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
-    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
-    let psi: Vec<f64> = (0..7).map(|i| (-0.5 * ((0.0051 - mu[i]) / sg[i]).powi(2)).exp()).collect();
+    let mu = [
+        -1.2 * vp,
+        -vp / 1.5,
+        -vp / 3.0,
+        0.0,
+        vp / 3.0,
+        vp / 1.5,
+        1.2 * vp,
+    ];
+    let sg = [
+        vp / 2.0,
+        vp / 2.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 2.0,
+        vp / 2.0,
+    ];
+    let psi: Vec<f64> = (0..7)
+        .map(|i| (-0.5 * ((0.0051 - mu[i]) / sg[i]).powi(2)).exp())
+        .collect();
     let d: f64 = psi.iter().map(|p| 1.8 * 0.0051 * p * 1e-3 * p).sum();
     close(t.d_hat, d);
     close(u, -(d + 0.763 + 0.408) / 12.5);
@@ -79,9 +102,20 @@ fn intelligent_law_inside_the_boundary_layer() {
 /// On the corners of the boundary layer: s = +-varphi exactly gives sat = +-1.
 #[test]
 fn switching_term_at_the_layer_edges() {
-    let mut c = AdaptiveSmc::<f64>::adaptive(SmcParams { alpha_a: 0.0, alpha_u: 0.0, lambda_u: 0.0, lambda_a: 1.0, ..SmcParams::default() }).unwrap();
+    let mut c = AdaptiveSmc::<f64>::adaptive(SmcParams {
+        alpha_a: 0.0,
+        alpha_u: 0.0,
+        lambda_u: 0.0,
+        lambda_a: 1.0,
+        ..SmcParams::default()
+    })
+    .unwrap();
     // With alpha = 0 and lambda_a = 1: s = 2 e' + e; choose e' = 0, e = +-0.25.
-    for (theta, want) in [(0.05 + 0.25, 20.0), (0.05 - 0.25, -20.0), (0.05 + 0.125, 10.0)] {
+    for (theta, want) in [
+        (0.05 + 0.25, 20.0),
+        (0.05 - 0.25, -20.0),
+        (0.05 + 0.125, 10.0),
+    ] {
         let (_, t) = c.law(&est(theta, 0.1, 0.0, 0.0, 0.0, 0.0), &R);
         close(t.switching, want);
     }
@@ -90,7 +124,10 @@ fn switching_term_at_the_layer_edges() {
 /// The other error sign flips e, s and s_r' (and so the command) exactly.
 #[test]
 fn desired_minus_actual_flips_the_law() {
-    let p = SmcParams { error_sign: ErrorSign::DesiredMinusActual, ..SmcParams::default() };
+    let p = SmcParams {
+        error_sign: ErrorSign::DesiredMinusActual,
+        ..SmcParams::default()
+    };
     let mut a = AdaptiveSmc::<f64>::adaptive(p).unwrap();
     let mut b = AdaptiveSmc::<f64>::adaptive(SmcParams::default()).unwrap();
     let x = est(0.1, 0.2, 0.3, 0.01, 0.02, 0.5);
@@ -108,8 +145,24 @@ fn network_update_matches_eq_12_exactly() {
     let vp = 0.25;
     let (c, w) = GaussianNetwork::<f64, 7>::layout(NeuronLayout::Published, vp).unwrap();
     let mut net = GaussianNetwork::new(1.8, c, w);
-    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
-    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
+    let mu = [
+        -1.2 * vp,
+        -vp / 1.5,
+        -vp / 3.0,
+        0.0,
+        vp / 3.0,
+        vp / 1.5,
+        1.2 * vp,
+    ];
+    let sg = [
+        vp / 2.0,
+        vp / 2.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 2.0,
+        vp / 2.0,
+    ];
     let mut weights = [0.0f64; 7];
     for k in 0..200 {
         let s = 0.4 * (k as f64 * 0.07).sin();
@@ -121,7 +174,10 @@ fn network_update_matches_eq_12_exactly() {
             d += weights[i] * psi;
         }
         let got = net.update(s, dt);
-        assert!((got - d).abs() <= 1e-15 * d.abs().max(1e-12), "step {k}: {got} vs {d}");
+        assert!(
+            (got - d).abs() <= 1e-15 * d.abs().max(1e-12),
+            "step {k}: {got} vs {d}"
+        );
     }
     for i in 0..7 {
         assert!((net.weights[i] - weights[i]).abs() <= 1e-15 * weights[i].abs().max(1e-12));
@@ -153,16 +209,67 @@ fn adaptive_matches_its_recurrence() {
 #[test]
 fn published_layout_needs_seven_neurons_and_params_are_checked() {
     use flexlink_controller::ParamError;
-    assert_eq!(Intelligent::<f32, 5>::intelligent(SmcParams::default()).err(), Some(ParamError::NeuronCount { expected: 7, got: 5 }));
-    let uniform = SmcParams { neurons: NeuronLayout::Uniform { span_varphi: 1.2, width_varphi: 0.4 }, ..SmcParams::default() };
+    assert_eq!(
+        Intelligent::<f32, 5>::intelligent(SmcParams::default()).err(),
+        Some(ParamError::NeuronCount {
+            expected: 7,
+            got: 5
+        })
+    );
+    let uniform = SmcParams {
+        neurons: NeuronLayout::Uniform {
+            span_varphi: 1.2,
+            width_varphi: 0.4,
+        },
+        ..SmcParams::default()
+    };
     assert!(Intelligent::<f32, 5>::intelligent(uniform).is_ok());
     for (p, e) in [
-        (SmcParams { nu: -1.0, ..SmcParams::default() }, ParamError::Negative("nu")),
-        (SmcParams { varphi: 0.0, ..SmcParams::default() }, ParamError::NotPositive("varphi")),
-        (SmcParams { kappa: f64::NAN, ..SmcParams::default() }, ParamError::NotFinite("kappa")),
-        (SmcParams { ms_hat: 0.0, ..SmcParams::default() }, ParamError::Zero("ms_hat")),
-        (SmcParams { neurons: NeuronLayout::Uniform { span_varphi: 1.0, width_varphi: 0.0 }, ..SmcParams::default() }, ParamError::NotPositive("width_varphi")),
-        (SmcParams { u_limit: Some(-1.0), ..SmcParams::default() }, ParamError::NotPositive("u_limit")),
+        (
+            SmcParams {
+                nu: -1.0,
+                ..SmcParams::default()
+            },
+            ParamError::Negative("nu"),
+        ),
+        (
+            SmcParams {
+                varphi: 0.0,
+                ..SmcParams::default()
+            },
+            ParamError::NotPositive("varphi"),
+        ),
+        (
+            SmcParams {
+                kappa: f64::NAN,
+                ..SmcParams::default()
+            },
+            ParamError::NotFinite("kappa"),
+        ),
+        (
+            SmcParams {
+                ms_hat: 0.0,
+                ..SmcParams::default()
+            },
+            ParamError::Zero("ms_hat"),
+        ),
+        (
+            SmcParams {
+                neurons: NeuronLayout::Uniform {
+                    span_varphi: 1.0,
+                    width_varphi: 0.0,
+                },
+                ..SmcParams::default()
+            },
+            ParamError::NotPositive("width_varphi"),
+        ),
+        (
+            SmcParams {
+                u_limit: Some(-1.0),
+                ..SmcParams::default()
+            },
+            ParamError::NotPositive("u_limit"),
+        ),
     ] {
         assert_eq!(p.validate(), Err(e));
     }
