@@ -8,7 +8,7 @@
 //! - [`ElasticEstimator`]: the elastic coordinate from the tip accelerometer,
 //!   `phi'' = a_tip / L - theta''`, integrated twice without drift (see its docs).
 
-use crate::real::{signed_pow, Real};
+use crate::real::Real;
 
 /// First-order robust exact differentiator: `z0 -> f`, `z1 -> f'`, for `|f''| <= L`.
 ///
@@ -48,7 +48,7 @@ impl<F: Real> Levant1<F> {
         let l = self.lipschitz;
         let sigma = self.z0 - f;
         let z1 = self.z1;
-        self.z0 += dt * (-F::c(1.5) * l.sqrt() * signed_pow(sigma, F::c(0.5)) + z1);
+        self.z0 += dt * (-F::c(1.5) * l.sqrt() * sigma.abs().sqrt() * sigma.sign() + z1);
         self.z1 -= dt * F::c(1.1) * l * sigma.sign();
         (self.z0, self.z1)
     }
@@ -68,6 +68,8 @@ impl<F: Real> Levant1<F> {
 pub struct Levant2<F> {
     /// Lipschitz constant of the second derivative, `L >= sup |f'''|`.
     pub lipschitz: F,
+    l13: F,
+    l23: F,
     /// Estimate of f.
     pub z0: F,
     /// Estimate of f'.
@@ -80,8 +82,11 @@ pub struct Levant2<F> {
 impl<F: Real> Levant2<F> {
     /// A differentiator for signals with `|f'''| <= lipschitz`.
     pub fn new(lipschitz: F) -> Self {
+        let l13 = lipschitz.cbrt();
         Self {
             lipschitz,
+            l13,
+            l23: l13 * l13,
             z0: F::ZERO,
             z1: F::ZERO,
             z2: F::ZERO,
@@ -98,14 +103,14 @@ impl<F: Real> Levant2<F> {
             self.z2 = F::ZERO;
             return (self.z0, self.z1, self.z2);
         }
-        let l = self.lipschitz;
-        let l13 = l.powf(F::c(1.0 / 3.0));
         let sigma = self.z0 - f;
         let (z1, z2) = (self.z1, self.z2);
-        self.z0 += dt * (-F::c(2.0) * l13 * signed_pow(sigma, F::c(2.0 / 3.0)) + z1)
-            + F::c(0.5) * dt * dt * z2;
-        self.z1 += dt * (-F::c(2.12) * l13 * l13 * signed_pow(sigma, F::c(1.0 / 3.0)) + z2);
-        self.z2 -= dt * F::c(1.1) * l * sigma.sign();
+        // |sigma|^(1/3) sign(sigma) and |sigma|^(2/3) sign(sigma) from one cube root.
+        let r13 = sigma.cbrt();
+        let r23 = r13 * r13 * sigma.sign();
+        self.z0 += dt * (-F::c(2.0) * self.l13 * r23 + z1) + F::c(0.5) * dt * dt * z2;
+        self.z1 += dt * (-F::c(2.12) * self.l23 * r13 + z2);
+        self.z2 -= dt * F::c(1.1) * self.lipschitz * sigma.sign();
         (self.z0, self.z1, self.z2)
     }
 

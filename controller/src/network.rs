@@ -81,17 +81,24 @@ pub struct GaussianNetwork<F, const N: usize> {
     pub weights: [F; N],
     /// The last activations `psi(s)`.
     pub activations: [F; N],
+    /// `1 / (sqrt(2) sigma_i)`, so `psi_i = exp(-((s - mu_i) k_i)^2)` needs no division.
+    inv_widths: [F; N],
 }
 
 impl<F: Real, const N: usize> GaussianNetwork<F, N> {
     /// A network with the given neurons and zero weights.
     pub fn new(nu: F, centers: [F; N], widths: [F; N]) -> Self {
+        let mut inv_widths = [F::ZERO; N];
+        for (k, w) in inv_widths.iter_mut().zip(&widths) {
+            *k = F::ONE / (F::c(core::f64::consts::SQRT_2) * *w);
+        }
         Self {
             nu,
             centers,
             widths,
             weights: [F::ZERO; N],
             activations: [F::ZERO; N],
+            inv_widths,
         }
     }
 
@@ -136,8 +143,8 @@ impl<F: Real, const N: usize> GaussianNetwork<F, N> {
     pub fn activate(&self, s: F) -> [F; N] {
         let mut psi = [F::ZERO; N];
         for i in 0..N {
-            let z = (s - self.centers[i]) / self.widths[i];
-            psi[i] = (-F::c(0.5) * z * z).exp();
+            let z = (s - self.centers[i]) * self.inv_widths[i];
+            psi[i] = (-(z * z)).exp();
         }
         psi
     }

@@ -34,6 +34,8 @@ pub trait Real:
     fn exp(self) -> Self;
     /// `x^y`.
     fn powf(self, y: Self) -> Self;
+    /// Cube root.
+    fn cbrt(self) -> Self;
     /// Absolute value.
     fn abs(self) -> Self;
     /// Cosine.
@@ -75,7 +77,7 @@ pub trait Real:
 }
 
 macro_rules! real_impl {
-    ($t:ty, $sqrt:path, $exp:path, $pow:path, $abs:path, $cos:path, $sin:path) => {
+    ($t:ty, $sqrt:path, $exp:path, $pow:path, $cbrt:path, $abs:path, $cos:path, $sin:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -98,6 +100,10 @@ macro_rules! real_impl {
             #[inline]
             fn powf(self, y: Self) -> Self {
                 $pow(self, y)
+            }
+            #[inline]
+            fn cbrt(self) -> Self {
+                $cbrt(self)
             }
             #[inline]
             fn abs(self) -> Self {
@@ -124,6 +130,7 @@ real_impl!(
     libm::sqrtf,
     libm::expf,
     libm::powf,
+    libm::cbrtf,
     libm::fabsf,
     libm::cosf,
     libm::sinf
@@ -133,6 +140,7 @@ real_impl!(
     libm::sqrt,
     libm::exp,
     libm::pow,
+    libm::cbrt,
     libm::fabs,
     libm::cos,
     libm::sin

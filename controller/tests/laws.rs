@@ -139,7 +139,7 @@ fn desired_minus_actual_flips_the_law() {
 }
 
 /// Eq. 12 by Euler over a sequence of (s, dt): each step `w += nu s psi(s) dt` then
-/// `d_hat = w . psi(s)`, written out independently here.
+/// `d_hat = w . psi(s)`, written out independently here (to rounding: 1e-12 relative).
 #[test]
 fn network_update_matches_eq_12_exactly() {
     let vp = 0.25;
@@ -175,12 +175,12 @@ fn network_update_matches_eq_12_exactly() {
         }
         let got = net.update(s, dt);
         assert!(
-            (got - d).abs() <= 1e-15 * d.abs().max(1e-12),
+            (got - d).abs() <= 1e-12 * d.abs().max(1e-12),
             "step {k}: {got} vs {d}"
         );
     }
     for i in 0..7 {
-        assert!((net.weights[i] - weights[i]).abs() <= 1e-15 * weights[i].abs().max(1e-12));
+        assert!((net.weights[i] - weights[i]).abs() <= 1e-12 * weights[i].abs().max(1e-12));
     }
 }
 

@@ -1,0 +1,39 @@
+//! Code-size probe for a Cortex-M4F: the intelligent controller's `step`, estimators included, as
+//! a C-callable function in a `no_std` static library.
+//!
+//! `CARGO_PROFILE_RELEASE_LTO=true cargo build -p flexlink-size-probe --release --target thumbv7em-none-eabihf`
+//! then `llvm-size` on `target/thumbv7em-none-eabihf/release/libflexlink_size_probe.a`.
+#![cfg_attr(target_os = "none", no_std)]
+
+use flexlink_controller::smc::{Intelligent, SmcParams};
+use flexlink_controller::{Controller, Measurement, Trajectory};
+
+/// Controller state, statically allocated.
+static mut STATE: Option<Intelligent<f32, 7>> = None;
+
+/// One control step: returns the command.
+#[no_mangle]
+#[allow(unsafe_code)]
+pub extern "C" fn flexlink_step(timestamp_us: u64, hub_angle_rad: f32, tip_accel_mps2: f32) -> f32 {
+    // SAFETY: single-threaded probe; never called concurrently.
+    let state = unsafe { &mut *core::ptr::addr_of_mut!(STATE) };
+    let c = state.get_or_insert_with(|| {
+        Intelligent::intelligent(SmcParams::default()).unwrap_or_else(|_| loop {})
+    });
+    let r = Trajectory::PAPER.sample::<f32>(timestamp_us as f64 * 1e-6);
+    c.step(
+        &Measurement {
+            timestamp_us,
+            hub_angle_rad,
+            tip_accel_mps2,
+        },
+        &r,
+    )
+    .u
+}
+
+#[cfg(target_os = "none")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    loop {}
+}
