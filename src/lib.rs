@@ -14,6 +14,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod beam;
 pub mod chain;
 pub mod cli;
@@ -22,6 +23,7 @@ pub mod kinematics;
 pub mod lumped;
 pub mod model;
 pub mod modes;
+pub mod sensors;
 pub mod spectral;
 pub mod urdf;
 

@@ -55,7 +55,9 @@ pub struct ElasticJoint {
 }
 
 /// Physical properties of a uniform rectangular strip on a hub: the continuum the chain stands for.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// (In scenario files every field defaults to the default device.)
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BeamProperties {
     /// Link length from the hub axis to the tip (m).
     pub length_m: f64,
@@ -73,6 +75,12 @@ pub struct BeamProperties {
     pub tip_mass_kg: f64,
     /// Inertia of the tip payload about its own centre, about the joint axis (kg m^2).
     pub tip_inertia_kgm2: f64,
+}
+
+impl Default for BeamProperties {
+    fn default() -> Self {
+        Self::default_device()
+    }
 }
 
 impl BeamProperties {

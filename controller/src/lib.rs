@@ -21,6 +21,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod device;
 pub mod estimators;
 pub mod frontend;
 pub mod network;
@@ -169,10 +170,15 @@ pub enum ParamError {
     Negative(&'static str),
     /// Must not be 0.
     Zero(&'static str),
-    /// The neuron layout needs another number of neurons.
+    /// `neuron_count` differs from the controller's N.
     NeuronCount {
-        /// What the layout needs.
+        /// `neuron_count` in the parameters.
         expected: usize,
+        /// The controller's N.
+        got: usize,
+    },
+    /// The published neuron layout has exactly 7 neurons.
+    PublishedLayoutNeedsSeven {
         /// The controller's N.
         got: usize,
     },
@@ -187,7 +193,11 @@ impl core::fmt::Display for ParamError {
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
             ParamError::NeuronCount { expected, got } => write!(
                 f,
-                "the published neuron layout has {expected} neurons, the controller {got}"
+                "`neuron_count` is {expected} but the controller has {got} neurons"
+            ),
+            ParamError::PublishedLayoutNeedsSeven { got } => write!(
+                f,
+                "the published neuron layout has 7 neurons, not {got}: use a uniform layout"
             ),
         }
     }

@@ -65,6 +65,9 @@ pub struct SmcParams {
     pub error_sign: ErrorSign,
     /// Neuron layout of the network (intelligent controller only). (default: `published`)
     pub neurons: NeuronLayout,
+    /// Number of neurons N (intelligent controller only). The controller type fixes N at compile
+    /// time; this field must agree with it (the simulator uses it to pick the type). (default: `7`)
+    pub neuron_count: usize,
     /// Clip of `d_hat` to `+-limit`; `None` = no clip. (default: `None`)
     pub d_hat_limit: Option<f64>,
     /// Clip of the command to `+-limit`; `None` = no clip. (default: `None`)
@@ -87,6 +90,7 @@ impl Default for SmcParams {
             nu: 1.8,
             error_sign: ErrorSign::ActualMinusDesired,
             neurons: NeuronLayout::Published,
+            neuron_count: 7,
             d_hat_limit: None,
             u_limit: None,
             estimator: EstimatorParams::default(),
@@ -173,12 +177,14 @@ impl<F: Real, const N: usize> SlidingMode<F, GaussianNetwork<F, N>> {
     /// The intelligent controller; the neuron layout must fit N.
     pub fn intelligent(params: SmcParams) -> Result<Self, ParamError> {
         params.validate()?;
-        let (c, w) = GaussianNetwork::<F, N>::layout(params.neurons, F::c(params.varphi)).ok_or(
-            ParamError::NeuronCount {
-                expected: 7,
+        if params.neuron_count != N {
+            return Err(ParamError::NeuronCount {
+                expected: params.neuron_count,
                 got: N,
-            },
-        )?;
+            });
+        }
+        let (c, w) = GaussianNetwork::<F, N>::layout(params.neurons, F::c(params.varphi))
+            .ok_or(ParamError::PublishedLayoutNeedsSeven { got: N })?;
         Ok(Self::with_estimate(
             params,
             GaussianNetwork::new(F::c(params.nu), c, w),

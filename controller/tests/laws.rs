@@ -221,9 +221,18 @@ fn published_layout_needs_seven_neurons_and_params_are_checked() {
             span_varphi: 1.2,
             width_varphi: 0.4,
         },
+        neuron_count: 5,
         ..SmcParams::default()
     };
     assert!(Intelligent::<f32, 5>::intelligent(uniform).is_ok());
+    let five = SmcParams {
+        neuron_count: 5,
+        ..SmcParams::default()
+    };
+    assert_eq!(
+        Intelligent::<f32, 5>::intelligent(five).err(),
+        Some(ParamError::PublishedLayoutNeedsSeven { got: 5 })
+    );
     for (p, e) in [
         (
             SmcParams {

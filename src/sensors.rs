@@ -1,0 +1,151 @@
+//! The only path from the plant to the controller: the hub encoder, the MMA8452Q at the tip, and
+//! the loop's timing. Every random draw comes from the run's one seeded generator.
+
+use rand::RngExt as _;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+/// Standard gravity (m/s^2).
+pub const G0: f64 = 9.80665;
+
+/// Incremental encoder on the hub.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EncoderParams {
+    /// Counts per hub revolution (quadrature counts). (default: `4096`)
+    pub counts_per_rev: u32,
+}
+
+impl Default for EncoderParams {
+    fn default() -> Self {
+        Self {
+            counts_per_rev: 4096,
+        }
+    }
+}
+
+impl EncoderParams {
+    /// The count for a true angle (rounded towards minus infinity, as a counter from 0 at rest).
+    pub fn count(&self, theta_rad: f64) -> i64 {
+        (theta_rad * self.counts_per_rev as f64 / std::f64::consts::TAU).floor() as i64
+    }
+
+    /// The angle a count stands for (rad).
+    pub fn angle_rad(&self, count: i64) -> f64 {
+        count as f64 * std::f64::consts::TAU / self.counts_per_rev as f64
+    }
+}
+
+/// Which accelerometer axis the controller reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AccelAxis {
+    /// Tangent to the link (the bending direction). The paper's.
+    #[default]
+    Tangential,
+    /// Along the link (centripetal).
+    Radial,
+}
+
+/// MMA8452Q at the tip.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AccelParams {
+    /// Full scale: 2, 4 or 8 g. (default: `2`)
+    pub range_g: u32,
+    /// Output data rate (Hz), at most 800; samples are held between updates. (default: `800`)
+    pub odr_hz: f64,
+    /// Noise density (ug/sqrt(Hz)); the RMS noise is `density sqrt(odr/2)`. (default: `99`)
+    pub noise_density_ug_per_sqrt_hz: f64,
+    /// Zero-g offset of the read axis (g). (default: `0.02`)
+    pub offset_g: f64,
+    /// Distance of the sensor inwards from the tip, along the link (m). (default: `0`)
+    pub inset_m: f64,
+    /// The axis the controller reads. (default: `tangential`)
+    pub axis: AccelAxis,
+}
+
+impl Default for AccelParams {
+    fn default() -> Self {
+        Self {
+            range_g: 2,
+            odr_hz: 800.0,
+            noise_density_ug_per_sqrt_hz: 99.0,
+            offset_g: 0.02,
+            inset_m: 0.0,
+            axis: AccelAxis::Tangential,
+        }
+    }
+}
+
+impl AccelParams {
+    /// Counts per g of the 12-bit output at this range (1024, 512, 256).
+    pub fn counts_per_g(&self) -> f64 {
+        2048.0 / self.range_g as f64
+    }
+
+    /// RMS noise of one sample (g).
+    pub fn noise_rms_g(&self) -> f64 {
+        self.noise_density_ug_per_sqrt_hz * 1e-6 * (0.5 * self.odr_hz).sqrt()
+    }
+
+    /// One 12-bit sample (counts) of a true acceleration (m/s^2): offset, noise, rounding,
+    /// saturation at the range.
+    pub fn sample_counts(&self, accel_mps2: f64, rng: &mut ChaCha8Rng) -> i16 {
+        let noise: f64 = StandardNormal.sample(rng);
+        let g = accel_mps2 / G0 + self.offset_g + self.noise_rms_g() * noise;
+        (g * self.counts_per_g()).round().clamp(-2048.0, 2047.0) as i16
+    }
+
+    /// The acceleration a count stands for (m/s^2).
+    pub fn counts_to_mps2(&self, counts: i16) -> f64 {
+        counts as f64 / self.counts_per_g() * G0
+    }
+}
+
+/// Both sensors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorParams {
+    /// Hub encoder.
+    pub encoder: EncoderParams,
+    /// Tip accelerometer.
+    pub accel: AccelParams,
+    /// Ideal sensors: the controller sees the true hub angle and tip acceleration at every sample
+    /// (no quantisation, noise, offset or hold). For checks, not for results. (default: `false`)
+    pub ideal: bool,
+}
+
+/// The control loop's clock.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimingParams {
+    /// Nominal control period (s). (default: `1/1200`, the paper's ~1.2 kHz)
+    pub period_secs: f64,
+    /// Each period is drawn uniformly from `period +- jitter` (s). (default: `0`)
+    pub jitter_secs: f64,
+    /// Delay from taking a sample to applying its command (s). (default: `0`)
+    pub latency_secs: f64,
+}
+
+impl Default for TimingParams {
+    fn default() -> Self {
+        Self {
+            period_secs: 1.0 / 1200.0,
+            jitter_secs: 0.0,
+            latency_secs: 0.0,
+        }
+    }
+}
+
+impl TimingParams {
+    /// The next period.
+    pub fn next_period(&self, rng: &mut ChaCha8Rng) -> f64 {
+        if self.jitter_secs > 0.0 {
+            self.period_secs + self.jitter_secs * rng.random_range(-1.0..1.0)
+        } else {
+            self.period_secs
+        }
+    }
+}
