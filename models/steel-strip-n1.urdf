@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- flexlink model beam: layout midpoint, 1 elements, damping None. Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
+<!-- flexlink model beam: layout midpoint, 1 elements, damping FirstModeRatio(0.01). Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
 <robot name="flexlink_beam_midpoint_n1" xmlns:flexlink="urn:flexlink">
   <flexlink:beam length_m="0.5" width_m="0.02" thickness_m="0.001" density_kgpm3="7850" youngs_modulus_pa="200000000000" hub_inertia_kgm2="0.002" tip_mass_kg="0" tip_inertia_kgm2="0"/>
   <link name="base"/>
@@ -26,7 +26,7 @@
     <child link="segment_1"/>
     <origin xyz="0.25 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.0002959534064756974" friction="0"/>
   </joint>
   <gazebo reference="joint_1">
     <springStiffness>0.6666666666666666</springStiffness>

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- flexlink model beam: layout midpoint, 16 elements, damping None. Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
+<!-- flexlink model beam: layout midpoint, 16 elements, damping FirstModeRatio(0.01). Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
 <robot name="flexlink_beam_midpoint_n16" xmlns:flexlink="urn:flexlink">
   <flexlink:beam length_m="0.5" width_m="0.02" thickness_m="0.001" density_kgpm3="7850" youngs_modulus_pa="200000000000" hub_inertia_kgm2="0.002" tip_mass_kg="0" tip_inertia_kgm2="0"/>
   <link name="base"/>
@@ -26,7 +26,7 @@
     <child link="segment_1"/>
     <origin xyz="0.015625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_1">
     <springStiffness>10.666666666666666</springStiffness>
@@ -48,7 +48,7 @@
     <child link="segment_2"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_2">
     <springStiffness>10.666666666666666</springStiffness>
@@ -70,7 +70,7 @@
     <child link="segment_3"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_3">
     <springStiffness>10.666666666666666</springStiffness>
@@ -92,7 +92,7 @@
     <child link="segment_4"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_4">
     <springStiffness>10.666666666666666</springStiffness>
@@ -114,7 +114,7 @@
     <child link="segment_5"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_5">
     <springStiffness>10.666666666666666</springStiffness>
@@ -136,7 +136,7 @@
     <child link="segment_6"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_6">
     <springStiffness>10.666666666666666</springStiffness>
@@ -158,7 +158,7 @@
     <child link="segment_7"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_7">
     <springStiffness>10.666666666666666</springStiffness>
@@ -180,7 +180,7 @@
     <child link="segment_8"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_8">
     <springStiffness>10.666666666666666</springStiffness>
@@ -202,7 +202,7 @@
     <child link="segment_9"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_9">
     <springStiffness>10.666666666666666</springStiffness>
@@ -224,7 +224,7 @@
     <child link="segment_10"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_10">
     <springStiffness>10.666666666666666</springStiffness>
@@ -246,7 +246,7 @@
     <child link="segment_11"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_11">
     <springStiffness>10.666666666666666</springStiffness>
@@ -268,7 +268,7 @@
     <child link="segment_12"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_12">
     <springStiffness>10.666666666666666</springStiffness>
@@ -290,7 +290,7 @@
     <child link="segment_13"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_13">
     <springStiffness>10.666666666666666</springStiffness>
@@ -312,7 +312,7 @@
     <child link="segment_14"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_14">
     <springStiffness>10.666666666666666</springStiffness>
@@ -334,7 +334,7 @@
     <child link="segment_15"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_15">
     <springStiffness>10.666666666666666</springStiffness>
@@ -356,7 +356,7 @@
     <child link="segment_16"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.005286721628368058" friction="0"/>
   </joint>
   <gazebo reference="joint_16">
     <springStiffness>10.666666666666666</springStiffness>

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- flexlink model beam: layout midpoint, 8 elements, damping None. Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
+<!-- flexlink model beam: layout midpoint, 8 elements, damping FirstModeRatio(0.01). Edit the properties, not the chain: regenerate with `flexlink model beam`. -->
 <robot name="flexlink_beam_midpoint_n8" xmlns:flexlink="urn:flexlink">
   <flexlink:beam length_m="0.5" width_m="0.02" thickness_m="0.001" density_kgpm3="7850" youngs_modulus_pa="200000000000" hub_inertia_kgm2="0.002" tip_mass_kg="0" tip_inertia_kgm2="0"/>
   <link name="base"/>
@@ -26,7 +26,7 @@
     <child link="segment_1"/>
     <origin xyz="0.03125 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_1">
     <springStiffness>5.333333333333333</springStiffness>
@@ -48,7 +48,7 @@
     <child link="segment_2"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_2">
     <springStiffness>5.333333333333333</springStiffness>
@@ -70,7 +70,7 @@
     <child link="segment_3"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_3">
     <springStiffness>5.333333333333333</springStiffness>
@@ -92,7 +92,7 @@
     <child link="segment_4"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_4">
     <springStiffness>5.333333333333333</springStiffness>
@@ -114,7 +114,7 @@
     <child link="segment_5"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_5">
     <springStiffness>5.333333333333333</springStiffness>
@@ -136,7 +136,7 @@
     <child link="segment_6"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_6">
     <springStiffness>5.333333333333333</springStiffness>
@@ -158,7 +158,7 @@
     <child link="segment_7"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_7">
     <springStiffness>5.333333333333333</springStiffness>
@@ -180,7 +180,7 @@
     <child link="segment_8"/>
     <origin xyz="0.0625 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <dynamics damping="0" friction="0"/>
+    <dynamics damping="0.002639468314262877" friction="0"/>
   </joint>
   <gazebo reference="joint_8">
     <springStiffness>5.333333333333333</springStiffness>

@@ -86,6 +86,8 @@ pub struct RapierChain {
     joints: Vec<MultibodyJointHandle>,
     planar: PlanarChain,
     state: ChainState,
+    /// Per joint handle: (stiffness, physical damping).
+    joint_kc: Vec<(f64, f64)>,
 }
 
 impl RapierChain {
@@ -169,7 +171,7 @@ impl RapierChain {
                 .ok_or(ChainError::Joint(b))?;
             joints.push(handle);
         }
-        let h = params.dt_secs / params.solver_iterations as f64;
+        let mut joint_kc = Vec::with_capacity(joints.len());
         for (i, &handle) in joints.iter().enumerate() {
             let b = i + first;
             let (mb, link_id) = world
@@ -180,17 +182,15 @@ impl RapierChain {
                 (0.0, 0.0, model.hub_joint.damping_nms_per_rad)
             } else {
                 let j = &model.elastic[b - 1];
-                let comp = -(1.0 - params.spring_theta) * j.stiffness_nm_per_rad * h;
                 (
                     j.stiffness_nm_per_rad,
                     j.spring_reference_rad,
-                    j.damping_nms_per_rad + comp,
+                    j.damping_nms_per_rad,
                 )
             };
             let link = mb.link_mut(link_id).ok_or(ChainError::Joint(b))?;
             link.joint.set_spring(3, k, r);
-            let dof = link.assembly_id();
-            mb.damping_mut()[dof] = c;
+            joint_kc.push((k, c));
         }
         let n = model.dofs();
         let state = ChainState {
@@ -206,9 +206,34 @@ impl RapierChain {
             joints,
             planar: PlanarChain::new(model),
             state,
+            joint_kc,
         };
+        chain.apply_damping();
         chain.read_state();
         Ok(chain)
+    }
+
+    /// Writes every dof's damping: the physical damping plus the spring compensation
+    /// `-(1 - beta) k h` for the current substep `h` (rapier's default 0.1 N m s/rad is replaced).
+    fn apply_damping(&mut self) {
+        let h = self.params.dt_secs / self.params.solver_iterations as f64;
+        let beta = self.params.spring_theta;
+        for (&handle, &(k, c)) in self.joints.iter().zip(&self.joint_kc) {
+            if let Some((mb, link_id)) = self.world.multibody_joints.get_mut(handle) {
+                if let Some(dof) = mb.link(link_id).map(|l| l.assembly_id()) {
+                    mb.damping_mut()[dof] = c - (1.0 - beta) * k * h;
+                }
+            }
+        }
+    }
+
+    /// Changes the physics step (the spring compensation follows). Cheap when `dt_secs` is unchanged.
+    pub fn set_dt(&mut self, dt_secs: f64) {
+        if dt_secs != self.params.dt_secs {
+            self.params.dt_secs = dt_secs;
+            self.world.integration_parameters.dt = dt_secs;
+            self.apply_damping();
+        }
     }
 
     /// The integration settings.

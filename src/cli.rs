@@ -22,6 +22,8 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run a scenario in closed loop: writes an MCAP, prints the metrics.
+    Run(RunArgs),
     /// Write models.
     #[command(subcommand)]
     Model(ModelCommand),
@@ -108,6 +110,28 @@ pub struct BeamArgs {
     /// Structural damping as the same viscous damping on every elastic joint (N m s/rad).
     #[arg(long)]
     pub joint_damping_nms: Option<f64>,
+}
+
+/// Arguments of `flexlink run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario (TOML).
+    pub scenario: PathBuf,
+    /// MCAP output (default: the scenario's name with .mcap, in the current folder).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write no MCAP.
+    #[arg(long, conflicts_with = "out")]
+    pub no_mcap: bool,
+    /// Also write the paper's 10-column log as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `flexlink modes`.
@@ -306,10 +330,127 @@ fn pulse(a: &PulseArgs) -> Result<()> {
     Ok(())
 }
 
+fn run_scenario(a: &RunArgs) -> Result<()> {
+    use crate::record::{CsvRecorder, McapRecorder, RunInfo};
+    use crate::run::Recorder;
+    use std::io::IsTerminal as _;
+    let loaded = crate::scenario::load(&a.scenario)?;
+    let sc = &loaded.scenario;
+    let out = if a.no_mcap {
+        None
+    } else {
+        Some(a.out.clone().unwrap_or_else(|| {
+            PathBuf::from(
+                a.scenario
+                    .file_stem()
+                    .map_or("run".into(), |s| s.to_string_lossy().into_owned()),
+            )
+            .with_extension("mcap")
+        }))
+    };
+    let file = a.scenario.display().to_string();
+    let info = RunInfo {
+        scenario_file: &file,
+        scenario_text: &loaded.text,
+        urdf_text: &loaded.urdf_text,
+        seed: sc.seed,
+    };
+    let mut mcap = match &out {
+        Some(p) => Some(McapRecorder::create(
+            p,
+            a.force,
+            &loaded.model,
+            &info,
+            sc.output.scene_hz,
+        )?),
+        None => None,
+    };
+    let mut csv = match &a.csv {
+        Some(p) => Some(CsvRecorder::create(p, a.force)?),
+        None => None,
+    };
+    let mut recorders: Vec<&mut dyn Recorder> = Vec::new();
+    if let Some(m) = mcap.as_mut() {
+        recorders.push(m);
+    }
+    if let Some(c) = csv.as_mut() {
+        recorders.push(c);
+    }
+    let started = std::time::Instant::now();
+    let terminal = std::io::stderr().is_terminal();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let mut progress = |f: f64| {
+        if terminal && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {percent:>3}% sim {msg} eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar = Some(b);
+        }
+        if let Some(b) = &bar {
+            b.set_position((f * 1000.0) as u64);
+            b.set_message(format!("{:.1} s", f * sc.duration_secs));
+        }
+    };
+    let outcome = crate::run::run(&loaded, &mut recorders, &mut progress)
+        .with_context(|| format!("running {file}"))?;
+    drop(recorders);
+    if let Some(m) = mcap {
+        m.finish()?;
+    }
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    let mut s = outcome.summary;
+    s.wall_secs = started.elapsed().as_secs_f64();
+    s.realtime_factor = s.sim_secs / s.wall_secs;
+    if a.json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        println!(
+            "{file}: {:?} controller, {} elements, {} s, seed {}",
+            controller_name(&sc.controller),
+            loaded.model.elements(),
+            sc.duration_secs,
+            sc.seed
+        );
+        println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}", s.itae, s.iae, s.ise);
+        println!(
+            "  max |u| {:.3}  final error {:+.4} rad",
+            s.max_abs_u, s.final_error_rad
+        );
+        println!(
+            "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
+            1e3 * s.tip_deflection_rms_m,
+            s.tip_accel_rms_mps2
+        );
+        println!(
+            "  wall {:.3} s, real-time factor {:.1}",
+            s.wall_secs, s.realtime_factor
+        );
+        if let Some(p) = &out {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn controller_name(c: &crate::scenario::ControllerSpec) -> &'static str {
+    match c {
+        crate::scenario::ControllerSpec::Intelligent(_) => "intelligent",
+        crate::scenario::ControllerSpec::Adaptive(_) => "adaptive",
+        crate::scenario::ControllerSpec::Pid(_) => "pid",
+    }
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Model(ModelCommand::Beam(a)) => model_beam(a),
+        Command::Run(a) => run_scenario(a),
         Command::Modes(a) => modes(a),
         Command::Pulse(a) => pulse(a),
     }

@@ -152,8 +152,26 @@ impl PlanarChain {
 
     /// Tip kinematics.
     pub fn tip(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> TipKinematics {
+        self.tip_inset(q, qd, qdd, 0.0)
+    }
+
+    /// Kinematics of the point `inset_m` inwards from the tip along the last body (where an
+    /// accelerometer is mounted); the deflection is still the tip's.
+    pub fn tip_inset(&self, q: &[f64], qd: &[f64], qdd: &[f64], inset_m: f64) -> TipKinematics {
         let last = q.len() - 1;
-        let (p, v, a) = self.point(last, self.links_m[last], q, qd, qdd);
+        let l = self.links_m[last];
+        let len = (l[0] * l[0] + l[1] * l[1]).sqrt();
+        let scale = if len > 0.0 {
+            (len - inset_m).max(0.0) / len
+        } else {
+            0.0
+        };
+        let (p, v, a) = self.point(last, [l[0] * scale, l[1] * scale], q, qd, qdd);
+        let (p_tip, _, _) = if inset_m == 0.0 {
+            (p, v, a)
+        } else {
+            self.point(last, l, q, qd, qdd)
+        };
         let theta_tip: f64 = q.iter().sum();
         let ex = rot(theta_tip, [1.0, 0.0]);
         let ey = perp(ex);
@@ -164,7 +182,7 @@ impl PlanarChain {
             acceleration_mps2: a,
             tangential_mps2: a[0] * ey[0] + a[1] * ey[1],
             radial_mps2: a[0] * ex[0] + a[1] * ex[1],
-            deflection_m: p[0] * hub_y[0] + p[1] * hub_y[1],
+            deflection_m: p_tip[0] * hub_y[0] + p_tip[1] * hub_y[1],
         }
     }
 

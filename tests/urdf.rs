@@ -81,7 +81,12 @@ fn shipped_models_are_current() {
             env!("CARGO_MANIFEST_DIR")
         );
         let shipped = load_urdf(Path::new(&path)).unwrap();
-        assert_same(&BeamSpec::default_device(n).build().unwrap(), &shipped);
+        // Shipped with 1% structural damping of the first free-hub mode (`--damping-ratio 0.01`).
+        let spec = BeamSpec {
+            damping: Damping::FirstModeRatio(0.01),
+            ..BeamSpec::default_device(n)
+        };
+        assert_same(&spec.build().unwrap(), &shipped);
     }
 }
 

@@ -1,0 +1,103 @@
+//! The one set of closed-loop metric definitions, used by `run`, sweeps and tests.
+//!
+//! Every metric is computed from the loop's samples (one per control step) by the trapezoid rule
+//! over the sample times. The tracking error is `e = theta_d - theta` with the *true* hub angle
+//! (ground truth, not the encoder).
+
+use serde::Serialize;
+
+/// Closed-loop figures of one run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// `integral t |e| dt` (rad s^2).
+    pub itae: f64,
+    /// `integral |e| dt` (rad s).
+    pub iae: f64,
+    /// `integral e^2 dt` (rad^2 s).
+    pub ise: f64,
+    /// Largest applied command `|u|`.
+    pub max_abs_u: f64,
+    /// RMS tip deflection (m).
+    pub tip_deflection_rms_m: f64,
+    /// RMS true tangential acceleration at the sensor (m/s^2).
+    pub tip_accel_rms_mps2: f64,
+    /// Error at the last sample (rad).
+    pub final_error_rad: f64,
+    /// Control samples taken.
+    pub samples: u64,
+    /// Simulated time (s).
+    pub sim_secs: f64,
+    /// Wall time of the run (s).
+    pub wall_secs: f64,
+    /// `sim_secs / wall_secs`.
+    pub realtime_factor: f64,
+}
+
+/// Accumulates [`Summary`] from samples.
+#[derive(Clone, Debug, Default)]
+pub struct Metrics {
+    last: Option<(f64, f64)>,
+    s: Summary,
+    defl2: f64,
+    acc2: f64,
+    t0: f64,
+}
+
+impl Metrics {
+    /// Adds one sample: time (s), error (rad), applied command, tip deflection (m), tip acceleration
+    /// (m/s^2).
+    pub fn push(&mut self, t: f64, e: f64, u: f64, deflection_m: f64, accel_mps2: f64) {
+        if let Some((tp, ep)) = self.last {
+            let h = t - tp;
+            self.s.itae += 0.5 * h * (tp * ep.abs() + t * e.abs());
+            self.s.iae += 0.5 * h * (ep.abs() + e.abs());
+            self.s.ise += 0.5 * h * (ep * ep + e * e);
+        } else {
+            self.t0 = t;
+        }
+        self.last = Some((t, e));
+        self.s.max_abs_u = self.s.max_abs_u.max(u.abs());
+        self.defl2 += deflection_m * deflection_m;
+        self.acc2 += accel_mps2 * accel_mps2;
+        self.s.samples += 1;
+        self.s.final_error_rad = e;
+        self.s.sim_secs = t - self.t0;
+    }
+
+    /// The summary so far, with the wall time filled in.
+    pub fn summary(&self, wall_secs: f64) -> Summary {
+        let n = self.s.samples.max(1) as f64;
+        Summary {
+            tip_deflection_rms_m: (self.defl2 / n).sqrt(),
+            tip_accel_rms_mps2: (self.acc2 / n).sqrt(),
+            wall_secs,
+            realtime_factor: if wall_secs > 0.0 {
+                self.s.sim_secs / wall_secs
+            } else {
+                f64::INFINITY
+            },
+            ..self.s
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn itae_of_a_constant_error_is_t_squared_over_two() {
+        // |e| = 0.5 over [0, 2]: ITAE = 0.5 * 2^2 / 2 = 1, IAE = 1, ISE = 0.5 (trapezoid is exact).
+        let mut m = Metrics::default();
+        for k in 0..=2000 {
+            m.push(k as f64 * 1e-3, -0.5, 0.0, 0.0, 0.0);
+        }
+        let s = m.summary(1.0);
+        assert!(
+            (s.itae - 1.0).abs() < 1e-12
+                && (s.iae - 1.0).abs() < 1e-12
+                && (s.ise - 0.5).abs() < 1e-12,
+            "{s:?}"
+        );
+    }
+}

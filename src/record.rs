@@ -1,0 +1,552 @@
+//! Recorders: MCAP for Foxglove and Python, and the paper's 10-column log.
+//!
+//! Both write to a temporary file beside the target and rename it when complete, so a failed or
+//! interrupted run never leaves a truncated file under the requested name.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::model::LinkModel;
+use crate::run::{LoopSample, Recorder};
+
+/// A file being written under a temporary name, renamed into place by [`Staged::commit`] and
+/// removed if dropped uncommitted.
+pub struct Staged {
+    tmp: PathBuf,
+    target: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Prepares to write `target`; refuses an existing file unless `force`.
+    pub fn new(target: &Path, force: bool) -> Result<Self> {
+        if target.exists() && !force {
+            bail!("{} exists; pass --force to overwrite it", target.display());
+        }
+        let dir = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!(
+                "{}: the folder {} does not exist",
+                target.display(),
+                dir.display()
+            );
+        }
+        let name = target
+            .file_name()
+            .context("output path has no file name")?
+            .to_string_lossy();
+        let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
+        Ok(Self {
+            tmp,
+            target: target.to_path_buf(),
+            done: false,
+        })
+    }
+
+    /// The temporary path to write.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Moves the finished file into place.
+    pub fn commit(mut self) -> Result<()> {
+        std::fs::rename(&self.tmp, &self.target).with_context(|| {
+            format!(
+                "renaming {} to {}",
+                self.tmp.display(),
+                self.target.display()
+            )
+        })?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Topics of a run MCAP, with their JSON schemas.
+pub const TOPICS: [&str; 7] = [
+    "/reference",
+    "/state",
+    "/sensors",
+    "/control",
+    "/actuator",
+    "/tf",
+    "/scene",
+];
+
+fn object_schema(title: &str, props: &[(&str, &str)]) -> Vec<u8> {
+    let mut p = serde_json::Map::new();
+    for (k, t) in props {
+        let v = match *t {
+            "array" => json!({"type": "array", "items": {"type": "number"}}),
+            other => json!({ "type": other }),
+        };
+        p.insert((*k).to_string(), v);
+    }
+    serde_json::to_vec(&json!({"title": title, "type": "object", "properties": p}))
+        .unwrap_or_default()
+}
+
+fn foxglove_schema(name: &str) -> Vec<u8> {
+    // The well-known schemas are recognised by name; this JSON schema states their top-level shape.
+    let body = match name {
+        "foxglove.FrameTransforms" => {
+            json!({"title": name, "type": "object", "properties": {"transforms": {"type": "array", "items": {"type": "object", "properties": {
+            "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+            "parent_frame_id": {"type": "string"}, "child_frame_id": {"type": "string"},
+            "translation": {"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}},
+            "rotation": {"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}}}}}}})
+        }
+        _ => {
+            json!({"title": name, "type": "object", "properties": {"deletions": {"type": "array"}, "entities": {"type": "array", "items": {"type": "object", "properties": {
+            "timestamp": {"type": "object"}, "frame_id": {"type": "string"}, "id": {"type": "string"}, "lifetime": {"type": "object"},
+            "frame_locked": {"type": "boolean"}, "cubes": {"type": "array"}}}}}})
+        }
+    };
+    serde_json::to_vec(&body).unwrap_or_default()
+}
+
+#[derive(Serialize)]
+struct ReferenceMsg {
+    theta_d_rad: f64,
+    theta_d_dot_radps: f64,
+    theta_d_ddot_radps2: f64,
+    theta_d_dddot_radps3: f64,
+}
+
+#[derive(Serialize)]
+struct StateMsg<'a> {
+    hub_angle_rad: f64,
+    hub_velocity_radps: f64,
+    hub_acceleration_radps2: f64,
+    elastic_angles_rad: &'a [f64],
+    elastic_velocities_radps: &'a [f64],
+    tip_deflection_m: f64,
+    tip_accel_tangential_mps2: f64,
+    tip_accel_radial_mps2: f64,
+}
+
+#[derive(Serialize)]
+struct ControlMsg<'a> {
+    u: f64,
+    u_unlimited: f64,
+    saturated: bool,
+    status: String,
+    s: f64,
+    s_r: f64,
+    s_r_dot: f64,
+    u_equivalent: f64,
+    switching: f64,
+    network_output: f64,
+    e_rad: f64,
+    e_dot_radps: f64,
+    e_ddot_radps2: f64,
+    est_theta_rad: f64,
+    est_theta_dot_radps: f64,
+    est_theta_ddot_radps2: f64,
+    est_phi_rad: f64,
+    est_phi_dot_radps: f64,
+    est_phi_ddot_radps2: f64,
+    dt_secs: f64,
+    weights: &'a [f64],
+}
+
+fn time(ns: u64) -> serde_json::Value {
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+fn quat_z(a: f64) -> serde_json::Value {
+    json!({"x": 0.0, "y": 0.0, "z": (0.5 * a).sin(), "w": (0.5 * a).cos()})
+}
+
+/// Writes a run as MCAP.
+pub struct McapRecorder {
+    writer: mcap::Writer<BufWriter<File>>,
+    staged: Option<Staged>,
+    channels: BTreeMap<&'static str, u16>,
+    seq: u32,
+    scene_period_ns: u64,
+    next_scene_ns: u64,
+    model: LinkModel,
+    buf: Vec<u8>,
+}
+
+/// What describes a run, for the metadata record and the attachments.
+pub struct RunInfo<'a> {
+    /// Scenario file name.
+    pub scenario_file: &'a str,
+    /// Scenario text.
+    pub scenario_text: &'a str,
+    /// URDF text.
+    pub urdf_text: &'a str,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl McapRecorder {
+    /// Opens `path` (through a temporary file) and writes the header, schemas, channels, metadata
+    /// and attachments.
+    pub fn create(
+        path: &Path,
+        force: bool,
+        model: &LinkModel,
+        info: &RunInfo,
+        scene_hz: f64,
+    ) -> Result<Self> {
+        let staged = Staged::new(path, force)?;
+        let file = File::create(staged.path())
+            .with_context(|| format!("creating {}", staged.path().display()))?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .chunk_size(Some(1 << 20))
+            .profile("")
+            .library(format!("flexlink {}", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(file))?;
+        let mut channels = BTreeMap::new();
+        let specs: [(&'static str, &str, Vec<u8>); 7] = [
+            (
+                "/reference",
+                "flexlink.Reference",
+                object_schema(
+                    "flexlink.Reference",
+                    &[
+                        ("theta_d_rad", "number"),
+                        ("theta_d_dot_radps", "number"),
+                        ("theta_d_ddot_radps2", "number"),
+                        ("theta_d_dddot_radps3", "number"),
+                    ],
+                ),
+            ),
+            (
+                "/state",
+                "flexlink.State",
+                object_schema(
+                    "flexlink.State",
+                    &[
+                        ("hub_angle_rad", "number"),
+                        ("hub_velocity_radps", "number"),
+                        ("hub_acceleration_radps2", "number"),
+                        ("elastic_angles_rad", "array"),
+                        ("elastic_velocities_radps", "array"),
+                        ("tip_deflection_m", "number"),
+                        ("tip_accel_tangential_mps2", "number"),
+                        ("tip_accel_radial_mps2", "number"),
+                    ],
+                ),
+            ),
+            (
+                "/sensors",
+                "flexlink.Sensors",
+                object_schema(
+                    "flexlink.Sensors",
+                    &[
+                        ("timestamp_us", "integer"),
+                        ("encoder_count", "integer"),
+                        ("hub_angle_rad", "number"),
+                        ("accel_counts", "integer"),
+                        ("tip_accel_mps2", "number"),
+                    ],
+                ),
+            ),
+            (
+                "/control",
+                "flexlink.Control",
+                object_schema(
+                    "flexlink.Control",
+                    &[
+                        ("u", "number"),
+                        ("u_unlimited", "number"),
+                        ("saturated", "boolean"),
+                        ("status", "string"),
+                        ("s", "number"),
+                        ("s_r", "number"),
+                        ("s_r_dot", "number"),
+                        ("u_equivalent", "number"),
+                        ("switching", "number"),
+                        ("network_output", "number"),
+                        ("e_rad", "number"),
+                        ("e_dot_radps", "number"),
+                        ("e_ddot_radps2", "number"),
+                        ("est_theta_rad", "number"),
+                        ("est_theta_dot_radps", "number"),
+                        ("est_theta_ddot_radps2", "number"),
+                        ("est_phi_rad", "number"),
+                        ("est_phi_dot_radps", "number"),
+                        ("est_phi_ddot_radps2", "number"),
+                        ("dt_secs", "number"),
+                        ("weights", "array"),
+                    ],
+                ),
+            ),
+            (
+                "/actuator",
+                "flexlink.Actuator",
+                object_schema(
+                    "flexlink.Actuator",
+                    &[
+                        ("voltage_v", "number"),
+                        ("drive_torque_nm", "number"),
+                        ("friction_torque_nm", "number"),
+                        ("hub_torque_nm", "number"),
+                        ("stuck", "boolean"),
+                    ],
+                ),
+            ),
+            (
+                "/tf",
+                "foxglove.FrameTransforms",
+                foxglove_schema("foxglove.FrameTransforms"),
+            ),
+            (
+                "/scene",
+                "foxglove.SceneUpdate",
+                foxglove_schema("foxglove.SceneUpdate"),
+            ),
+        ];
+        for (topic, name, schema) in specs {
+            let sid = writer.add_schema(name, "jsonschema", &schema)?;
+            let cid = writer.add_channel(sid, topic, "json", &BTreeMap::new())?;
+            channels.insert(topic, cid);
+        }
+        let mut meta = BTreeMap::new();
+        meta.insert(
+            "flexlink_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        );
+        meta.insert("scenario_file".to_string(), info.scenario_file.to_string());
+        meta.insert("seed".to_string(), info.seed.to_string());
+        meta.insert("model".to_string(), model.name.clone());
+        meta.insert("elements".to_string(), model.elements().to_string());
+        writer.write_metadata(&mcap::records::Metadata {
+            name: "scenario".into(),
+            metadata: meta,
+        })?;
+        for (name, media, text) in [
+            ("scenario.toml", "application/toml", info.scenario_text),
+            ("model.urdf", "application/xml", info.urdf_text),
+        ] {
+            writer.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.into(),
+                media_type: media.into(),
+                data: std::borrow::Cow::Borrowed(text.as_bytes()),
+            })?;
+        }
+        Ok(Self {
+            writer,
+            staged: Some(staged),
+            channels,
+            seq: 0,
+            scene_period_ns: (1e9 / scene_hz).round() as u64,
+            next_scene_ns: 0,
+            model: model.clone(),
+            buf: Vec::with_capacity(4096),
+        })
+    }
+
+    fn put<T: Serialize>(&mut self, topic: &'static str, ns: u64, msg: &T) -> Result<()> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg)?;
+        self.seq += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channels[topic],
+            sequence: self.seq,
+            log_time: ns,
+            publish_time: ns,
+        };
+        self.writer.write_to_known_channel(&header, &self.buf)?;
+        Ok(())
+    }
+
+    fn scene(&mut self, ns: u64, q: &[f64]) -> Result<()> {
+        let names: Vec<String> = self.model.bodies.iter().map(|b| b.name.clone()).collect();
+        let mut transforms = Vec::with_capacity(names.len());
+        for (b, name) in names.iter().enumerate() {
+            let (parent, offset) = if b == 0 {
+                ("world".to_string(), [0.0, 0.0])
+            } else {
+                let a = self.model.joint_position_m(b);
+                let p = self.model.joint_position_m(b - 1);
+                (names[b - 1].clone(), [a[0] - p[0], a[1] - p[1]])
+            };
+            transforms.push(json!({"timestamp": time(ns), "parent_frame_id": parent, "child_frame_id": name,
+                "translation": {"x": offset[0], "y": offset[1], "z": 0.0}, "rotation": quat_z(q[b])}));
+        }
+        self.put("/tf", ns, &json!({ "transforms": transforms }))?;
+        let mut entities = Vec::with_capacity(names.len());
+        for (b, body) in self.model.bodies.iter().enumerate() {
+            let o = self.model.joint_position_m(b);
+            let cubes: Vec<_> = body
+                .visuals
+                .iter()
+                .map(|v| {
+                    json!({"pose": {"position": {"x": v.center_m[0] - o[0], "y": v.center_m[1] - o[1], "z": v.center_m[2] - o[2]}, "orientation": quat_z(0.0)},
+                        "size": {"x": v.size_m[0], "y": v.size_m[1].max(0.004), "z": v.size_m[2]}, "color": {"r": 0.3, "g": 0.55, "b": 0.85, "a": 1.0}})
+                })
+                .collect();
+            entities.push(json!({"timestamp": time(ns), "frame_id": names[b], "id": names[b], "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": true, "cubes": cubes}));
+        }
+        self.put(
+            "/scene",
+            ns,
+            &json!({ "deletions": [], "entities": entities }),
+        )
+    }
+
+    /// Writes the summary section and moves the file into place.
+    pub fn finish(self) -> Result<()> {
+        let McapRecorder {
+            mut writer, staged, ..
+        } = self;
+        writer.finish()?;
+        let mut inner = writer.into_inner();
+        inner.flush()?;
+        drop(inner);
+        if let Some(s) = staged {
+            s.commit()?;
+        }
+        Ok(())
+    }
+}
+
+impl Recorder for McapRecorder {
+    fn record(&mut self, s: &LoopSample) -> Result<()> {
+        let ns = (s.t_secs * 1e9).round() as u64;
+        let r = &s.reference;
+        self.put(
+            "/reference",
+            ns,
+            &ReferenceMsg {
+                theta_d_rad: r.pos_rad,
+                theta_d_dot_radps: r.vel_radps,
+                theta_d_ddot_radps2: r.acc_radps2,
+                theta_d_dddot_radps3: r.jerk_radps3,
+            },
+        )?;
+        let t = &s.truth;
+        self.put(
+            "/state",
+            ns,
+            &StateMsg {
+                hub_angle_rad: t.q[0],
+                hub_velocity_radps: t.qd[0],
+                hub_acceleration_radps2: t.qdd[0],
+                elastic_angles_rad: &t.q[1..],
+                elastic_velocities_radps: &t.qd[1..],
+                tip_deflection_m: t.tip.deflection_m,
+                tip_accel_tangential_mps2: t.tip.tangential_mps2,
+                tip_accel_radial_mps2: t.tip.radial_mps2,
+            },
+        )?;
+        self.put("/sensors", ns, &s.sensors)?;
+        let c = &s.command;
+        let e = &c.terms.estimates;
+        self.put(
+            "/control",
+            ns,
+            &ControlMsg {
+                u: c.u,
+                u_unlimited: c.u_unlimited,
+                saturated: c.saturated,
+                status: format!("{:?}", c.status),
+                s: c.terms.s,
+                s_r: c.terms.s_r,
+                s_r_dot: c.terms.s_r_dot,
+                u_equivalent: c.terms.u_equivalent,
+                switching: c.terms.switching,
+                network_output: c.terms.d_hat,
+                e_rad: c.terms.e,
+                e_dot_radps: c.terms.e_dot,
+                e_ddot_radps2: c.terms.e_ddot,
+                est_theta_rad: e.theta_rad,
+                est_theta_dot_radps: e.theta_dot_radps,
+                est_theta_ddot_radps2: e.theta_ddot_radps2,
+                est_phi_rad: e.phi_rad,
+                est_phi_dot_radps: e.phi_dot_radps,
+                est_phi_ddot_radps2: e.phi_ddot_radps2,
+                dt_secs: e.dt_secs,
+                weights: &s.weights,
+            },
+        )?;
+        self.put("/actuator", ns, &s.actuator)?;
+        if ns >= self.next_scene_ns {
+            self.scene(ns, &s.truth.q)?;
+            self.next_scene_ns = ns + self.scene_period_ns;
+        }
+        Ok(())
+    }
+}
+
+/// The paper's 10-column log: time, desired and actual hub angle, error (`desired - actual`),
+/// desired and estimated velocity, desired and estimated acceleration, tip acceleration, control.
+/// "Actual" and "tip acceleration" are what the controller saw (encoder, accelerometer).
+pub struct CsvRecorder {
+    out: BufWriter<File>,
+    staged: Option<Staged>,
+}
+
+/// The CSV header.
+pub const CSV_HEADER: &str = "time_s,theta_d_rad,theta_rad,error_rad,theta_d_dot_radps,theta_dot_est_radps,theta_d_ddot_radps2,theta_ddot_est_radps2,tip_accel_mps2,u";
+
+impl CsvRecorder {
+    /// Opens `path` through a temporary file.
+    pub fn create(path: &Path, force: bool) -> Result<Self> {
+        let staged = Staged::new(path, force)?;
+        let mut out = BufWriter::new(File::create(staged.path())?);
+        writeln!(out, "{CSV_HEADER}")?;
+        Ok(Self {
+            out,
+            staged: Some(staged),
+        })
+    }
+
+    /// Flushes and moves the file into place.
+    pub fn finish(mut self) -> Result<()> {
+        self.out.flush()?;
+        if let Some(s) = self.staged.take() {
+            s.commit()?;
+        }
+        Ok(())
+    }
+}
+
+impl Recorder for CsvRecorder {
+    fn record(&mut self, s: &LoopSample) -> Result<()> {
+        let r = &s.reference;
+        let e = &s.command.terms.estimates;
+        let th = s.sensors.hub_angle_rad;
+        writeln!(
+            self.out,
+            "{:.6},{},{},{},{},{},{},{},{},{}",
+            s.t_secs,
+            r.pos_rad,
+            th,
+            r.pos_rad - th,
+            r.vel_radps,
+            e.theta_dot_radps,
+            r.acc_radps2,
+            e.theta_ddot_radps2,
+            s.sensors.tip_accel_mps2,
+            s.command.u
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,387 @@
+//! The run loop: it owns the order and the clock.
+//!
+//! plant -> sensor models -> the controller crate's [`Device`] -> [`control_step`] -> actuator ->
+//! plant. Events (control samples, accelerometer updates, delayed command application) are kept on
+//! an integer-nanosecond clock; between two events the plant advances in equal steps no longer than
+//! `physics.dt_max_secs`, with the actuator (back-EMF, friction) re-evaluated every step. Ground
+//! truth goes to the recorders only; the controller sees nothing but [`Measurement`]s.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use flexlink_controller::device::{control_step, Device};
+use flexlink_controller::pid::HubPid;
+use flexlink_controller::smc::{AdaptiveSmc, Intelligent, SmcParams};
+use flexlink_controller::{Command, Controller, Measurement, ParamError, Real, Reference, Terms};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::actuator::{Actuator, ActuatorOutput};
+use crate::kinematics::{PlanarChain, TipKinematics};
+use crate::lumped::LumpedModel;
+use crate::metrics::{Metrics, Summary};
+use crate::plant::Plant;
+use crate::scenario::{Backend, ControllerSpec, Loaded, Precision};
+use crate::sensors::AccelAxis;
+
+/// Neuron counts the simulator can instantiate (N is a const generic of the controller).
+pub const SUPPORTED_NEURON_COUNTS: [usize; 8] = [1, 3, 5, 7, 9, 11, 15, 21];
+
+/// What the controller saw at one sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SensorSample {
+    /// Measurement timestamp (us).
+    pub timestamp_us: u64,
+    /// Encoder count.
+    pub encoder_count: i64,
+    /// Hub angle the controller got (rad).
+    pub hub_angle_rad: f64,
+    /// Accelerometer counts (12-bit) of the held sample.
+    pub accel_counts: i16,
+    /// Tip acceleration the controller got (m/s^2).
+    pub tip_accel_mps2: f64,
+}
+
+/// Ground truth at one sample (for recorders and metrics only).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Truth {
+    /// `[theta, phi_1..]` (rad).
+    pub q: Vec<f64>,
+    /// Rates (rad/s).
+    pub qd: Vec<f64>,
+    /// Accelerations over the last physics step (rad/s^2).
+    pub qdd: Vec<f64>,
+    /// At the accelerometer (tangential/radial), deflection at the tip.
+    pub tip: TipKinematics,
+}
+
+/// Everything that happened at one control sample.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoopSample {
+    /// Simulation time (s).
+    pub t_secs: f64,
+    /// The reference at this sample.
+    pub reference: Reference<f64>,
+    /// Ground truth.
+    pub truth: Truth,
+    /// The sensor outputs, as the controller saw them.
+    pub sensors: SensorSample,
+    /// The controller's command (converted to f64).
+    pub command: Command<f64>,
+    /// The controller's learned parameters.
+    pub weights: Vec<f64>,
+    /// The actuator over the last physics step.
+    pub actuator: ActuatorOutput,
+}
+
+/// Something that watches the run. Recorders only observe.
+pub trait Recorder {
+    /// Called once per control sample, in time order.
+    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()>;
+}
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The controller's parameters were refused.
+    #[error("controller: {0}")]
+    Controller(ParamError),
+    /// The plant could not be built.
+    #[error("plant: {0}")]
+    Plant(#[from] crate::chain::ChainError),
+    /// The state blew up.
+    #[error("the simulation diverged at t = {time_secs:.6} s ({reason}); try a smaller physics.dt_max_secs or more physics.solver_iterations")]
+    Diverged {
+        /// When.
+        time_secs: f64,
+        /// What was seen.
+        reason: String,
+    },
+    /// A recorder failed.
+    #[error("recording: {0:#}")]
+    Record(anyhow::Error),
+}
+
+/// The simulator's side of the device abstraction: the latest sensor outputs in, the command out.
+struct SimDevice<F> {
+    next: Measurement<F>,
+    applied: Option<F>,
+}
+
+impl<F: Real> Device<F> for SimDevice<F> {
+    type Error = core::convert::Infallible;
+    fn read(&mut self) -> Result<Measurement<F>, Self::Error> {
+        Ok(self.next)
+    }
+    fn apply(&mut self, u: F) -> Result<(), Self::Error> {
+        self.applied = Some(u);
+        Ok(())
+    }
+}
+
+fn intelligent<F: Real>(p: SmcParams) -> Result<Box<dyn Controller<F>>, ParamError> {
+    macro_rules! pick {
+        ($($n:literal),*) => {
+            match p.neuron_count {
+                $($n => Ok(Box::new(Intelligent::<F, $n>::intelligent(p)?) as Box<dyn Controller<F>>),)*
+                got => Err(ParamError::NeuronCount { expected: got, got: 0 }),
+            }
+        };
+    }
+    pick!(1, 3, 5, 7, 9, 11, 15, 21)
+}
+
+/// The controller a scenario names, in arithmetic `F`.
+pub fn build_controller<F: Real>(
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller<F>>, ParamError> {
+    Ok(match spec {
+        ControllerSpec::Intelligent(p) => intelligent::<F>(*p)?,
+        ControllerSpec::Adaptive(p) => Box::new(AdaptiveSmc::<F>::adaptive(*p)?),
+        ControllerSpec::Pid(p) => Box::new(HubPid::<F>::new(*p)?),
+    })
+}
+
+fn cast_command<F: Real>(c: &Command<F>) -> Command<f64> {
+    let t = &c.terms;
+    let e = &t.estimates;
+    Command {
+        u: c.u.to_f64(),
+        u_unlimited: c.u_unlimited.to_f64(),
+        saturated: c.saturated,
+        status: c.status,
+        terms: Terms {
+            s: t.s.to_f64(),
+            s_r: t.s_r.to_f64(),
+            s_r_dot: t.s_r_dot.to_f64(),
+            u_equivalent: t.u_equivalent.to_f64(),
+            switching: t.switching.to_f64(),
+            d_hat: t.d_hat.to_f64(),
+            e: t.e.to_f64(),
+            e_dot: t.e_dot.to_f64(),
+            e_ddot: t.e_ddot.to_f64(),
+            estimates: flexlink_controller::Estimates {
+                dt_secs: e.dt_secs.to_f64(),
+                theta_rad: e.theta_rad.to_f64(),
+                theta_dot_radps: e.theta_dot_radps.to_f64(),
+                theta_ddot_radps2: e.theta_ddot_radps2.to_f64(),
+                tip_accel_mps2: e.tip_accel_mps2.to_f64(),
+                phi_rad: e.phi_rad.to_f64(),
+                phi_dot_radps: e.phi_dot_radps.to_f64(),
+                phi_ddot_radps2: e.phi_ddot_radps2.to_f64(),
+            },
+        },
+    }
+}
+
+/// Result of a run.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// The metrics.
+    pub summary: Summary,
+}
+
+/// Runs a loaded scenario; `progress(fraction)` is called now and then.
+pub fn run(
+    loaded: &Loaded,
+    recorders: &mut [&mut dyn Recorder],
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome, RunError> {
+    match loaded.scenario.controller_precision {
+        Precision::F32 => {
+            let mut c = build_controller::<f32>(&loaded.scenario.controller)
+                .map_err(RunError::Controller)?;
+            run_with(loaded, c.as_mut(), recorders, progress)
+        }
+        Precision::F64 => {
+            let mut c = build_controller::<f64>(&loaded.scenario.controller)
+                .map_err(RunError::Controller)?;
+            run_with(loaded, c.as_mut(), recorders, progress)
+        }
+    }
+}
+
+fn secs_to_ns(s: f64) -> u64 {
+    (s * 1e9).round() as u64
+}
+
+/// Runs a loaded scenario with a given controller (the simulator never looks inside it).
+pub fn run_with<F: Real>(
+    loaded: &Loaded,
+    controller: &mut dyn Controller<F>,
+    recorders: &mut [&mut dyn Recorder],
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutcome, RunError> {
+    let wall = Instant::now();
+    let sc = &loaded.scenario;
+    let model = &loaded.model;
+    let lumped = LumpedModel::from_model(model);
+    let mobility = lumped
+        .mass
+        .clone()
+        .try_inverse()
+        .map_or(1.0 / lumped.mass[(0, 0)], |m| m[(0, 0)]);
+    let dt_max = sc.physics.dt_max_secs;
+    let mut plant = match sc.physics.backend {
+        Backend::Rapier => Plant::rapier(model, sc.chain_params(dt_max))?,
+        Backend::Lumped => Plant::lumped(model),
+    };
+    let planar = PlanarChain::new(model);
+    let mut actuator = Actuator::new(sc.actuator, mobility);
+    let mut rng = ChaCha8Rng::seed_from_u64(sc.seed);
+    let sensors = sc.sensors;
+    let accel = sensors.accel;
+    let enc = sensors.encoder;
+
+    let end_ns = secs_to_ns(sc.duration_secs);
+    let odr_ns = secs_to_ns(1.0 / accel.odr_hz).max(1);
+    let mut t_ns: u64 = 0;
+    let mut next_control: u64 = 0;
+    let mut next_accel: u64 = 0;
+    let mut pending: VecDeque<(u64, f64)> = VecDeque::new();
+    let latency_ns = secs_to_ns(sc.timing.latency_secs);
+    let mut u_applied = 0.0;
+    let mut accel_counts: i16 = 0;
+    let mut last_act = ActuatorOutput::default();
+    let mut device = SimDevice::<F> {
+        next: Measurement::default(),
+        applied: None,
+    };
+    let mut metrics = Metrics::default();
+    let mut last_progress = 0.0;
+
+    let truth_at = |plant: &Plant| -> Truth {
+        let (q, qd, qdd) = plant.state();
+        Truth {
+            q: q.to_vec(),
+            qd: qd.to_vec(),
+            qdd: qdd.to_vec(),
+            tip: planar.tip_inset(q, qd, qdd, accel.inset_m),
+        }
+    };
+    let read_axis = |tip: &TipKinematics| match accel.axis {
+        AccelAxis::Tangential => tip.tangential_mps2,
+        AccelAxis::Radial => tip.radial_mps2,
+    };
+
+    loop {
+        // Accelerometer update (sample and hold at the output data rate).
+        if t_ns == next_accel {
+            let truth = truth_at(&plant);
+            accel_counts = accel.sample_counts(read_axis(&truth.tip), &mut rng);
+            next_accel += odr_ns;
+        }
+        // Delayed commands take effect.
+        while pending.front().is_some_and(|&(at, _)| at <= t_ns) {
+            if let Some((_, u)) = pending.pop_front() {
+                u_applied = u;
+            }
+        }
+        if t_ns == next_control {
+            let truth = truth_at(&plant);
+            let q = &truth.q;
+            let t = t_ns as f64 * 1e-9;
+            let sensor = if sensors.ideal {
+                SensorSample {
+                    timestamp_us: t_ns / 1000,
+                    encoder_count: 0,
+                    hub_angle_rad: q[0],
+                    accel_counts: 0,
+                    tip_accel_mps2: read_axis(&truth.tip),
+                }
+            } else {
+                let count = enc.count(q[0]);
+                SensorSample {
+                    timestamp_us: t_ns / 1000,
+                    encoder_count: count,
+                    hub_angle_rad: enc.angle_rad(count),
+                    accel_counts,
+                    tip_accel_mps2: accel.counts_to_mps2(accel_counts),
+                }
+            };
+            device.next = Measurement {
+                timestamp_us: sensor.timestamp_us,
+                hub_angle_rad: F::c(sensor.hub_angle_rad),
+                tip_accel_mps2: F::c(sensor.tip_accel_mps2),
+            };
+            let cmd = match control_step(&mut device, controller, &sc.reference, 0) {
+                Ok(c) => c,
+                Err(never) => match never {},
+            };
+            let u = device.applied.take().map_or(0.0, |u| u.to_f64());
+            if latency_ns == 0 {
+                u_applied = u;
+            } else {
+                pending.push_back((t_ns + latency_ns, u));
+            }
+            let reference = sc.reference.sample::<f64>(t);
+            let e = reference.pos_rad - q[0];
+            metrics.push(t, e, u, truth.tip.deflection_m, truth.tip.tangential_mps2);
+            let sample = LoopSample {
+                t_secs: t,
+                reference,
+                sensors: sensor,
+                command: cast_command(&cmd),
+                weights: controller.weights().iter().map(|w| w.to_f64()).collect(),
+                actuator: last_act,
+                truth,
+            };
+            for r in recorders.iter_mut() {
+                r.record(&sample).map_err(RunError::Record)?;
+            }
+            next_control += secs_to_ns(sc.timing.next_period(&mut rng)).max(1);
+            let frac = t / sc.duration_secs;
+            if frac - last_progress >= 0.01 {
+                last_progress = frac;
+                progress(frac);
+            }
+        }
+        if t_ns >= end_ns {
+            break;
+        }
+        // Advance to the next event.
+        let next_event = next_control
+            .min(next_accel)
+            .min(pending.front().map_or(u64::MAX, |p| p.0))
+            .min(end_ns);
+        let span = next_event - t_ns;
+        let n = span.div_ceil(secs_to_ns(dt_max).max(1)).max(1);
+        let h = span as f64 * 1e-9 / n as f64;
+        for _ in 0..n {
+            let omega = plant.state().1[0];
+            last_act = actuator.step(u_applied, omega, h);
+            plant.step(last_act.hub_torque_nm, h);
+            let (q, qd, _) = plant.state();
+            if let Some(reason) = diverged(q, qd) {
+                return Err(RunError::Diverged {
+                    time_secs: t_ns as f64 * 1e-9 + h,
+                    reason,
+                });
+            }
+        }
+        t_ns = next_event;
+    }
+    Ok(RunOutcome {
+        summary: metrics.summary(wall.elapsed().as_secs_f64()),
+    })
+}
+
+/// A non-finite state, a hub spinning faster than 1e4 rad/s, or a joint folded past 90 degrees.
+fn diverged(q: &[f64], qd: &[f64]) -> Option<String> {
+    if q.iter().chain(qd).any(|v| !v.is_finite()) {
+        return Some("non-finite state".into());
+    }
+    if qd[0].abs() > 1e4 {
+        return Some(format!("hub rate {:.3e} rad/s", qd[0]));
+    }
+    if let Some((i, p)) = q
+        .iter()
+        .enumerate()
+        .skip(1)
+        .find(|(_, p)| p.abs() > std::f64::consts::FRAC_PI_2)
+    {
+        return Some(format!("elastic joint {i} folded to {p:.3} rad"));
+    }
+    None
+}
