@@ -489,7 +489,10 @@ impl Recorder for McapRecorder {
         self.put("/actuator", ns, &s.actuator)?;
         if ns >= self.next_scene_ns {
             self.scene(ns, &s.truth.q)?;
-            self.next_scene_ns = ns + self.scene_period_ns;
+            // A fixed grid, so the rate does not drift with the control period.
+            while self.next_scene_ns <= ns {
+                self.next_scene_ns += self.scene_period_ns;
+            }
         }
         Ok(())
     }

@@ -318,7 +318,10 @@ impl Scenario {
             return Err(invalid(file, "timing.period_secs", "shorter than 10 us"));
         }
         let check = |r: Result<(), flexlink_controller::ParamError>| {
-            r.map_err(|e| invalid(file, "controller", e.to_string()))
+            r.map_err(|e| match e.field() {
+                Some(f) => invalid(file, format!("controller.{f}"), e.reason()),
+                None => invalid(file, "controller", e.to_string()),
+            })
         };
         match &self.controller {
             ControllerSpec::Intelligent(p) => {
@@ -443,15 +446,20 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
         file: file.clone(),
         source,
     })?;
-    let scenario = Scenario::parse(&text, &file)?;
+    from_text(&text, path, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Checks and resolves scenario text; `path` names it in errors, `dir` resolves a relative URDF.
+pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, ScenarioError> {
+    let file = path.display().to_string();
+    let scenario = Scenario::parse(text, &file)?;
     scenario.validate(&file)?;
-    let dir = path.parent().unwrap_or(Path::new("."));
     let (mut model, urdf_text) = resolve_model(&scenario.model, &file, dir)?;
     model.bodies[0].mass.inertia_kgm2[2][2] += scenario.actuator.reflected_inertia_kgm2();
     Ok(Loaded {
         scenario,
         file: path.to_path_buf(),
-        text,
+        text: text.to_string(),
         model,
         urdf_text,
     })

@@ -184,6 +184,35 @@ pub enum ParamError {
     },
 }
 
+impl ParamError {
+    /// The parameter concerned, when there is one.
+    pub fn field(&self) -> Option<&'static str> {
+        match self {
+            ParamError::NotFinite(n)
+            | ParamError::NotPositive(n)
+            | ParamError::Negative(n)
+            | ParamError::Zero(n) => Some(n),
+            ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => {
+                Some("neuron_count")
+            }
+        }
+    }
+
+    /// The reason, without the parameter's name.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            ParamError::NotFinite(_) => "must be finite",
+            ParamError::NotPositive(_) => "must be finite and > 0",
+            ParamError::Negative(_) => "must be finite and >= 0",
+            ParamError::Zero(_) => "must not be 0",
+            ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
+            ParamError::PublishedLayoutNeedsSeven { .. } => {
+                "the published neuron layout has 7 neurons"
+            }
+        }
+    }
+}
+
 impl core::fmt::Display for ParamError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {

@@ -1,0 +1,428 @@
+//! Closed-loop runs from scenario files: the paper's experiment, what the controller sees, sensor
+//! statistics, stiction, MCAP output, and bad scenarios.
+
+use std::path::{Path, PathBuf};
+
+use flexlink::actuator::{Actuator, ActuatorParams};
+use flexlink::chain::ChainParams;
+use flexlink::lumped::LumpedModel;
+use flexlink::metrics::Summary;
+use flexlink::plant::Plant;
+use flexlink::run::{run, LoopSample, Recorder};
+use flexlink::scenario::{from_text, load, Loaded};
+use flexlink::sensors::{AccelParams, TimingParams};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scenario(text: &str) -> Loaded {
+    from_text(text, Path::new("test.toml"), &root()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn summary(l: &Loaded) -> Summary {
+    run(l, &mut [], &mut |_| {}).unwrap().summary
+}
+
+/// Collects every sample.
+#[derive(Default)]
+struct Samples(Vec<LoopSample>);
+
+impl Recorder for Samples {
+    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
+        self.0.push(s.clone());
+        Ok(())
+    }
+}
+
+const PD: &str = r#"
+duration_secs = 4.0
+[model]
+urdf = "models/steel-strip-n4.urdf"
+[controller]
+kind = "pid"
+"#;
+
+/// Test 1. The paper's two scenarios run on the default model (N = 8, 10 s). What the paper
+/// reports (ITAE 3.44 intelligent vs 8.20 adaptive, hardware) does not come out with the published
+/// gains on this plant: both land near 21, within 2% of each other (measured 21.00 vs 21.22 at seed 1),
+/// so the test pins what holds, not the paper's ordering: both runs finish, both track far worse than
+/// the hub PD (ITAE 9.8), and both push the command past the drive's 3 V saturation. Why (the elastic
+/// terms of the published surface feed the first link mode back positively; lambda = 1.3 rad/s is
+/// too slow for a pi rad/s reference) is in the README and the issue note.
+#[test]
+fn paper_scenarios_run_on_the_default_model() {
+    let i = summary(&load(&root().join("scenarios/paper-intelligent.toml")).unwrap());
+    let a = summary(&load(&root().join("scenarios/paper-adaptive.toml")).unwrap());
+    let pd = summary(&load(&root().join("scenarios/hub-pd.toml")).unwrap());
+    for s in [&i, &a, &pd] {
+        assert_eq!(s.samples, 12001);
+        assert!(s.itae.is_finite() && s.itae > 0.0);
+    }
+    assert!(
+        (i.itae / a.itae - 1.0).abs() < 0.05,
+        "intelligent {} adaptive {}",
+        i.itae,
+        a.itae
+    );
+    assert!(
+        i.itae > 1.5 * pd.itae && a.itae > 1.5 * pd.itae,
+        "{} {} vs PD {}",
+        i.itae,
+        a.itae,
+        pd.itae
+    );
+    assert!(i.max_abs_u > 3.0 && a.max_abs_u > 3.0);
+}
+
+/// Test 2. The controller sees only sensor outputs. With ideal sensors the PD run equals (within
+/// 2% ITAE) the run with every imperfection removed by hand (no noise, no offset, a 2^24-count
+/// encoder); with the published noise (99 ug/sqrt(Hz), 20 mg offset, 4096 counts) it still converges
+/// (final error under 0.1 rad, ITAE within 15% of the ideal run).
+#[test]
+fn ideal_sensors_recover_the_noise_free_result_and_noise_still_converges() {
+    let ideal = summary(&scenario(&format!("{PD}\n[sensors]\nideal = true\n")));
+    let clean = summary(&scenario(&format!(
+        "{PD}\n[sensors.encoder]\ncounts_per_rev = 16777216\n[sensors.accel]\nnoise_density_ug_per_sqrt_hz = 0.0\noffset_g = 0.0\nrange_g = 8\n"
+    )));
+    let noisy = summary(&scenario(PD));
+    assert!(
+        (clean.itae / ideal.itae - 1.0).abs() < 0.02,
+        "clean {} vs ideal {}",
+        clean.itae,
+        ideal.itae
+    );
+    assert!(noisy.final_error_rad.abs() < 0.1, "{noisy:?}");
+    assert!(
+        (noisy.itae / ideal.itae - 1.0).abs() < 0.15,
+        "noisy {} vs ideal {}",
+        noisy.itae,
+        ideal.itae
+    );
+}
+
+/// Test 3a. Accelerometer statistics against the configuration: at rest (true acceleration 0) the
+/// mean reading is the 20 mg offset, the RMS noise is `99 ug/sqrt(Hz) * sqrt(800/2) = 1.98 mg`, and
+/// readings are whole counts of 1/1024 g (2 g range).
+#[test]
+fn accelerometer_noise_offset_and_quantisation() {
+    let p = AccelParams::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = 200_000;
+    let g: Vec<f64> = (0..n)
+        .map(|_| p.counts_to_mps2(p.sample_counts(0.0, &mut rng)) / flexlink::sensors::G0)
+        .collect();
+    let mean = g.iter().sum::<f64>() / n as f64;
+    let rms = (g.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    assert!((mean - 0.02).abs() < 2e-5, "mean {mean}");
+    // Rounding to 1/1024 g adds (1/1024)^2/12 of variance.
+    let want = (p.noise_rms_g().powi(2) + (1.0f64 / 1024.0).powi(2) / 12.0).sqrt();
+    assert!((rms / want - 1.0).abs() < 0.01, "rms {rms} vs {want}");
+    assert!((p.noise_rms_g() - 1.98e-3).abs() < 1e-5);
+    for x in &g {
+        let counts = x * 1024.0;
+        assert!((counts - counts.round()).abs() < 1e-9);
+    }
+    // Saturation at the range.
+    assert_eq!(p.sample_counts(100.0, &mut rng), 2047);
+    assert_eq!(p.sample_counts(-100.0, &mut rng), -2048);
+}
+
+/// Test 3b. In a run at 1.2 kHz the accelerometer value the controller sees changes at most 800
+/// times a second (sample and hold), the encoder angle moves in steps of 2 pi / 4096, and jittered
+/// periods are uniform within `period +- jitter` (mean 833 us, standard deviation `jitter / sqrt(3)`).
+#[test]
+fn hold_encoder_step_and_jitter_in_a_run() {
+    let l = scenario(&format!("{PD}\n[timing]\njitter_secs = 2e-4\n"));
+    let mut rec = Samples::default();
+    run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+    let s = &rec.0;
+    let changes = s
+        .windows(2)
+        .filter(|w| w[0].sensors.tip_accel_mps2 != w[1].sensors.tip_accel_mps2)
+        .count();
+    let secs = s.last().unwrap().t_secs;
+    assert!(
+        changes as f64 <= 800.0 * secs + 1.0,
+        "{changes} changes in {secs} s"
+    );
+    assert!(
+        changes as f64 > 0.9 * 800.0 * secs,
+        "the accelerometer barely updated: {changes}"
+    );
+    let q = std::f64::consts::TAU / 4096.0;
+    for x in s {
+        let k = x.sensors.hub_angle_rad / q;
+        assert!((k - k.round()).abs() < 1e-6);
+        assert_eq!(x.sensors.encoder_count as f64, k.round());
+    }
+    let periods: Vec<f64> = s
+        .windows(2)
+        .map(|w| (w[1].sensors.timestamp_us - w[0].sensors.timestamp_us) as f64 * 1e-6)
+        .collect();
+    let mean = periods.iter().sum::<f64>() / periods.len() as f64;
+    let sd =
+        (periods.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / periods.len() as f64).sqrt();
+    assert!((mean - 1.0 / 1200.0).abs() < 5e-6, "mean {mean}");
+    assert!((sd / (2e-4 / 3f64.sqrt()) - 1.0).abs() < 0.05, "sd {sd}");
+    assert!(periods
+        .iter()
+        .all(|p| (p - 1.0 / 1200.0).abs() <= 2e-4 + 2e-6));
+    // The jitter draws use the run's generator: same seed, same clock.
+    let t = TimingParams {
+        jitter_secs: 2e-4,
+        ..TimingParams::default()
+    };
+    let mut a = ChaCha8Rng::seed_from_u64(5);
+    let mut b = ChaCha8Rng::seed_from_u64(5);
+    assert_eq!(t.next_period(&mut a), t.next_period(&mut b));
+}
+
+/// Test 4. Stiction (0.05 N m at the hub by default): 0.3 V gives the SRV02-class drive
+/// 0.128 * (0.3 - 0.1 dead band) = 0.026 N m, below break-away: the hub stays still for 1 s. 0.6 V
+/// gives 0.064 N m, above it: the hub moves.
+#[test]
+fn stiction_holds_below_break_away_and_releases_above() {
+    let model = flexlink::beam::BeamSpec::default_device(4).build().unwrap();
+    let mobility = LumpedModel::from_model(&model).mass.try_inverse().unwrap()[(0, 0)];
+    for (volts, moves) in [(0.3, false), (0.6, true)] {
+        let params = ActuatorParams {
+            dac_bits: 0,
+            ..ActuatorParams::default()
+        };
+        let mut act = Actuator::new(params, mobility);
+        let mut plant = Plant::rapier(
+            &model,
+            ChainParams {
+                dt_secs: 5e-4,
+                ..ChainParams::default()
+            },
+        )
+        .unwrap();
+        for _ in 0..2000 {
+            let out = act.step(volts, plant.state().1[0], 5e-4);
+            plant.step(out.hub_torque_nm, 5e-4);
+        }
+        let theta = plant.state().0[0];
+        if moves {
+            assert!(theta > 0.05, "{volts} V: hub at {theta} rad");
+        } else {
+            assert!(
+                theta.abs() < 1e-4,
+                "{volts} V: the hub crept to {theta} rad"
+            );
+        }
+    }
+}
+
+fn messages(path: &Path) -> (mcap::Summary, Vec<(String, u64, serde_json::Value)>) {
+    let data = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&data)
+        .unwrap()
+        .expect("summary section");
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new_with_options(
+        &data,
+        enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs),
+    )
+    .unwrap()
+    {
+        let m = m.unwrap();
+        out.push((
+            m.channel.topic.clone(),
+            m.log_time,
+            serde_json::from_slice(&m.data).unwrap(),
+        ));
+    }
+    (summary, out)
+}
+
+fn run_to_mcap(text: &str, path: &Path) -> Summary {
+    let l = scenario(text);
+    let info = flexlink::record::RunInfo {
+        scenario_file: "test.toml",
+        scenario_text: text,
+        urdf_text: &l.urdf_text,
+        seed: l.scenario.seed,
+    };
+    let mut rec =
+        flexlink::record::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
+    let s = run(&l, &mut [&mut rec], &mut |_| {}).unwrap().summary;
+    rec.finish().unwrap();
+    s
+}
+
+/// Test 5. The MCAP reads back with the mcap crate (chunk CRCs checked): every topic with its
+/// schema, one message per control sample on the scalar topics and 60 Hz on the 3D ones, log times
+/// monotonic, values equal to the summary; same seed, same bytes; another seed changes the noise and
+/// nothing else (same reference, same clock, different accelerometer samples).
+#[test]
+fn mcap_reads_back_and_is_reproducible() {
+    let dir = std::env::temp_dir().join(format!("flexlink-mcap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = PD.replacen("duration_secs = 4.0", "duration_secs = 2.0", 1);
+    let a = dir.join("a.mcap");
+    let s = run_to_mcap(&text, &a);
+    let (summary, msgs) = messages(&a);
+    let topics: std::collections::BTreeSet<_> =
+        summary.channels.values().map(|c| c.topic.clone()).collect();
+    for t in flexlink::record::TOPICS {
+        assert!(topics.contains(t), "missing {t}");
+    }
+    for c in summary.channels.values() {
+        let schema = c.schema.as_ref().expect("schema");
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(c.message_encoding, "json");
+        let _: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+    }
+    let count = |t: &str| msgs.iter().filter(|m| m.0 == t).count() as u64;
+    for t in ["/reference", "/state", "/sensors", "/control", "/actuator"] {
+        assert_eq!(count(t), s.samples, "{t}");
+    }
+    // 60 Hz on a fixed grid over 2 s: 120 or 121 frames (the last grid point falls at 2 s).
+    assert!((120..=121).contains(&count("/tf")), "{}", count("/tf"));
+    assert_eq!(count("/scene"), count("/tf"));
+    assert!(
+        msgs.windows(2).all(|w| w[0].1 <= w[1].1),
+        "log time must not go back"
+    );
+    // Values: max |u| and ITAE recomputed from the file equal the summary.
+    let u_max = msgs
+        .iter()
+        .filter(|m| m.0 == "/control")
+        .map(|m| m.2["u"].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert_eq!(u_max, s.max_abs_u);
+    let mut itae = 0.0;
+    let (mut last_t, mut last_e) = (None::<f64>, 0.0f64);
+    let refs: Vec<_> = msgs.iter().filter(|m| m.0 == "/reference").collect();
+    let states: Vec<_> = msgs.iter().filter(|m| m.0 == "/state").collect();
+    for (r, st) in refs.iter().zip(&states) {
+        let t = r.1 as f64 * 1e-9;
+        let e = r.2["theta_d_rad"].as_f64().unwrap() - st.2["hub_angle_rad"].as_f64().unwrap();
+        if let Some(tp) = last_t {
+            itae += 0.5 * (t - tp) * (tp * last_e.abs() + t * e.abs());
+        }
+        last_t = Some(t);
+        last_e = e;
+    }
+    assert!((itae / s.itae - 1.0).abs() < 1e-6, "{itae} vs {}", s.itae);
+    // Metadata and attachments.
+    assert_eq!(summary.attachment_indexes.len(), 2);
+    assert_eq!(summary.metadata_indexes.len(), 1);
+
+    // Same seed: the same bytes.
+    let b = dir.join("b.mcap");
+    run_to_mcap(&text, &b);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // Another seed: the noise differs, the reference and the clock do not.
+    let c = dir.join("c.mcap");
+    run_to_mcap(&format!("seed = 2\n{text}"), &c);
+    let (_, other) = messages(&c);
+    let pick = |v: &[(String, u64, serde_json::Value)], t: &str| -> Vec<(u64, serde_json::Value)> {
+        v.iter()
+            .filter(|m| m.0 == t)
+            .map(|m| (m.1, m.2.clone()))
+            .collect()
+    };
+    assert_eq!(pick(&msgs, "/reference"), pick(&other, "/reference"));
+    let sa = pick(&msgs, "/sensors");
+    let sc = pick(&other, "/sensors");
+    assert_eq!(
+        sa.iter().map(|m| m.0).collect::<Vec<_>>(),
+        sc.iter().map(|m| m.0).collect::<Vec<_>>()
+    );
+    let differing = sa
+        .iter()
+        .zip(&sc)
+        .filter(|(x, y)| x.1["accel_counts"] != y.1["accel_counts"])
+        .count();
+    assert!(
+        differing > sa.len() / 2,
+        "the noise should differ: {differing} of {}",
+        sa.len()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Test 6. The corpus of bad scenarios under tests/bad_scenarios: each gives its own error naming
+/// the file and the key, the CLI exits non-zero without panicking, and no output file appears.
+#[test]
+fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
+    let cases = [
+        ("unknown_key.toml", "unknown field `kp_gain`"),
+        ("wrong_type.toml", "duration_secs"),
+        (
+            "negative_duration.toml",
+            "`duration_secs`: -1 must be finite and > 0",
+        ),
+        (
+            "bad_range.toml",
+            "`sensors.accel.range_g`: 3 must be 2, 4 or 8",
+        ),
+        ("odr_too_high.toml", "`sensors.accel.odr_hz`: 1600 exceeds"),
+        ("nan_value.toml", "`controller.varphi`: must be finite"),
+        ("missing_model.toml", "`model`: give `urdf"),
+        (
+            "both_models.toml",
+            "`model`: give either `urdf` or `beam`, not both",
+        ),
+        ("missing_urdf.toml", "does-not-exist.urdf: cannot read"),
+        ("bad_controller_kind.toml", "unknown variant `fuzzy`"),
+        (
+            "bad_neuron_count.toml",
+            "`controller.neuron_count`: 8 is not one of",
+        ),
+        (
+            "bad_stiction.toml",
+            "`actuator.friction.stiction_nm`: 0.01 must be >= friction.coulomb_nm",
+        ),
+        (
+            "jitter_too_large.toml",
+            "`timing.jitter_secs`: must be smaller than timing.period_secs",
+        ),
+        ("bad_layout.toml", "`model.layout`: \"zigzag\""),
+        ("not_toml.toml", "TOML parse error"),
+    ];
+    let dir = root().join("tests/bad_scenarios");
+    let mut seen = std::collections::BTreeSet::new();
+    for (file, want) in cases {
+        let err = load(&dir.join(file)).expect_err(file).to_string();
+        assert!(
+            err.contains(file),
+            "{file}: error does not name the file: {err}"
+        );
+        assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
+        assert!(seen.insert(err), "{file}: same message as another case");
+    }
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        cases.len(),
+        "every file in the corpus is covered"
+    );
+    // Through the binary: exit 1, a clear message, no MCAP written.
+    let out_dir = std::env::temp_dir().join(format!("flexlink-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let out = out_dir.join("run.mcap");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("run")
+        .arg(dir.join("bad_range.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: ") && err.contains("range_g") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_dir(&out_dir).unwrap().count(),
+        0,
+        "no output, not even a partial one"
+    );
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}
