@@ -33,3 +33,8 @@ pub mod spectral;
 pub mod urdf;
 
 pub use rapier3d_f64;
+
+/// The README's examples, run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -108,7 +108,10 @@ pub struct ModesReport {
     pub beam_hz: Vec<f64>,
 }
 
-/// Computes the report for the first `count` modes.
+/// Computes the report for the first `count` modes. All three are *undamped* natural frequencies:
+/// the engine is measured on a copy of the model with its physical damping removed (what remains is
+/// the integrator's, about 1e-3 of critical at the measurement step), so heavily damped high modes
+/// still show a spectral peak.
 pub fn report(
     model: &LinkModel,
     clamped: bool,
@@ -117,7 +120,13 @@ pub fn report(
 ) -> Result<ModesReport, ChainError> {
     let mut p = *params;
     p.chain.clamped = clamped;
-    let rapier_hz = rapier_frequencies_hz(model, &p, count)?;
+    let mut undamped = model.clone();
+    undamped.hub_joint.damping_nms_per_rad = 0.0;
+    undamped
+        .elastic
+        .iter_mut()
+        .for_each(|j| j.damping_nms_per_rad = 0.0);
+    let rapier_hz = rapier_frequencies_hz(&undamped, &p, count)?;
     let lumped_hz: Vec<f64> = LumpedModel::from_model(model)
         .modes(clamped)
         .hz()

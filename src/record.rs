@@ -147,7 +147,7 @@ struct ControlMsg<'a> {
     u: f64,
     u_unlimited: f64,
     saturated: bool,
-    status: String,
+    status: &'static str,
     s: f64,
     s_r: f64,
     s_r_dot: f64,
@@ -167,12 +167,87 @@ struct ControlMsg<'a> {
     weights: &'a [f64],
 }
 
-fn time(ns: u64) -> serde_json::Value {
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+#[derive(Serialize, Clone, Copy)]
+struct Time {
+    sec: u64,
+    nsec: u32,
 }
 
-fn quat_z(a: f64) -> serde_json::Value {
-    json!({"x": 0.0, "y": 0.0, "z": (0.5 * a).sin(), "w": (0.5 * a).cos()})
+#[derive(Serialize)]
+struct Xyz {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+#[derive(Serialize)]
+struct Quat {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+impl Quat {
+    fn about_z(a: f64) -> Self {
+        Quat {
+            x: 0.0,
+            y: 0.0,
+            z: (0.5 * a).sin(),
+            w: (0.5 * a).cos(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct Transform<'a> {
+    timestamp: Time,
+    parent_frame_id: &'a str,
+    child_frame_id: &'a str,
+    translation: Xyz,
+    rotation: Quat,
+}
+
+#[derive(Serialize)]
+struct FrameTransforms<'a> {
+    transforms: Vec<Transform<'a>>,
+}
+
+#[derive(Serialize)]
+struct Pose {
+    position: Xyz,
+    orientation: Quat,
+}
+
+#[derive(Serialize)]
+struct Color {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+#[derive(Serialize)]
+struct Cube {
+    pose: Pose,
+    size: Xyz,
+    color: Color,
+}
+
+#[derive(Serialize)]
+struct Entity<'a> {
+    timestamp: Time,
+    frame_id: &'a str,
+    id: &'a str,
+    lifetime: Time,
+    frame_locked: bool,
+    cubes: Vec<Cube>,
+}
+
+#[derive(Serialize)]
+struct SceneUpdate<'a> {
+    deletions: [u8; 0],
+    entities: Vec<Entity<'a>>,
 }
 
 /// Writes a run as MCAP.
@@ -215,6 +290,7 @@ impl McapRecorder {
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
+            .compression_threads(0)
             .chunk_size(Some(1 << 20))
             .profile("")
             .library(format!("flexlink {}", env!("CARGO_PKG_VERSION")))
@@ -365,6 +441,10 @@ impl McapRecorder {
     fn put<T: Serialize>(&mut self, topic: &'static str, ns: u64, msg: &T) -> Result<()> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, msg)?;
+        self.put_buf(topic, ns)
+    }
+
+    fn put_buf(&mut self, topic: &'static str, ns: u64) -> Result<()> {
         self.seq += 1;
         let header = mcap::records::MessageHeader {
             channel_id: self.channels[topic],
@@ -377,38 +457,89 @@ impl McapRecorder {
     }
 
     fn scene(&mut self, ns: u64, q: &[f64]) -> Result<()> {
-        let names: Vec<String> = self.model.bodies.iter().map(|b| b.name.clone()).collect();
-        let mut transforms = Vec::with_capacity(names.len());
-        for (b, name) in names.iter().enumerate() {
-            let (parent, offset) = if b == 0 {
-                ("world".to_string(), [0.0, 0.0])
-            } else {
-                let a = self.model.joint_position_m(b);
-                let p = self.model.joint_position_m(b - 1);
-                (names[b - 1].clone(), [a[0] - p[0], a[1] - p[1]])
-            };
-            transforms.push(json!({"timestamp": time(ns), "parent_frame_id": parent, "child_frame_id": name,
-                "translation": {"x": offset[0], "y": offset[1], "z": 0.0}, "rotation": quat_z(q[b])}));
-        }
-        self.put("/tf", ns, &json!({ "transforms": transforms }))?;
-        let mut entities = Vec::with_capacity(names.len());
-        for (b, body) in self.model.bodies.iter().enumerate() {
-            let o = self.model.joint_position_m(b);
-            let cubes: Vec<_> = body
-                .visuals
-                .iter()
-                .map(|v| {
-                    json!({"pose": {"position": {"x": v.center_m[0] - o[0], "y": v.center_m[1] - o[1], "z": v.center_m[2] - o[2]}, "orientation": quat_z(0.0)},
-                        "size": {"x": v.size_m[0], "y": v.size_m[1].max(0.004), "z": v.size_m[2]}, "color": {"r": 0.3, "g": 0.55, "b": 0.85, "a": 1.0}})
-                })
-                .collect();
-            entities.push(json!({"timestamp": time(ns), "frame_id": names[b], "id": names[b], "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": true, "cubes": cubes}));
-        }
-        self.put(
-            "/scene",
-            ns,
-            &json!({ "deletions": [], "entities": entities }),
-        )
+        let timestamp = Time {
+            sec: ns / 1_000_000_000,
+            nsec: (ns % 1_000_000_000) as u32,
+        };
+        let transforms: Vec<Transform> = (0..self.model.bodies.len())
+            .map(|b| {
+                let (parent, offset) = if b == 0 {
+                    ("world", [0.0, 0.0])
+                } else {
+                    let a = self.model.joint_position_m(b);
+                    let p = self.model.joint_position_m(b - 1);
+                    (
+                        self.model.bodies[b - 1].name.as_str(),
+                        [a[0] - p[0], a[1] - p[1]],
+                    )
+                };
+                Transform {
+                    timestamp,
+                    parent_frame_id: parent,
+                    child_frame_id: &self.model.bodies[b].name,
+                    translation: Xyz {
+                        x: offset[0],
+                        y: offset[1],
+                        z: 0.0,
+                    },
+                    rotation: Quat::about_z(q[b]),
+                }
+            })
+            .collect();
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, &FrameTransforms { transforms })?;
+        self.put_buf("/tf", ns)?;
+        let entities: Vec<Entity> = self
+            .model
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(b, body)| {
+                let o = self.model.joint_position_m(b);
+                Entity {
+                    timestamp,
+                    frame_id: &body.name,
+                    id: &body.name,
+                    lifetime: Time { sec: 0, nsec: 0 },
+                    frame_locked: true,
+                    cubes: body
+                        .visuals
+                        .iter()
+                        .map(|v| Cube {
+                            pose: Pose {
+                                position: Xyz {
+                                    x: v.center_m[0] - o[0],
+                                    y: v.center_m[1] - o[1],
+                                    z: v.center_m[2] - o[2],
+                                },
+                                orientation: Quat::about_z(0.0),
+                            },
+                            // Thin strips are drawn at least 4 mm thick so they stay visible.
+                            size: Xyz {
+                                x: v.size_m[0],
+                                y: v.size_m[1].max(0.004),
+                                z: v.size_m[2],
+                            },
+                            color: Color {
+                                r: 0.3,
+                                g: 0.55,
+                                b: 0.85,
+                                a: 1.0,
+                            },
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        self.buf.clear();
+        serde_json::to_writer(
+            &mut self.buf,
+            &SceneUpdate {
+                deletions: [],
+                entities,
+            },
+        )?;
+        self.put_buf("/scene", ns)
     }
 
     /// Writes the summary section and moves the file into place.
@@ -466,7 +597,11 @@ impl Recorder for McapRecorder {
                 u: c.u,
                 u_unlimited: c.u_unlimited,
                 saturated: c.saturated,
-                status: format!("{:?}", c.status),
+                status: match c.status {
+                    flexlink_controller::Status::Ok => "ok",
+                    flexlink_controller::Status::Rejected(_) => "rejected",
+                    flexlink_controller::Status::Fault => "fault",
+                },
                 s: c.terms.s,
                 s_r: c.terms.s_r,
                 s_r_dot: c.terms.s_r_dot,
