@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod device;
+pub mod driver;
 pub mod estimators;
 pub mod frontend;
 pub mod network;
