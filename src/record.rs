@@ -408,6 +408,7 @@ impl McapRecorder {
         );
         meta.insert("scenario_file".to_string(), info.scenario_file.to_string());
         meta.insert("seed".to_string(), info.seed.to_string());
+        meta.insert("scenario".to_string(), info.scenario_text.to_string());
         meta.insert("model".to_string(), model.name.clone());
         meta.insert("elements".to_string(), model.elements().to_string());
         writer.write_metadata(&mcap::records::Metadata {

@@ -426,3 +426,30 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     );
     std::fs::remove_dir_all(&out_dir).unwrap();
 }
+
+/// A runaway loop (a first-order drive of 1e4 N m per unit behind a PD with kp = 1e6) stops with an
+/// error that names the time and suggests a smaller step, instead of writing nulls.
+#[test]
+fn divergence_is_a_clear_error() {
+    let text = r#"
+duration_secs = 2.0
+[model]
+urdf = "models/steel-strip-n4.urdf"
+[actuator]
+saturation_u = 1e9
+dead_band_u = 0.0
+dac_bits = 0
+drive = { kind = "first-order", gamma_per_s = 1e4, gain_nm_per_u = 1e4 }
+[controller]
+kind = "pid"
+kp = 1e6
+kd = 0.0
+"#;
+    let err = run(&scenario(text), &mut [], &mut |_| {})
+        .expect_err("must diverge")
+        .to_string();
+    assert!(
+        err.contains("diverged at t = ") && err.contains("smaller physics.dt_max_secs"),
+        "{err}"
+    );
+}
