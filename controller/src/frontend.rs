@@ -84,6 +84,15 @@ impl<F: Real> Frontend<F> {
         }
     }
 
+    /// Checks a sample and its reference, then updates the estimates; a refused sample leaves every
+    /// state untouched.
+    pub fn accept(&mut self, m: &Measurement<F>, r: &crate::Reference<F>) -> Result<Estimates<F>, Reject> {
+        if !r.is_finite() {
+            return Err(Reject::NonFiniteReference);
+        }
+        self.update(m)
+    }
+
     /// Checks a sample and updates the estimates; a refused sample leaves every state untouched.
     pub fn update(&mut self, m: &Measurement<F>) -> Result<Estimates<F>, Reject> {
         if !(m.hub_angle_rad.is_finite() && m.tip_accel_mps2.is_finite()) {

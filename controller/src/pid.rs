@@ -91,18 +91,12 @@ impl<F: Real> HubPid<F> {
 
 impl<F: Real> Controller<F> for HubPid<F> {
     fn step(&mut self, m: &Measurement<F>, r: &Reference<F>) -> Command<F> {
-        if !r.is_finite() {
-            return self.last.rejected(crate::Reject::NonFiniteReference);
-        }
-        let est = match self.frontend.update(m) {
+        let est = match self.frontend.accept(m, r) {
             Ok(e) => e,
             Err(why) => return self.last.rejected(why),
         };
         let p = &self.params;
-        let sg = F::c(match p.error_sign {
-            ErrorSign::ActualMinusDesired => 1.0,
-            ErrorSign::DesiredMinusActual => -1.0,
-        });
+        let sg = F::c(p.error_sign.factor());
         let e = sg * (est.theta_rad - r.pos_rad);
         let ed = sg * (est.theta_dot_radps - r.vel_radps);
         let edd = sg * (est.theta_ddot_radps2 - r.acc_radps2);

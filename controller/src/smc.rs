@@ -30,7 +30,8 @@ pub enum ErrorSign {
 }
 
 impl ErrorSign {
-    fn factor(self) -> f64 {
+    /// `+1` for `q - q_d`, `-1` for `q_d - q`.
+    pub fn factor(self) -> f64 {
         match self {
             ErrorSign::ActualMinusDesired => 1.0,
             ErrorSign::DesiredMinusActual => -1.0,
@@ -275,10 +276,7 @@ impl<F: Real, D: DisturbanceEstimate<F>> SlidingMode<F, D> {
 
 impl<F: Real, D: DisturbanceEstimate<F>> Controller<F> for SlidingMode<F, D> {
     fn step(&mut self, m: &Measurement<F>, r: &Reference<F>) -> Command<F> {
-        if !r.is_finite() {
-            return self.last.rejected(crate::Reject::NonFiniteReference);
-        }
-        let est = match self.frontend.update(m) {
+        let est = match self.frontend.accept(m, r) {
             Ok(e) => e,
             Err(why) => return self.last.rejected(why),
         };
