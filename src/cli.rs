@@ -29,6 +29,10 @@ pub enum Command {
     Model(ModelCommand),
     /// Print the first four flexible modes (Hz) of a URDF: rapier engine, lumped model, beam.
     Modes(ModesArgs),
+    /// Run a scenario over a grid of element counts and parameter values, in parallel.
+    Sweep(SweepArgs),
+    /// Join the CSV tables of sharded sweeps into one.
+    SweepMerge(MergeArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
     Pulse(PulseArgs),
@@ -132,6 +136,51 @@ pub struct RunArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Arguments of `flexlink sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The scenario (TOML); with --elements its model must be `beam = {...}`.
+    pub scenario: PathBuf,
+    /// Element counts, e.g. 1,2,4,8,16,32 (the outermost axis).
+    #[arg(long, value_delimiter = ',')]
+    pub elements: Vec<usize>,
+    /// Any scenario key and its values, e.g. controller.varphi=0.1,0.25,0.5 (repeatable).
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// Parallel runs (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Also print the table as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for the tables (default: sweep-<scenario name>).
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Also write one MCAP per point into the folder.
+    #[arg(long)]
+    pub mcap: bool,
+    /// Run only the points whose index is I mod N, e.g. 0/4 (for batch schedulers).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Overwrite existing tables.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Arguments of `flexlink sweep-merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard tables (CSV).
+    #[arg(required = true)]
+    pub tables: Vec<PathBuf>,
+    /// The merged table (CSV).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overwrite it.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments of `flexlink modes`.
@@ -438,6 +487,116 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+fn sweep(a: &SweepArgs) -> Result<()> {
+    use crate::sweep::{run_sweep, to_csv, to_markdown, Axis};
+    let mut axes = Vec::new();
+    if !a.elements.is_empty() {
+        if a.elements.contains(&0) {
+            bail!("--elements: element counts must be at least 1");
+        }
+        axes.push(Axis {
+            key: "model.elements".into(),
+            values: a.elements.iter().map(|n| n.to_string()).collect(),
+        });
+    }
+    for s in &a.sets {
+        axes.push(Axis::parse(s)?);
+    }
+    let shard = match &a.shard {
+        None => None,
+        Some(s) => {
+            let (i, n) = s
+                .split_once('/')
+                .with_context(|| format!("--shard {s:?}: expected I/N"))?;
+            let (i, n): (usize, usize) = (
+                i.trim()
+                    .parse()
+                    .with_context(|| format!("--shard {s:?}: I"))?,
+                n.trim()
+                    .parse()
+                    .with_context(|| format!("--shard {s:?}: N"))?,
+            );
+            if n == 0 || i >= n {
+                bail!("--shard {s:?}: need 0 <= I < N");
+            }
+            Some((i, n))
+        }
+    };
+    // Check the base scenario before starting anything.
+    crate::scenario::load(&a.scenario)?;
+    let stem = a
+        .scenario
+        .file_stem()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    let dir = a
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
+    let csv_path = dir.join(format!("sweep{suffix}.csv"));
+    let md_path = dir.join(format!("sweep{suffix}.md"));
+    for p in [&csv_path, &md_path] {
+        if p.exists() && !a.force {
+            bail!("{} exists; pass --force to overwrite it", p.display());
+        }
+    }
+    let total = crate::sweep::grid(&axes)
+        .into_iter()
+        .filter(|p| shard.is_none_or(|(i, n)| p.index % n == i))
+        .count();
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let rows = run_sweep(
+        &a.scenario,
+        &axes,
+        shard,
+        jobs,
+        if a.mcap { Some(dir.as_path()) } else { None },
+        &|| bar.inc(1),
+    )?;
+    bar.finish_and_clear();
+    write_atomically(&csv_path, to_csv(&rows).as_bytes(), true)?;
+    write_atomically(&md_path, to_markdown(&rows).as_bytes(), true)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&rows)?);
+    } else {
+        print!("{}", to_markdown(&rows));
+        eprintln!("wrote {} and {}", csv_path.display(), md_path.display());
+    }
+    let failed = rows.iter().filter(|r| r.error.is_some()).count();
+    if failed > 0 {
+        eprintln!(
+            "{failed} of {} points failed (see the error column)",
+            rows.len()
+        );
+    }
+    Ok(())
+}
+
+fn sweep_merge(a: &MergeArgs) -> Result<()> {
+    let tables: Vec<(String, String)> = a
+        .tables
+        .iter()
+        .map(|p| {
+            Ok((
+                p.display().to_string(),
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let merged = crate::sweep::merge(&tables)?;
+    write_atomically(&a.out, merged.as_bytes(), a.force)?;
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
+
 fn controller_name(c: &crate::scenario::ControllerSpec) -> &'static str {
     match c {
         crate::scenario::ControllerSpec::Intelligent(_) => "intelligent",
@@ -451,6 +610,8 @@ pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Model(ModelCommand::Beam(a)) => model_beam(a),
         Command::Run(a) => run_scenario(a),
+        Command::Sweep(a) => sweep(a),
+        Command::SweepMerge(a) => sweep_merge(a),
         Command::Modes(a) => modes(a),
         Command::Pulse(a) => pulse(a),
     }

@@ -30,6 +30,7 @@ pub mod run;
 pub mod scenario;
 pub mod sensors;
 pub mod spectral;
+pub mod sweep;
 pub mod urdf;
 
 pub use rapier3d_f64;

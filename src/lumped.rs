@@ -399,6 +399,25 @@ mod tests {
         }
     }
 
+    /// Issue 6, test 3: a state built from one mode projects back onto that mode alone.
+    #[test]
+    fn mode_projection_recovers_a_known_modal_amplitude() {
+        let model = BeamSpec::default_device(8).build().unwrap();
+        let lm = LumpedModel::from_model(&model);
+        let modes = lm.modes(false);
+        let q: Vec<f64> = modes.shapes.column(1).iter().map(|v| 0.3 * v).collect();
+        let eta = modes.project(&lm.mass, &q);
+        assert!((eta[1] - 0.3).abs() < 1e-9, "{eta:?}");
+        for (i, e) in eta.iter().enumerate() {
+            if i != 1 {
+                assert!(e.abs() < 1e-9, "mode {i}: {e}");
+            }
+        }
+        // Its energy is all in mode 2: (omega_2^2 eta^2) / 2.
+        let e = modes.modal_energy_j(&lm.mass, &q, &vec![0.0; q.len()]);
+        assert!((e[1] - 0.5 * (modes.omega_radps[1] * 0.3).powi(2)).abs() < 1e-9 * e[1]);
+    }
+
     #[test]
     fn two_dof_lumped_modes_match_the_closed_form() {
         let t = TwoDof::from_beam(

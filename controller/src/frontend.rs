@@ -86,7 +86,11 @@ impl<F: Real> Frontend<F> {
 
     /// Checks a sample and its reference, then updates the estimates; a refused sample leaves every
     /// state untouched.
-    pub fn accept(&mut self, m: &Measurement<F>, r: &crate::Reference<F>) -> Result<Estimates<F>, Reject> {
+    pub fn accept(
+        &mut self,
+        m: &Measurement<F>,
+        r: &crate::Reference<F>,
+    ) -> Result<Estimates<F>, Reject> {
         if !r.is_finite() {
             return Err(Reject::NonFiniteReference);
         }

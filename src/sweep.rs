@@ -1,0 +1,455 @@
+//! Parameter sweeps: one scenario, a grid of overrides, every point run in parallel, one table.
+//!
+//! A point is the base scenario with some keys replaced (`model.elements = 8`,
+//! `controller.varphi = 0.1`, ...): the override is applied to the TOML document, and the result is
+//! loaded and checked like any scenario file, so a sweep point is exactly the single run it names.
+//! Points are numbered in a fixed order (elements outermost, then each `--set` in the order given);
+//! the table is sorted by that number whatever order the threads finish in. `--shard I/N` runs the
+//! points whose number is `I mod N`; [`merge`] joins shard tables back into the full one.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::beam::{EulerBernoulli, HubCondition};
+use crate::lumped::LumpedModel;
+use crate::metrics::Summary;
+use crate::scenario::{from_text, Loaded};
+
+/// One axis of the grid: a dotted scenario key and its values (TOML literals).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// Dotted key, e.g. `controller.varphi`.
+    pub key: String,
+    /// Values as written (`0.1`, `"naive"`, `true`).
+    pub values: Vec<String>,
+}
+
+impl Axis {
+    /// Parses `key=v1,v2,...`.
+    pub fn parse(s: &str) -> Result<Axis> {
+        let (key, vals) = s
+            .split_once('=')
+            .with_context(|| format!("--set {s:?}: expected key=v1,v2,..."))?;
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+            bail!("--set {s:?}: the key must be a dotted scenario key such as controller.varphi");
+        }
+        let values: Vec<String> = vals
+            .split(',')
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+            .collect();
+        if values.is_empty() {
+            bail!("--set {s:?}: no values");
+        }
+        Ok(Axis {
+            key: key.to_string(),
+            values,
+        })
+    }
+}
+
+/// One point of the grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Position in the full grid.
+    pub index: usize,
+    /// `(key, value)` overrides, elements first.
+    pub overrides: Vec<(String, String)>,
+}
+
+/// Every point of the grid of `axes`, in order (the first axis outermost).
+pub fn grid(axes: &[Axis]) -> Vec<Point> {
+    let mut points = vec![Vec::<(String, String)>::new()];
+    for a in axes {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                a.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((a.key.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+        .into_iter()
+        .enumerate()
+        .map(|(index, overrides)| Point { index, overrides })
+        .collect()
+}
+
+fn literal(v: &str) -> toml::Value {
+    // A TOML literal if it is one (number, bool, quoted string, inline table), else a bare string.
+    match toml::from_str::<toml::Table>(&format!("x = {v}")) {
+        Ok(mut t) => t
+            .remove("x")
+            .unwrap_or_else(|| toml::Value::String(v.into())),
+        Err(_) => toml::Value::String(v.to_string()),
+    }
+}
+
+/// The base scenario text with the overrides applied (tables created as needed).
+pub fn apply(base: &str, overrides: &[(String, String)]) -> Result<String> {
+    let mut doc: toml::Table =
+        toml::from_str(base).context("the base scenario is not valid TOML")?;
+    for (key, value) in overrides {
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut table = &mut doc;
+        for p in &parts[..parts.len() - 1] {
+            let entry = table
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            table = match entry {
+                toml::Value::Table(t) => t,
+                _ => bail!("--set {key}: `{p}` is not a table in the scenario"),
+            };
+        }
+        let last = parts[parts.len() - 1];
+        table.insert(last.to_string(), literal(value));
+        // A model given by URDF cannot take an element count: say so plainly.
+        if key == "model.elements" && doc.get("model").and_then(|m| m.get("urdf")).is_some() {
+            bail!("--elements needs a scenario whose [model] is `beam = {{...}}`, not a URDF file");
+        }
+    }
+    Ok(toml::to_string(&doc)?)
+}
+
+/// One row of a sweep table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// Position in the full grid.
+    pub index: usize,
+    /// The overrides of this point.
+    pub overrides: Vec<(String, String)>,
+    /// Number of elements of the model run.
+    pub elements: Option<usize>,
+    /// Closed-loop metrics (wall time set to 0 so tables compare).
+    pub summary: Option<Summary>,
+    /// First three free-hub modes of the plant's lumped model (Hz).
+    pub modes_hz: Vec<f64>,
+    /// The same modes of the Euler-Bernoulli beam with the plant's hub (Hz), when known.
+    pub beam_hz: Vec<f64>,
+    /// Why the point failed.
+    pub error: Option<String>,
+}
+
+fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
+    let lumped: Vec<f64> = LumpedModel::from_model(&l.model)
+        .modes(false)
+        .hz()
+        .into_iter()
+        .take(3)
+        .collect();
+    let beam = l.model.beam.map(|mut p| {
+        // The plant's hub carries the drive's reflected rotor too.
+        p.hub_inertia_kgm2 += l.scenario.actuator.reflected_inertia_kgm2();
+        EulerBernoulli { props: p }.frequencies_hz(3, HubCondition::Free)
+    });
+    (lumped, beam.unwrap_or_default())
+}
+
+/// Runs one point: the single run it names; with `mcap_dir`, also writes `point-<index>.mcap` there.
+pub fn run_point(base: &str, file: &Path, dir: &Path, p: &Point, mcap_dir: Option<&Path>) -> Row {
+    let mut row = Row {
+        index: p.index,
+        overrides: p.overrides.clone(),
+        elements: None,
+        summary: None,
+        modes_hz: vec![],
+        beam_hz: vec![],
+        error: None,
+    };
+    let result = (|| -> Result<(Summary, usize, (Vec<f64>, Vec<f64>))> {
+        let text = apply(base, &p.overrides)?;
+        let loaded = from_text(&text, file, dir)?;
+        let s = match mcap_dir {
+            None => crate::run::run(&loaded, &mut [], &mut |_| {})?.summary,
+            Some(d) => {
+                let name = file.display().to_string();
+                let info = crate::record::RunInfo {
+                    scenario_file: &name,
+                    scenario_text: &text,
+                    urdf_text: &loaded.urdf_text,
+                    seed: loaded.scenario.seed,
+                };
+                let mut rec = crate::record::McapRecorder::create(
+                    &d.join(format!("point-{}.mcap", p.index)),
+                    true,
+                    &loaded.model,
+                    &info,
+                    loaded.scenario.output.scene_hz,
+                )?;
+                let s = crate::run::run(&loaded, &mut [&mut rec], &mut |_| {})?.summary;
+                rec.finish()?;
+                s
+            }
+        };
+        Ok((s, loaded.model.elements(), modes(&loaded)))
+    })();
+    match result {
+        Ok((mut s, n, (m, b))) => {
+            s.wall_secs = 0.0;
+            s.realtime_factor = 0.0;
+            row.summary = Some(s);
+            row.elements = Some(n);
+            row.modes_hz = m;
+            row.beam_hz = b;
+        }
+        Err(e) => row.error = Some(format!("{e:#}")),
+    }
+    row
+}
+
+/// Runs the points of `grid(axes)` that belong to `shard = (i, n)` on `jobs` threads; `tick` is
+/// called after each point.
+pub fn run_sweep(
+    scenario: &Path,
+    axes: &[Axis],
+    shard: Option<(usize, usize)>,
+    jobs: usize,
+    mcap_dir: Option<&Path>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Row>> {
+    let base = std::fs::read_to_string(scenario)
+        .with_context(|| format!("reading {}", scenario.display()))?;
+    let dir = scenario.parent().unwrap_or(Path::new("."));
+    let points: Vec<Point> = grid(axes)
+        .into_iter()
+        .filter(|p| shard.is_none_or(|(i, n)| p.index % n == i))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()?;
+    let mut rows: Vec<Row> = pool.install(|| {
+        points
+            .par_iter()
+            .map(|p| {
+                let r = run_point(&base, scenario, dir, p, mcap_dir);
+                tick();
+                r
+            })
+            .collect()
+    });
+    rows.sort_by_key(|r| r.index);
+    Ok(rows)
+}
+
+const METRICS: [&str; 7] = [
+    "itae",
+    "iae",
+    "ise",
+    "max_abs_u",
+    "tip_deflection_rms_m",
+    "tip_accel_rms_mps2",
+    "final_error_rad",
+];
+
+fn metric(s: &Summary, k: &str) -> f64 {
+    match k {
+        "itae" => s.itae,
+        "iae" => s.iae,
+        "ise" => s.ise,
+        "max_abs_u" => s.max_abs_u,
+        "tip_deflection_rms_m" => s.tip_deflection_rms_m,
+        "tip_accel_rms_mps2" => s.tip_accel_rms_mps2,
+        _ => s.final_error_rad,
+    }
+}
+
+fn header(axes: &[String]) -> Vec<String> {
+    let mut h = vec!["index".to_string()];
+    h.extend(axes.iter().cloned());
+    h.push("elements".into());
+    h.extend(METRICS.iter().map(|s| s.to_string()));
+    h.extend(
+        [
+            "f1_hz",
+            "f2_hz",
+            "f3_hz",
+            "beam_f1_hz",
+            "beam_f2_hz",
+            "beam_f3_hz",
+            "error",
+        ]
+        .map(String::from),
+    );
+    h
+}
+
+fn keys(rows: &[Row]) -> Vec<String> {
+    rows.first()
+        .map(|r| r.overrides.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default()
+}
+
+fn cells(r: &Row) -> Vec<String> {
+    let mut c = vec![r.index.to_string()];
+    c.extend(r.overrides.iter().map(|(_, v)| v.clone()));
+    c.push(r.elements.map_or(String::new(), |n| n.to_string()));
+    for k in METRICS {
+        c.push(
+            r.summary
+                .as_ref()
+                .map_or(String::new(), |s| format!("{}", metric(s, k))),
+        );
+    }
+    for list in [&r.modes_hz, &r.beam_hz] {
+        for i in 0..3 {
+            c.push(list.get(i).map_or(String::new(), |v| format!("{v}")));
+        }
+    }
+    c.push(r.error.clone().unwrap_or_default());
+    c
+}
+
+fn csv_escape(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The table as CSV (full precision: a merged table equals the unsharded one).
+pub fn to_csv(rows: &[Row]) -> String {
+    let mut out = header(&keys(rows)).join(",") + "\n";
+    for r in rows {
+        out += &(cells(r)
+            .iter()
+            .map(|c| csv_escape(c))
+            .collect::<Vec<_>>()
+            .join(",")
+            + "\n");
+    }
+    out
+}
+
+/// The table as Markdown (4 significant digits).
+pub fn to_markdown(rows: &[Row]) -> String {
+    let h = header(&keys(rows));
+    let mut out = format!(
+        "| {} |\n|{}|\n",
+        h.join(" | "),
+        vec!["---"; h.len()].join("|")
+    );
+    for r in rows {
+        let c: Vec<String> = cells(r)
+            .into_iter()
+            .map(|c| match c.parse::<f64>() {
+                Ok(v) if c.contains('.') || c.contains('e') => format!("{v:.4}"),
+                _ => c.replace('|', "\\|"),
+            })
+            .collect();
+        out += &format!("| {} |\n", c.join(" | "));
+    }
+    out
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match (ch, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Joins shard tables (CSV text, each with its header) into one, sorted by point index; refuses
+/// tables with different columns or a point that appears twice.
+pub fn merge(tables: &[(String, String)]) -> Result<String> {
+    let mut header: Option<String> = None;
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    for (name, text) in tables {
+        let mut lines = text.lines();
+        let h = lines
+            .next()
+            .with_context(|| format!("{name}: empty table"))?
+            .to_string();
+        match &header {
+            None => header = Some(h),
+            Some(prev) if *prev != h => bail!("{name}: its columns differ from the first table's"),
+            _ => {}
+        }
+        for (n, line) in lines.enumerate() {
+            if line.is_empty() {
+                continue;
+            }
+            let idx: usize = split_csv_line(line)[0]
+                .parse()
+                .with_context(|| format!("{name}:{}: no point index", n + 2))?;
+            if rows.iter().any(|(i, _)| *i == idx) {
+                bail!("{name}:{}: point {idx} appears in two tables", n + 2);
+            }
+            rows.push((idx, line.to_string()));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    let mut out = header.context("no tables")? + "\n";
+    for (_, l) in rows {
+        out += &l;
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_the_cartesian_product_in_order() {
+        let g = grid(&[
+            Axis::parse("model.elements=1,2").unwrap(),
+            Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap(),
+        ]);
+        assert_eq!(g.len(), 6);
+        assert_eq!(
+            g[4].overrides,
+            vec![
+                ("model.elements".into(), "2".into()),
+                ("controller.varphi".into(), "0.2".into())
+            ]
+        );
+    }
+
+    #[test]
+    fn overrides_keep_types_and_create_tables() {
+        let t = apply(
+            "seed = 1\n[controller]\nkind = \"pid\"\n",
+            &[
+                ("controller.kp".into(), "3.5".into()),
+                ("sensors.accel.range_g".into(), "4".into()),
+                ("model.layout".into(), "naive".into()),
+            ],
+        )
+        .unwrap();
+        let v: toml::Table = toml::from_str(&t).unwrap();
+        assert_eq!(v["controller"]["kp"].as_float(), Some(3.5));
+        assert_eq!(v["sensors"]["accel"]["range_g"].as_integer(), Some(4));
+        assert_eq!(v["model"]["layout"].as_str(), Some("naive"));
+    }
+
+    #[test]
+    fn csv_round_trips_through_the_splitter() {
+        assert_eq!(
+            split_csv_line("1,\"a,b\",\"say \"\"x\"\"\",3"),
+            vec!["1", "a,b", "say \"x\"", "3"]
+        );
+    }
+}

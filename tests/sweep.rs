@@ -1,0 +1,148 @@
+//! Sweeps: a table is the single runs it is made of; its modes converge at the layout's order;
+//! shards merge back into the full table.
+
+use std::path::{Path, PathBuf};
+
+use flexlink::sweep::{apply, grid, merge, run_sweep, to_csv, Axis};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const BASE: &str = r#"
+duration_secs = 0.5
+seed = 3
+[model]
+beam = {}
+elements = 2
+damping_ratio = 0.01
+[controller]
+kind = "pid"
+"#;
+
+fn base_file(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexlink-sweep-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("base.toml");
+    std::fs::write(&p, BASE).unwrap();
+    p
+}
+
+/// Test 1. Every row equals the single run of the scenario it names (same seed, same numbers,
+/// bit for bit), and a bad value fails its own point only.
+#[test]
+fn a_sweep_table_equals_its_single_runs() {
+    let file = base_file("single");
+    let axes = vec![
+        Axis {
+            key: "model.elements".into(),
+            values: vec!["1".into(), "3".into()],
+        },
+        Axis::parse("controller.kp=4,8,-1").unwrap(),
+    ];
+    let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        let kp = &r.overrides[1].1;
+        if kp == "-1" {
+            assert!(
+                r.error.as_deref().unwrap().contains("controller.kp"),
+                "{:?}",
+                r.error
+            );
+            continue;
+        }
+        let text = apply(BASE, &r.overrides).unwrap();
+        let loaded = flexlink::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
+        let mut single = flexlink::run::run(&loaded, &mut [], &mut |_| {})
+            .unwrap()
+            .summary;
+        single.wall_secs = 0.0;
+        single.realtime_factor = 0.0;
+        assert_eq!(r.summary.unwrap(), single, "point {}", r.index);
+    }
+    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
+}
+
+/// Test 2. The sweep's modes against the beam's (same hub, reflected rotor included): the midpoint
+/// layout's error falls as 1/N^2, observed order 1.8-2.2 for modes 1-3 from N = 8 to 16.
+#[test]
+fn sweep_frequency_error_converges_at_second_order() {
+    let file = base_file("order");
+    let axes = vec![
+        Axis {
+            key: "model.elements".into(),
+            values: vec!["8".into(), "16".into()],
+        },
+        Axis::parse("duration_secs=0.01").unwrap(),
+    ];
+    let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
+    let err = |r: &flexlink::sweep::Row| -> Vec<f64> {
+        r.modes_hz
+            .iter()
+            .zip(&r.beam_hz)
+            .map(|(a, b)| a / b - 1.0)
+            .collect()
+    };
+    let (e8, e16) = (err(&rows[0]), err(&rows[1]));
+    for m in 0..3 {
+        assert!(e8[m] > 0.0 && e16[m] > 0.0);
+        let order = (e8[m] / e16[m]).log2();
+        assert!(
+            (1.8..=2.2).contains(&order),
+            "mode {}: order {order}",
+            m + 1
+        );
+    }
+    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
+}
+
+/// Test 5. Shards 0/3, 1/3, 2/3 merged equal the unsharded table; a point in two shards is refused.
+#[test]
+fn sharded_sweeps_merge_into_the_unsharded_one() {
+    let file = base_file("shards");
+    let axes = vec![
+        Axis {
+            key: "model.elements".into(),
+            values: vec!["1".into(), "2".into()],
+        },
+        Axis::parse("controller.kd=0.2,0.4").unwrap(),
+    ];
+    assert_eq!(grid(&axes).len(), 4);
+    let full = to_csv(&run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap());
+    let shards: Vec<(String, String)> = (0..3)
+        .map(|i| {
+            (
+                format!("shard{i}"),
+                to_csv(&run_sweep(&file, &axes, Some((i, 3)), 1, None, &|| {}).unwrap()),
+            )
+        })
+        .collect();
+    assert_eq!(merge(&shards).unwrap(), full);
+    let twice = vec![shards[0].clone(), shards[0].clone()];
+    assert!(merge(&twice)
+        .unwrap_err()
+        .to_string()
+        .contains("appears in two tables"));
+    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
+}
+
+/// A URDF scenario cannot take --elements: a clear error for every point.
+#[test]
+fn elements_need_a_beam_model() {
+    let file = root().join("scenarios/hub-pd.toml");
+    let axes = vec![Axis {
+        key: "model.elements".into(),
+        values: vec!["4".into()],
+    }];
+    let rows = run_sweep(Path::new(&file), &axes, None, 1, None, &|| {}).unwrap();
+    assert!(
+        rows[0]
+            .error
+            .as_deref()
+            .unwrap()
+            .contains("--elements needs a scenario whose [model] is `beam"),
+        "{:?}",
+        rows[0].error
+    );
+}
