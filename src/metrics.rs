@@ -23,6 +23,11 @@ pub struct Summary {
     pub tip_accel_rms_mps2: f64,
     /// Error at the last sample (rad).
     pub final_error_rad: f64,
+    /// Mean energy in flexible modes 2 and above over the run (J): the ground truth projected on
+    /// the plant's lumped mode shapes (`eta = Phi^T M q`), `(eta'^2 + omega^2 eta^2) / 2` summed.
+    pub higher_mode_energy_j: f64,
+    /// Mean energy in the first flexible mode (J), the same way.
+    pub first_mode_energy_j: f64,
     /// Control samples taken.
     pub samples: u64,
     /// Simulated time (s).
@@ -41,9 +46,19 @@ pub struct Metrics {
     defl2: f64,
     acc2: f64,
     t0: f64,
+    e1: f64,
+    e_hi: f64,
 }
 
 impl Metrics {
+    /// Adds the modal energies of one sample (J), flexible modes in order.
+    pub fn push_modal(&mut self, energies_j: &[f64]) {
+        if let Some((first, rest)) = energies_j.split_first() {
+            self.e1 += first;
+            self.e_hi += rest.iter().sum::<f64>();
+        }
+    }
+
     /// Adds one sample: time (s), error (rad), applied command, tip deflection (m), tip acceleration
     /// (m/s^2).
     pub fn push(&mut self, t: f64, e: f64, u: f64, deflection_m: f64, accel_mps2: f64) {
@@ -70,6 +85,8 @@ impl Metrics {
         Summary {
             tip_deflection_rms_m: (self.defl2 / n).sqrt(),
             tip_accel_rms_mps2: (self.acc2 / n).sqrt(),
+            first_mode_energy_j: self.e1 / n,
+            higher_mode_energy_j: self.e_hi / n,
             wall_secs,
             realtime_factor: if wall_secs > 0.0 {
                 self.s.sim_secs / wall_secs

@@ -228,6 +228,7 @@ pub fn run_with<F: Real>(
         Backend::Lumped => Plant::lumped(model),
     };
     let planar = PlanarChain::new(model);
+    let modes = lumped.modes(false);
     let mut actuator = Actuator::new(sc.actuator, mobility);
     let mut rng = ChaCha8Rng::seed_from_u64(sc.seed);
     let sensors = sc.sensors;
@@ -318,6 +319,7 @@ pub fn run_with<F: Real>(
             let reference = sc.reference.sample::<f64>(t);
             let e = reference.pos_rad - q[0];
             metrics.push(t, e, u, truth.tip.deflection_m, truth.tip.tangential_mps2);
+            metrics.push_modal(&modes.modal_energy_j(&lumped.mass, &truth.q, &truth.qd));
             let sample = LoopSample {
                 t_secs: t,
                 reference,

@@ -257,6 +257,8 @@ fn metric(s: &Summary, k: &str) -> f64 {
         "max_abs_u" => s.max_abs_u,
         "tip_deflection_rms_m" => s.tip_deflection_rms_m,
         "tip_accel_rms_mps2" => s.tip_accel_rms_mps2,
+        "first_mode_energy_j" => s.first_mode_energy_j,
+        "higher_mode_energy_j" => s.higher_mode_energy_j,
         _ => s.final_error_rad,
     }
 }
