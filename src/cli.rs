@@ -33,6 +33,10 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Join the CSV tables of sharded sweeps into one.
     SweepMerge(MergeArgs),
+    /// Plot a run (MCAP or 10-column log) or a sweep table (CSV) as SVG.
+    Plot(PlotArgs),
+    /// Compare two runs (MCAP or 10-column logs): ITAE of each, RMS difference of the hub angle.
+    Compare(CompareArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
     Pulse(PulseArgs),
@@ -179,6 +183,44 @@ pub struct MergeArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Overwrite it.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Arguments of `flexlink plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// A run MCAP, a 10-column log, or a sweep table (sweep.csv).
+    pub input: PathBuf,
+    /// Output SVG (default: the input's name with .svg).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// For sweep tables: the metrics to plot against N.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "itae,tip_accel_rms_mps2,max_abs_u"
+    )]
+    pub metrics: Vec<String>,
+    /// Overwrite the output.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Arguments of `flexlink compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Run A (MCAP or 10-column log).
+    pub a: PathBuf,
+    /// Run B (MCAP or 10-column log).
+    pub b: PathBuf,
+    /// Also draw the comparison (SVG).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Overwrite the output.
     #[arg(long)]
     pub force: bool,
 }
@@ -597,6 +639,50 @@ fn sweep_merge(a: &MergeArgs) -> Result<()> {
     Ok(())
 }
 
+fn plot(a: &PlotArgs) -> Result<()> {
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| a.input.with_extension("svg"));
+    let text_head =
+        std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let is_sweep = text_head.starts_with(b"index,");
+    let fig = if is_sweep {
+        let metrics: Vec<&str> = a.metrics.iter().map(String::as_str).collect();
+        crate::plot::sweep_figure(&String::from_utf8_lossy(&text_head), &metrics)
+            .with_context(|| format!("{}", a.input.display()))?
+    } else {
+        crate::plot::run_figure(&crate::plot::read_run(&a.input)?)
+    };
+    crate::plot::write_svg(&fig, &out, a.force)?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+fn compare_runs(a: &CompareArgs) -> Result<()> {
+    let (ra, rb) = (crate::plot::read_run(&a.a)?, crate::plot::read_run(&a.b)?);
+    let (na, nb) = (a.a.display().to_string(), a.b.display().to_string());
+    let c = crate::plot::compare(&ra, &rb, &na, &nb)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({"itae_a": c.itae_a, "itae_b": c.itae_b, "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad})
+        );
+    } else {
+        println!("A {na}: ITAE {:.4}", c.itae_a);
+        println!("B {nb}: ITAE {:.4}", c.itae_b);
+        println!(
+            "hub angle RMS difference {:.4} rad",
+            c.hub_angle_rms_diff_rad
+        );
+    }
+    if let Some(out) = &a.out {
+        crate::plot::write_svg(&c.figure, out, a.force)?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
 fn controller_name(c: &crate::scenario::ControllerSpec) -> &'static str {
     match c {
         crate::scenario::ControllerSpec::Intelligent(_) => "intelligent",
@@ -611,6 +697,8 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Model(ModelCommand::Beam(a)) => model_beam(a),
         Command::Run(a) => run_scenario(a),
         Command::Sweep(a) => sweep(a),
+        Command::Plot(a) => plot(a),
+        Command::Compare(a) => compare_runs(a),
         Command::SweepMerge(a) => sweep_merge(a),
         Command::Modes(a) => modes(a),
         Command::Pulse(a) => pulse(a),

@@ -25,6 +25,7 @@ pub mod metrics;
 pub mod model;
 pub mod modes;
 pub mod plant;
+pub mod plot;
 pub mod record;
 pub mod run;
 pub mod scenario;

@@ -1,0 +1,526 @@
+//! Figures: the paper's plots from a run, metric and frequency error against N from a sweep table,
+//! and two runs side by side. SVG through plotters (pure Rust, no system fonts needed).
+//!
+//! Every figure is first built as data ([`Figure`]: panels of named traces); the SVG is drawn from
+//! it, and the axis ranges it used are returned, so tests check the data rather than pixels.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use plotters::prelude::*;
+
+use crate::metrics::Metrics;
+use crate::record::Staged;
+
+/// One named curve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trace {
+    /// Legend.
+    pub name: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+}
+
+/// One panel: traces sharing axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Panel {
+    /// Title.
+    pub title: String,
+    /// X axis label.
+    pub x_label: String,
+    /// Y axis label.
+    pub y_label: String,
+    /// Log-log axes.
+    pub log: bool,
+    /// The curves.
+    pub traces: Vec<Trace>,
+}
+
+/// Axis ranges a panel was drawn with: `((x_min, x_max), (y_min, y_max))`.
+pub type Ranges = ((f64, f64), (f64, f64));
+
+impl Panel {
+    /// The data's extent over all traces (finite points only; positive only on log axes).
+    pub fn ranges(&self) -> Ranges {
+        let ok = |v: f64| v.is_finite() && (!self.log || v > 0.0);
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for t in &self.traces {
+            for (&x, &y) in t.x.iter().zip(&t.y) {
+                if ok(x) && ok(y) {
+                    x0 = x0.min(x);
+                    x1 = x1.max(x);
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+        }
+        ((x0, x1), (y0, y1))
+    }
+}
+
+/// A figure: panels stacked vertically.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    /// The panels.
+    pub panels: Vec<Panel>,
+}
+
+fn padded(r: (f64, f64), log: bool) -> (f64, f64) {
+    let (a, b) = r;
+    if log {
+        return (a / 1.2, b * 1.2);
+    }
+    let span = if b > a { b - a } else { a.abs().max(1.0) };
+    (a - 0.05 * span, b + 0.05 * span)
+}
+
+/// Draws `fig` as SVG at `path` (through a temporary file); returns each panel's data ranges.
+pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> {
+    if path.extension().and_then(|e| e.to_str()) != Some("svg") {
+        bail!(
+            "{}: only SVG output is supported (give a .svg file name)",
+            path.display()
+        );
+    }
+    if fig.panels.is_empty() {
+        bail!("nothing to plot");
+    }
+    let staged = Staged::new(path, force)?;
+    let mut ranges = Vec::with_capacity(fig.panels.len());
+    {
+        let root = SVGBackend::new(staged.path(), (1000, 260 * fig.panels.len() as u32))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let areas = root.split_evenly((fig.panels.len(), 1));
+        for (area, panel) in areas.iter().zip(&fig.panels) {
+            let r = panel.ranges();
+            if !(r.0 .0.is_finite() && r.1 .0.is_finite()) {
+                bail!("panel {:?} has no finite data to plot", panel.title);
+            }
+            ranges.push(r);
+            let (x, y) = (padded(r.0, panel.log), padded(r.1, panel.log));
+            let mut b = ChartBuilder::on(area);
+            b.caption(&panel.title, ("sans-serif", 18))
+                .margin(8)
+                .x_label_area_size(35)
+                .y_label_area_size(70);
+            macro_rules! draw {
+                ($chart:expr) => {{
+                    let mut chart = $chart.map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                    chart
+                        .configure_mesh()
+                        .x_desc(panel.x_label.as_str())
+                        .y_desc(panel.y_label.as_str())
+                        .draw()
+                        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                    for (i, t) in panel.traces.iter().enumerate() {
+                        let color = Palette99::pick(i).to_rgba();
+                        let pts: Vec<(f64, f64)> =
+                            t.x.iter()
+                                .zip(&t.y)
+                                .map(|(a, b)| (*a, *b))
+                                .filter(|(a, b)| {
+                                    a.is_finite()
+                                        && b.is_finite()
+                                        && (!panel.log || (*a > 0.0 && *b > 0.0))
+                                })
+                                .collect();
+                        chart
+                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                            .map_err(|e| anyhow::anyhow!("{e:?}"))?
+                            .label(t.name.as_str())
+                            .legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                            });
+                    }
+                    chart
+                        .configure_series_labels()
+                        .background_style(WHITE.mix(0.8))
+                        .border_style(BLACK)
+                        .draw()
+                        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+                }};
+            }
+            if panel.log {
+                draw!(b.build_cartesian_2d((x.0..x.1).log_scale(), (y.0..y.1).log_scale()));
+            } else {
+                draw!(b.build_cartesian_2d(x.0..x.1, y.0..y.1));
+            }
+        }
+        root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    }
+    staged.commit()?;
+    Ok(ranges)
+}
+
+/// The columns of a run, as a logged experiment or a run MCAP gives them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunLog {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Desired hub angle (rad).
+    pub theta_d: Vec<f64>,
+    /// Measured hub angle (rad).
+    pub theta: Vec<f64>,
+    /// Desired and estimated velocity (rad/s).
+    pub vel_d: Vec<f64>,
+    /// Estimated velocity (rad/s).
+    pub vel_est: Vec<f64>,
+    /// Desired acceleration (rad/s^2).
+    pub acc_d: Vec<f64>,
+    /// Estimated acceleration (rad/s^2).
+    pub acc_est: Vec<f64>,
+    /// Measured tip acceleration (m/s^2).
+    pub tip_accel: Vec<f64>,
+    /// Control signal.
+    pub u: Vec<f64>,
+    /// Ground truth when the source is a run MCAP: true hub angle, velocity, acceleration, tip
+    /// acceleration.
+    pub truth: Option<[Vec<f64>; 4]>,
+}
+
+impl RunLog {
+    /// ITAE of `theta_d - theta` (measured angle, as a log has it), by the one metric definition.
+    pub fn itae(&self) -> f64 {
+        let mut m = Metrics::default();
+        for i in 0..self.t.len() {
+            m.push(
+                self.t[i],
+                self.theta_d[i] - self.theta[i],
+                self.u[i],
+                0.0,
+                0.0,
+            );
+        }
+        m.summary(1.0).itae
+    }
+}
+
+/// Reads a run: an MCAP written by `flexlink run`, or a 10-column log (CSV or whitespace
+/// separated: time, desired and actual angle, error, desired and estimated velocity, desired and
+/// estimated acceleration, tip acceleration, control).
+pub fn read_run(path: &Path) -> Result<RunLog> {
+    let data = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    if data.starts_with(b"\x89MCAP") {
+        read_mcap(&data).with_context(|| format!("{}", path.display()))
+    } else {
+        read_log(&String::from_utf8_lossy(&data), &path.display().to_string())
+    }
+}
+
+fn read_mcap(data: &[u8]) -> Result<RunLog> {
+    let mut log = RunLog::default();
+    let mut truth: [Vec<f64>; 4] = Default::default();
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    for m in mcap::MessageStream::new_with_options(
+        data,
+        enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs),
+    )? {
+        let m = m?;
+        let v: serde_json::Value = serde_json::from_slice(&m.data)?;
+        match m.channel.topic.as_str() {
+            "/reference" => {
+                log.t.push(m.log_time as f64 * 1e-9);
+                log.theta_d.push(f(&v, "theta_d_rad"));
+                log.vel_d.push(f(&v, "theta_d_dot_radps"));
+                log.acc_d.push(f(&v, "theta_d_ddot_radps2"));
+            }
+            "/state" => {
+                truth[0].push(f(&v, "hub_angle_rad"));
+                truth[1].push(f(&v, "hub_velocity_radps"));
+                truth[2].push(f(&v, "hub_acceleration_radps2"));
+                truth[3].push(f(&v, "tip_accel_tangential_mps2"));
+            }
+            "/sensors" => {
+                log.theta.push(f(&v, "hub_angle_rad"));
+                log.tip_accel.push(f(&v, "tip_accel_mps2"));
+            }
+            "/control" => {
+                log.u.push(f(&v, "u"));
+                log.vel_est.push(f(&v, "est_theta_dot_radps"));
+                log.acc_est.push(f(&v, "est_theta_ddot_radps2"));
+            }
+            _ => {}
+        }
+    }
+    let n = log.t.len();
+    if n == 0
+        || [log.theta.len(), log.u.len(), truth[0].len()]
+            .iter()
+            .any(|&l| l != n)
+    {
+        bail!("not a complete flexlink run MCAP (topics /reference, /state, /sensors, /control)");
+    }
+    log.truth = Some(truth);
+    Ok(log)
+}
+
+/// Parses a 10-column log; errors name the line.
+pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
+    let mut log = RunLog::default();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> = line
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .collect();
+        let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
+        let nums = match nums {
+            Ok(v) => v,
+            Err(_) if log.t.is_empty() => continue, // a header line
+            Err(_) => bail!("{file}:{}: not a number in {line:?}", n + 1),
+        };
+        if nums.len() != 10 {
+            bail!(
+                "{file}:{}: expected 10 columns, found {}",
+                n + 1,
+                nums.len()
+            );
+        }
+        if nums.iter().any(|v| !v.is_finite()) {
+            bail!("{file}:{}: a value is NaN or infinite", n + 1);
+        }
+        if let Some(&last) = log.t.last() {
+            if nums[0] <= last {
+                bail!(
+                    "{file}:{}: time {} does not increase (previous {last})",
+                    n + 1,
+                    nums[0]
+                );
+            }
+        }
+        log.t.push(nums[0]);
+        log.theta_d.push(nums[1]);
+        log.theta.push(nums[2]);
+        log.vel_d.push(nums[4]);
+        log.vel_est.push(nums[5]);
+        log.acc_d.push(nums[6]);
+        log.acc_est.push(nums[7]);
+        log.tip_accel.push(nums[8]);
+        log.u.push(nums[9]);
+    }
+    if log.t.len() < 2 {
+        bail!("{file}: fewer than two samples");
+    }
+    Ok(log)
+}
+
+fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
+    Trace {
+        name: name.into(),
+        x: x.to_vec(),
+        y: y.to_vec(),
+    }
+}
+
+fn panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "time (s)".into(),
+        y_label: y_label.into(),
+        log: false,
+        traces,
+    }
+}
+
+/// The paper's figures for a run: hub angle, reference and error; velocity and acceleration,
+/// estimated against true (when known); tip acceleration; control signal.
+pub fn run_figure(log: &RunLog) -> Figure {
+    let t = &log.t;
+    let err: Vec<f64> = log
+        .theta_d
+        .iter()
+        .zip(&log.theta)
+        .map(|(a, b)| a - b)
+        .collect();
+    let mut p1 = vec![
+        trace("desired", t, &log.theta_d),
+        trace("measured", t, &log.theta),
+        trace("error", t, &err),
+    ];
+    let mut p2 = vec![
+        trace("desired", t, &log.vel_d),
+        trace("estimated", t, &log.vel_est),
+    ];
+    let mut p3 = vec![
+        trace("desired", t, &log.acc_d),
+        trace("estimated", t, &log.acc_est),
+    ];
+    let mut p4 = vec![trace("measured", t, &log.tip_accel)];
+    if let Some([th, v, a, tip]) = &log.truth {
+        p1.insert(2, trace("true", t, th));
+        p2.push(trace("true", t, v));
+        p3.push(trace("true", t, a));
+        p4.push(trace("true", t, tip));
+    }
+    Figure {
+        panels: vec![
+            panel("hub angle", "rad", p1),
+            panel("hub velocity", "rad/s", p2),
+            panel("hub acceleration", "rad/s^2", p3),
+            panel("tip acceleration", "m/s^2", p4),
+            panel("control signal", "u", vec![trace("u", t, &log.u)]),
+        ],
+    }
+}
+
+/// Figures for a sweep table (CSV from `flexlink sweep`): each metric column against N, one curve
+/// per combination of the other overrides, and the modes' relative error against the beam
+/// (log-log).
+pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().context("empty table")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let n_col = col("elements").context("the table has no `elements` column")?;
+    let err_col = col("error");
+    let first_metric = col("itae").context("not a flexlink sweep table")?;
+    let group_cols: Vec<usize> = (1..n_col)
+        .filter(|&c| header[c] != "model.elements")
+        .collect();
+    let mut groups: std::collections::BTreeMap<String, Vec<Vec<String>>> = Default::default();
+    for l in lines {
+        let cells: Vec<String> = l.split(',').map(String::from).collect();
+        if err_col.is_some_and(|c| cells.get(c).is_some_and(|e| !e.is_empty())) {
+            continue;
+        }
+        let key = group_cols
+            .iter()
+            .map(|&c| format!("{}={}", header[c], cells[c]))
+            .collect::<Vec<_>>()
+            .join(" ");
+        groups.entry(key).or_default().push(cells);
+    }
+    if groups.is_empty() {
+        bail!("the table has no successful points");
+    }
+    let num = |s: &String| s.parse::<f64>().unwrap_or(f64::NAN);
+    let mut panels = Vec::new();
+    for m in metrics {
+        let c = col(m).with_context(|| {
+            format!("no column `{m}` (columns from {:?})", header[first_metric])
+        })?;
+        let traces = groups
+            .iter()
+            .map(|(k, rows)| Trace {
+                name: if k.is_empty() {
+                    m.to_string()
+                } else {
+                    k.clone()
+                },
+                x: rows.iter().map(|r| num(&r[n_col])).collect(),
+                y: rows.iter().map(|r| num(&r[c])).collect(),
+            })
+            .collect();
+        panels.push(Panel {
+            title: format!("{m} vs elements"),
+            x_label: "elements N".into(),
+            y_label: m.to_string(),
+            log: false,
+            traces,
+        });
+    }
+    let rows = groups.values().next().cloned().unwrap_or_default();
+    let mut traces = Vec::new();
+    for k in 1..=3 {
+        if let (Some(f), Some(b)) = (col(&format!("f{k}_hz")), col(&format!("beam_f{k}_hz"))) {
+            traces.push(Trace {
+                name: format!("mode {k}"),
+                x: rows.iter().map(|r| num(&r[n_col])).collect(),
+                y: rows
+                    .iter()
+                    .map(|r| (num(&r[f]) / num(&r[b]) - 1.0).abs())
+                    .collect(),
+            });
+        }
+    }
+    panels.push(Panel {
+        title: "frequency error vs elements".into(),
+        x_label: "elements N".into(),
+        y_label: "|f / f_beam - 1|".into(),
+        log: true,
+        traces,
+    });
+    Ok(Figure { panels })
+}
+
+/// Two runs compared: ITAE of each and the RMS difference of the hub angle over their common time
+/// (B interpolated at A's samples).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// ITAE of A.
+    pub itae_a: f64,
+    /// ITAE of B.
+    pub itae_b: f64,
+    /// RMS of `theta_A - theta_B` (rad).
+    pub hub_angle_rms_diff_rad: f64,
+    /// The figure: hub angles and their difference; control signals.
+    pub figure: Figure,
+}
+
+fn interp(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
+    if at < t[0] || at > t[t.len() - 1] {
+        return None;
+    }
+    let i = t.partition_point(|&x| x < at);
+    if i == 0 {
+        return Some(y[0]);
+    }
+    let (t0, t1) = (t[i - 1], t[i.min(t.len() - 1)]);
+    let w = if t1 > t0 { (at - t0) / (t1 - t0) } else { 0.0 };
+    Some(y[i - 1] + w * (y[i.min(t.len() - 1)] - y[i - 1]))
+}
+
+/// Compares two runs.
+pub fn compare(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str) -> Result<Comparison> {
+    let mut diff_t = Vec::new();
+    let mut diff = Vec::new();
+    for (i, &t) in a.t.iter().enumerate() {
+        if let Some(tb) = interp(&b.t, &b.theta, t) {
+            diff_t.push(t);
+            diff.push(a.theta[i] - tb);
+        }
+    }
+    if diff.is_empty() {
+        bail!("{name_a} and {name_b} do not overlap in time");
+    }
+    let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
+    let figure = Figure {
+        panels: vec![
+            panel(
+                "hub angle",
+                "rad",
+                vec![
+                    trace(&format!("{name_a} desired"), &a.t, &a.theta_d),
+                    trace(name_a, &a.t, &a.theta),
+                    trace(name_b, &b.t, &b.theta),
+                ],
+            ),
+            panel(
+                "hub angle difference (A - B)",
+                "rad",
+                vec![trace("difference", &diff_t, &diff)],
+            ),
+            panel(
+                "control signal",
+                "u",
+                vec![trace(name_a, &a.t, &a.u), trace(name_b, &b.t, &b.u)],
+            ),
+        ],
+    };
+    Ok(Comparison {
+        itae_a: a.itae(),
+        itae_b: b.itae(),
+        hub_angle_rms_diff_rad: rms,
+        figure,
+    })
+}
