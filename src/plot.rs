@@ -370,7 +370,30 @@ pub fn run_figure(log: &RunLog) -> Figure {
             panel("hub acceleration", "rad/s^2", p3),
             panel("tip acceleration", "m/s^2", p4),
             panel("control signal", "u", vec![trace("u", t, &log.u)]),
+            tip_spectrum(log),
         ],
+    }
+}
+
+/// Power spectrum of the measured tip acceleration (log-log), taken at the mean sample time.
+fn tip_spectrum(log: &RunLog) -> Panel {
+    let n = log.t.len();
+    let dt = if n > 1 {
+        (log.t[n - 1] - log.t[0]) / (n - 1) as f64
+    } else {
+        1.0
+    };
+    let (f, p) = crate::spectral::power_spectrum(&log.tip_accel, dt);
+    Panel {
+        title: "tip acceleration spectrum (measured)".into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: "power".into(),
+        log: true,
+        traces: vec![Trace {
+            name: "tip accel".into(),
+            x: f,
+            y: p,
+        }],
     }
 }
 

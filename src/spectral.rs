@@ -137,8 +137,65 @@ pub fn peak_frequencies_hz(
     peaks
 }
 
+/// One-sided power spectrum of a uniformly sampled signal (mean removed, Hann window):
+/// `(frequencies in Hz, power)`, DC excluded.
+pub fn power_spectrum(signal: &[f64], dt_secs: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = signal.len();
+    if n < 4 {
+        return (vec![], vec![]);
+    }
+    let mean = signal.iter().sum::<f64>() / n as f64;
+    let mut buf: Vec<Complex<f64>> = signal
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            Complex::new(
+                (v - mean)
+                    * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos()),
+                0.0,
+            )
+        })
+        .collect();
+    FftPlanner::<f64>::new()
+        .plan_fft_forward(n)
+        .process(&mut buf);
+    let df = 1.0 / (n as f64 * dt_secs);
+    (1..n / 2)
+        .map(|k| (k as f64 * df, buf[k].norm_sqr() / n as f64))
+        .unzip()
+}
+
+/// Fraction of the power of `(f, p)` in each band `[lo, hi)` (Hz).
+pub fn band_fractions(f: &[f64], p: &[f64], bands: &[(f64, f64)]) -> Vec<f64> {
+    let total: f64 = p.iter().sum();
+    bands
+        .iter()
+        .map(|&(lo, hi)| {
+            f.iter()
+                .zip(p)
+                .filter(|(f, _)| **f >= lo && **f < hi)
+                .map(|(_, p)| p)
+                .sum::<f64>()
+                / total.max(f64::MIN_POSITIVE)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn power_spectrum_peaks_at_the_tone() {
+        // 17 Hz sampled at 1.2 kHz for 2 s: the largest bin is within one bin (0.5 Hz) of 17 Hz,
+        // and over 99% of the power lies in 15..19 Hz.
+        let s: Vec<f64> = (0..2400)
+            .map(|i| (std::f64::consts::TAU * 17.0 * i as f64 / 1200.0).sin())
+            .collect();
+        let (f, p) = super::power_spectrum(&s, 1.0 / 1200.0);
+        let k = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+        assert!((f[k] - 17.0).abs() <= 0.5, "{}", f[k]);
+        assert!(super::band_fractions(&f, &p, &[(15.0, 19.0)])[0] > 0.99);
+    }
+
     use super::*;
 
     #[test]

@@ -41,7 +41,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     (m, c, s.max_abs_u)
 }
 
-/// Test 4. The run figure's five panels span exactly the run's data: time 0..1 s, the control
+/// Test 4. The run figure's five time panels span exactly the run's data: time 0..1 s, the control
 /// panel from min u to max u (max |u| is the summary's), the angle panel covering the reference.
 #[test]
 fn run_plot_is_written_and_spans_the_run() {
@@ -53,10 +53,12 @@ fn run_plot_is_written_and_spans_the_run() {
     let ranges = write_svg(&fig, &out, false).unwrap();
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.starts_with("<svg") && svg.len() > 10_000);
-    assert_eq!(ranges.len(), 5);
-    for r in &ranges {
+    assert_eq!(ranges.len(), 6);
+    for r in &ranges[..5] {
         assert_eq!(r.0, (0.0, *log.t.last().unwrap()));
     }
+    // The spectrum runs from one bin to below Nyquist (1.2 kHz loop: under 600 Hz).
+    assert!(ranges[5].0 .0 > 0.0 && ranges[5].0 .1 < 600.0);
     let (umin, umax) = log
         .u
         .iter()
