@@ -39,6 +39,71 @@ impl ErrorSign {
     }
 }
 
+/// The sliding surface and its `s_r'`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum Surface {
+    /// Eq. 6 with `alpha_a`, `lambda_a`, `alpha_u`, `lambda_u`, and `s_r'` its derivative.
+    #[default]
+    Paper,
+    /// A linear surface on the hub errors and the tip acceleration, with its own `s_r'`
+    /// coefficients (how a rig's law may have been written, e.g. the as-run law of the paper's logs):
+    /// `s = e_coef e + e_dot_coef e' + e_ddot_coef e'' + accel_coef a`,
+    /// `s_r' = sr_e_dot_coef e' + sr_e_ddot_coef e'' + sr_accel_coef a`, where e' and e'' use the hub
+    /// estimates and `a = a_tip / link_length_m` (rad/s^2). `s_r` is reported as
+    /// `e_coef e + e_dot_coef e'`.
+    Linear {
+        /// Coefficient of e.
+        e_coef: f64,
+        /// Coefficient of e'.
+        e_dot_coef: f64,
+        /// Coefficient of e''.
+        e_ddot_coef: f64,
+        /// Coefficient of the tip acceleration a.
+        accel_coef: f64,
+        /// `s_r'` coefficient of e'.
+        sr_e_dot_coef: f64,
+        /// `s_r'` coefficient of e''.
+        sr_e_ddot_coef: f64,
+        /// `s_r'` coefficient of a.
+        sr_accel_coef: f64,
+    },
+}
+
+impl Surface {
+    fn validate(&self) -> Result<(), ParamError> {
+        if let Surface::Linear {
+            e_coef,
+            e_dot_coef,
+            e_ddot_coef,
+            accel_coef,
+            sr_e_dot_coef,
+            sr_e_ddot_coef,
+            sr_accel_coef,
+        } = *self
+        {
+            for (name, v) in [
+                ("surface.e_coef", e_coef),
+                ("surface.e_dot_coef", e_dot_coef),
+                ("surface.e_ddot_coef", e_ddot_coef),
+                ("surface.accel_coef", accel_coef),
+                ("surface.sr_e_dot_coef", sr_e_dot_coef),
+                ("surface.sr_e_ddot_coef", sr_e_ddot_coef),
+                ("surface.sr_accel_coef", sr_accel_coef),
+            ] {
+                if !v.is_finite() {
+                    return Err(ParamError::NotFinite(name));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Parameters of the sliding-mode controllers. `Default` gives the published values.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -73,6 +138,8 @@ pub struct SmcParams {
     pub d_hat_limit: Option<f64>,
     /// Clip of the command to `+-limit`; `None` = no clip. (default: `None`)
     pub u_limit: Option<f64>,
+    /// The surface. (default: `paper`, eq. 6)
+    pub surface: Surface,
     /// Estimators. (default: [`EstimatorParams::default`])
     pub estimator: EstimatorParams,
 }
@@ -94,6 +161,7 @@ impl Default for SmcParams {
             neuron_count: 7,
             d_hat_limit: None,
             u_limit: None,
+            surface: Surface::Paper,
             estimator: EstimatorParams::default(),
         }
     }
@@ -154,6 +222,7 @@ impl SmcParams {
                 return Err(E::NotPositive("width_varphi"));
             }
         }
+        self.surface.validate()?;
         self.estimator.validate()
     }
 }
@@ -243,14 +312,38 @@ impl<F: Real, D: DisturbanceEstimate<F>> SlidingMode<F, D> {
             sg * est.phi_dot_radps,
             sg * est.phi_ddot_radps2,
         );
-        let s_r =
-            -sg * aa * r.acc_radps2 + two * la * ed + la * la * e + two * lu * epd + lu * lu * ep;
-        let s = sg * (aa * est.theta_ddot_radps2 + au * est.phi_ddot_radps2) + s_r;
-        let s_r_dot = -sg * aa * r.jerk_radps3
-            + two * la * edd
-            + la * la * ed
-            + two * lu * epdd
-            + lu * lu * epd;
+        let (s, s_r, s_r_dot) = match p.surface {
+            Surface::Paper => {
+                let s_r = -sg * aa * r.acc_radps2
+                    + two * la * ed
+                    + la * la * e
+                    + two * lu * epd
+                    + lu * lu * ep;
+                let s = sg * (aa * est.theta_ddot_radps2 + au * est.phi_ddot_radps2) + s_r;
+                let s_r_dot = -sg * aa * r.jerk_radps3
+                    + two * la * edd
+                    + la * la * ed
+                    + two * lu * epdd
+                    + lu * lu * epd;
+                (s, s_r, s_r_dot)
+            }
+            Surface::Linear {
+                e_coef,
+                e_dot_coef,
+                e_ddot_coef,
+                accel_coef,
+                sr_e_dot_coef,
+                sr_e_ddot_coef,
+                sr_accel_coef,
+            } => {
+                let a = est.tip_accel_mps2 / F::c(p.estimator.link_length_m);
+                let s_r = F::c(e_coef) * e + F::c(e_dot_coef) * ed;
+                let s = s_r + F::c(e_ddot_coef) * edd + F::c(accel_coef) * a;
+                let s_r_dot =
+                    F::c(sr_e_dot_coef) * ed + F::c(sr_e_ddot_coef) * edd + F::c(sr_accel_coef) * a;
+                (s, s_r, s_r_dot)
+            }
+        };
         let mut d_hat = self.estimate.update(s, est.dt_secs);
         if let Some(l) = p.d_hat_limit {
             d_hat = d_hat.clamp_to(-F::c(l), F::c(l));

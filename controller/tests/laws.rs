@@ -3,7 +3,7 @@
 use flexlink_controller::network::{Adaptive, DisturbanceEstimate, GaussianNetwork, NeuronLayout};
 use flexlink_controller::real::sat;
 use flexlink_controller::smc::{AdaptiveSmc, ErrorSign, Intelligent, SmcParams};
-use flexlink_controller::{Estimates, Reference};
+use flexlink_controller::{Estimates, Reference, Trajectory};
 
 fn est(theta: f64, dtheta: f64, ddtheta: f64, phi: f64, dphi: f64, ddphi: f64) -> Estimates<f64> {
     Estimates {
@@ -281,5 +281,104 @@ fn published_layout_needs_seven_neurons_and_params_are_checked() {
         ),
     ] {
         assert_eq!(p.validate(), Err(e));
+    }
+}
+
+/// The as-run law of the paper's logs (issue "as it actually ran", fact 1), as parameters of the
+/// same controller: `e = theta_d - theta`, `s = 3.67 e + 0.493 e' + 0.0160 e'' - 0.0051 a`,
+/// `s_r' = 3.54 e' + 0.524 e'' - 0.135 a` (a = tip acceleration / L), `u = -(d_hat + s_r')/12.5 -
+/// 1.6 sat(s/0.25)`; adaptive `d_hat += 109 s dt`; intelligent `w += 94 s psi(s) dt`,
+/// `d_hat = clip(w . psi, +-15.06)`.
+fn as_run(nu: f64, d_hat_limit: Option<f64>) -> SmcParams {
+    SmcParams {
+        error_sign: ErrorSign::DesiredMinusActual,
+        surface: flexlink_controller::smc::Surface::Linear {
+            e_coef: 3.67,
+            e_dot_coef: 0.493,
+            e_ddot_coef: 0.0160,
+            accel_coef: -0.0051,
+            sr_e_dot_coef: 3.54,
+            sr_e_ddot_coef: 0.524,
+            sr_accel_coef: -0.135,
+        },
+        ms_hat: 12.5,
+        kappa: 20.0,
+        varphi: 0.25,
+        nu,
+        d_hat_limit,
+        ..SmcParams::default()
+    }
+}
+
+#[test]
+fn as_run_configuration_gives_the_hand_written_law() {
+    let l = 0.5;
+    let inputs: Vec<(Estimates<f64>, Reference<f64>)> = (0..300)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let mut x = est(
+                0.3 * (2.1 * t).sin(),
+                0.6 * (2.1 * t).cos(),
+                -1.3 * (2.1 * t).sin(),
+                0.0,
+                0.0,
+                0.0,
+            );
+            x.tip_accel_mps2 = 2.0 * (40.0 * t).sin();
+            x.dt_secs = 1e-3 * (1.0 + 0.2 * ((k % 3) as f64 - 1.0));
+            (x, Trajectory::PAPER.sample::<f64>(t))
+        })
+        .collect();
+    let mut adaptive = AdaptiveSmc::<f64>::adaptive(as_run(109.0, None)).unwrap();
+    let mut intelligent = Intelligent::<f64, 7>::intelligent(as_run(94.0, Some(15.06))).unwrap();
+    let vp: f64 = 0.25;
+    let mu = [
+        -1.2 * vp,
+        -vp / 1.5,
+        -vp / 3.0,
+        0.0,
+        vp / 3.0,
+        vp / 1.5,
+        1.2 * vp,
+    ];
+    let sg = [
+        vp / 2.0,
+        vp / 2.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 4.0,
+        vp / 2.0,
+        vp / 2.0,
+    ];
+    let (mut d_adaptive, mut w) = (0.0f64, [0.0f64; 7]);
+    for (k, (x, r)) in inputs.iter().enumerate() {
+        let e = r.pos_rad - x.theta_rad;
+        let ed = r.vel_radps - x.theta_dot_radps;
+        let edd = r.acc_radps2 - x.theta_ddot_radps2;
+        let a = x.tip_accel_mps2 / l;
+        let s = 3.67 * e + 0.493 * ed + 0.0160 * edd - 0.0051 * a;
+        let sr_dot = 3.54 * ed + 0.524 * edd - 0.135 * a;
+        let sat = (s / 0.25).clamp(-1.0, 1.0);
+        let u_adaptive = -(d_adaptive + sr_dot) / 12.5 - 1.6 * sat;
+        d_adaptive += 109.0 * s * x.dt_secs;
+        let psi: Vec<f64> = (0..7)
+            .map(|i| (-0.5 * ((s - mu[i]) / sg[i]).powi(2)).exp())
+            .collect();
+        let mut d = 0.0;
+        for i in 0..7 {
+            w[i] += 94.0 * s * psi[i] * x.dt_secs;
+            d += w[i] * psi[i];
+        }
+        let u_intelligent = -(d.clamp(-15.06, 15.06) + sr_dot) / 12.5 - 1.6 * sat;
+        let (ua, _) = adaptive.law(x, r);
+        let (ui, _) = intelligent.law(x, r);
+        assert!(
+            (ua - u_adaptive).abs() < 1e-12 * u_adaptive.abs().max(1.0),
+            "adaptive, sample {k}: {ua} vs {u_adaptive}"
+        );
+        assert!(
+            (ui - u_intelligent).abs() < 1e-12 * u_intelligent.abs().max(1.0),
+            "intelligent, sample {k}: {ui} vs {u_intelligent}"
+        );
     }
 }
