@@ -15,6 +15,18 @@ pub enum DriveParams {
         /// Static gain `k` (N m per unit of command).
         gain_nm_per_u: f64,
     },
+    /// A drive identified from a rig's logs: `tau = gain u - damping omega`, reached through a
+    /// first-order lag `lag_secs` (0 = none). A geared motor behind a voltage amplifier is this with
+    /// `damping = gain * back-EMF`; high damping makes it a velocity source (`gain / damping` rad/s
+    /// per unit of command).
+    Linear {
+        /// Torque per unit of command (N m).
+        gain_nm_per_u: f64,
+        /// Viscous damping of the drive (N m s/rad).
+        damping_nms_per_rad: f64,
+        /// Lag (s).
+        lag_secs: f64,
+    },
     /// A geared DC motor driven by a voltage (electrical time constant neglected):
     /// `tau = eta_m eta_g K_g k_t (V - k_m K_g omega) / R_m` (physics.md section 5), its rotor inertia
     /// `eta_g K_g^2 J_m` added to the hub.
@@ -92,6 +104,8 @@ pub struct ActuatorParams {
     /// Output quantisation over `[-saturation_u, saturation_u]` (DAC or PWM bits); 0 = none.
     /// (default: `12`, the myRIO's analog outputs)
     pub dac_bits: u32,
+    /// Motor polarity: a positive command turns the hub negative. (default: `false`)
+    pub invert: bool,
 }
 
 impl Default for ActuatorParams {
@@ -102,6 +116,7 @@ impl Default for ActuatorParams {
             saturation_u: 3.0,
             dead_band_u: 0.1,
             dac_bits: 12,
+            invert: false,
         }
     }
 }
@@ -167,6 +182,17 @@ impl ActuatorParams {
                     return err("drive.gain_nm_per_u", gain_nm_per_u, "must be finite");
                 }
             }
+            DriveParams::Linear {
+                gain_nm_per_u,
+                damping_nms_per_rad,
+                lag_secs,
+            } => {
+                if !gain_nm_per_u.is_finite() {
+                    return err("drive.gain_nm_per_u", gain_nm_per_u, "must be finite");
+                }
+                nonneg("drive.damping_nms_per_rad", damping_nms_per_rad)?;
+                nonneg("drive.lag_secs", lag_secs)?;
+            }
             DriveParams::DcMotor {
                 resistance_ohm,
                 torque_constant_nm_per_a,
@@ -214,7 +240,7 @@ impl ActuatorParams {
     /// Inertia the drive adds to the hub (kg m^2): the reflected rotor.
     pub fn reflected_inertia_kgm2(&self) -> f64 {
         match self.drive {
-            DriveParams::FirstOrder { .. } => 0.0,
+            DriveParams::FirstOrder { .. } | DriveParams::Linear { .. } => 0.0,
             DriveParams::DcMotor {
                 gear_ratio,
                 gear_efficiency,
@@ -250,6 +276,7 @@ impl Actuator {
 
     /// The driver: saturation, dead band, quantisation.
     pub fn driver_output(&self, u: f64) -> f64 {
+        let u = if self.p.invert { -u } else { u };
         let s = self.p.saturation_u;
         let clipped = u.clamp(-s, s);
         let v = clipped.signum() * (clipped.abs() - self.p.dead_band_u).max(0.0);
@@ -272,6 +299,20 @@ impl Actuator {
                 // Exact for a held input.
                 self.lag_torque_nm +=
                     (1.0 - (-gamma_per_s * dt).exp()) * (gain_nm_per_u * v - self.lag_torque_nm);
+                self.lag_torque_nm
+            }
+            DriveParams::Linear {
+                gain_nm_per_u,
+                damping_nms_per_rad,
+                lag_secs,
+            } => {
+                let target = gain_nm_per_u * v - damping_nms_per_rad * omega;
+                if lag_secs > 0.0 {
+                    self.lag_torque_nm +=
+                        (1.0 - (-dt / lag_secs).exp()) * (target - self.lag_torque_nm);
+                } else {
+                    self.lag_torque_nm = target;
+                }
                 self.lag_torque_nm
             }
             DriveParams::DcMotor {

@@ -240,6 +240,14 @@ pub fn run_with<F: Real>(
     let mut t_ns: u64 = 0;
     let mut next_control: u64 = 0;
     let mut next_accel: u64 = 0;
+    // The encoder's own clock when it updates slower than the loop (u64::MAX: never an event).
+    let enc_ns = if enc.update_hz > 0.0 {
+        secs_to_ns(1.0 / enc.update_hz).max(1)
+    } else {
+        0
+    };
+    let mut next_encoder: u64 = if enc_ns > 0 { 0 } else { u64::MAX };
+    let mut encoder_count: i64 = 0;
     let mut pending: VecDeque<(u64, f64)> = VecDeque::new();
     let latency_ns = secs_to_ns(sc.timing.latency_secs);
     let mut u_applied = 0.0;
@@ -273,6 +281,10 @@ pub fn run_with<F: Real>(
             accel_counts = accel.sample_counts(read_axis(&truth.tip), &mut rng);
             next_accel += odr_ns;
         }
+        if t_ns == next_encoder {
+            encoder_count = enc.count(plant.state().0[0]);
+            next_encoder += enc_ns;
+        }
         // Delayed commands take effect.
         while pending.front().is_some_and(|&(at, _)| at <= t_ns) {
             if let Some((_, u)) = pending.pop_front() {
@@ -292,7 +304,11 @@ pub fn run_with<F: Real>(
                     tip_accel_mps2: read_axis(&truth.tip),
                 }
             } else {
-                let count = enc.count(q[0]);
+                let count = if enc_ns > 0 {
+                    encoder_count
+                } else {
+                    enc.count(q[0])
+                };
                 SensorSample {
                     timestamp_us: t_ns / 1000,
                     encoder_count: count,
@@ -345,6 +361,7 @@ pub fn run_with<F: Real>(
         // Advance to the next event.
         let next_event = next_control
             .min(next_accel)
+            .min(next_encoder)
             .min(pending.front().map_or(u64::MAX, |p| p.0))
             .min(end_ns);
         let span = next_event - t_ns;

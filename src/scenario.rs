@@ -277,6 +277,7 @@ impl Scenario {
                 "must be > 0",
             ));
         }
+        nonneg("sensors.encoder.update_hz", s.encoder.update_hz)?;
         if ![2, 4, 8].contains(&s.accel.range_g) {
             return Err(invalid(
                 file,

@@ -15,12 +15,16 @@ pub const G0: f64 = 9.80665;
 pub struct EncoderParams {
     /// Counts per hub revolution (quadrature counts). (default: `4096`)
     pub counts_per_rev: u32,
+    /// Rate at which the count reaches the controller, held between updates (Hz); 0 = fresh at
+    /// every control sample. (default: `0`)
+    pub update_hz: f64,
 }
 
 impl Default for EncoderParams {
     fn default() -> Self {
         Self {
             counts_per_rev: 4096,
+            update_hz: 0.0,
         }
     }
 }
