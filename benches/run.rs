@@ -13,9 +13,7 @@ fn runs(c: &mut Criterion) {
     let loaded = load(&root.join("scenarios/paper-intelligent.toml")).unwrap();
     let mut g = c.benchmark_group("paper_intelligent_10s_n8");
     g.sample_size(10);
-    g.bench_function("no_output", |b| {
-        b.iter(|| run(&loaded, &mut [], &mut |_| {}).unwrap())
-    });
+    g.bench_function("no_output", |b| b.iter(|| run(&loaded, &mut [], &mut |_| {}).unwrap()));
     let out = std::env::temp_dir().join(format!("flexlink-bench-{}.mcap", std::process::id()));
     g.bench_function("with_mcap", |b| {
         b.iter(|| {
@@ -32,9 +30,7 @@ fn runs(c: &mut Criterion) {
     });
     let mut lumped = loaded.clone();
     lumped.scenario.physics.backend = Backend::Lumped;
-    g.bench_function("lumped_backend", |b| {
-        b.iter(|| run(&lumped, &mut [], &mut |_| {}).unwrap())
-    });
+    g.bench_function("lumped_backend", |b| b.iter(|| run(&lumped, &mut [], &mut |_| {}).unwrap()));
     g.finish();
     let _ = std::fs::remove_file(&out);
 }

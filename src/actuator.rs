@@ -80,12 +80,7 @@ pub struct FrictionParams {
 
 impl Default for FrictionParams {
     fn default() -> Self {
-        Self {
-            viscous_nms_per_rad: 1e-3,
-            coulomb_nm: 0.03,
-            stiction_nm: 0.05,
-            stick_velocity_radps: 1e-3,
-        }
+        Self { viscous_nms_per_rad: 1e-3, coulomb_nm: 0.03, stiction_nm: 0.05, stick_velocity_radps: 1e-3 }
     }
 }
 
@@ -151,13 +146,7 @@ pub struct ActuatorError {
 impl ActuatorParams {
     /// Checks ranges.
     pub fn validate(&self) -> Result<(), ActuatorError> {
-        let err = |field, value, reason| {
-            Err(ActuatorError {
-                field,
-                value,
-                reason,
-            })
-        };
+        let err = |field, value, reason| Err(ActuatorError { field, value, reason });
         let positive = |field: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -173,20 +162,13 @@ impl ActuatorParams {
             }
         };
         match self.drive {
-            DriveParams::FirstOrder {
-                gamma_per_s,
-                gain_nm_per_u,
-            } => {
+            DriveParams::FirstOrder { gamma_per_s, gain_nm_per_u } => {
                 positive("drive.gamma_per_s", gamma_per_s)?;
                 if !gain_nm_per_u.is_finite() {
                     return err("drive.gain_nm_per_u", gain_nm_per_u, "must be finite");
                 }
             }
-            DriveParams::Linear {
-                gain_nm_per_u,
-                damping_nms_per_rad,
-                lag_secs,
-            } => {
+            DriveParams::Linear { gain_nm_per_u, damping_nms_per_rad, lag_secs } => {
                 if !gain_nm_per_u.is_finite() {
                     return err("drive.gain_nm_per_u", gain_nm_per_u, "must be finite");
                 }
@@ -206,10 +188,8 @@ impl ActuatorParams {
                 positive("drive.torque_constant_nm_per_a", torque_constant_nm_per_a)?;
                 nonneg("drive.back_emf_v_per_radps", back_emf_v_per_radps)?;
                 positive("drive.gear_ratio", gear_ratio)?;
-                for (f, v) in [
-                    ("drive.motor_efficiency", motor_efficiency),
-                    ("drive.gear_efficiency", gear_efficiency),
-                ] {
+                for (f, v) in [("drive.motor_efficiency", motor_efficiency), ("drive.gear_efficiency", gear_efficiency)]
+                {
                     if !(v.is_finite() && v > 0.0 && v <= 1.0) {
                         return err(f, v, "must lie in (0, 1]");
                     }
@@ -222,11 +202,7 @@ impl ActuatorParams {
         nonneg("friction.coulomb_nm", f.coulomb_nm)?;
         nonneg("friction.stiction_nm", f.stiction_nm)?;
         if f.stiction_nm < f.coulomb_nm {
-            return err(
-                "friction.stiction_nm",
-                f.stiction_nm,
-                "must be >= friction.coulomb_nm",
-            );
+            return err("friction.stiction_nm", f.stiction_nm, "must be >= friction.coulomb_nm");
         }
         positive("friction.stick_velocity_radps", f.stick_velocity_radps)?;
         positive("saturation_u", self.saturation_u)?;
@@ -241,12 +217,9 @@ impl ActuatorParams {
     pub fn reflected_inertia_kgm2(&self) -> f64 {
         match self.drive {
             DriveParams::FirstOrder { .. } | DriveParams::Linear { .. } => 0.0,
-            DriveParams::DcMotor {
-                gear_ratio,
-                gear_efficiency,
-                rotor_inertia_kgm2,
-                ..
-            } => gear_efficiency * gear_ratio * gear_ratio * rotor_inertia_kgm2,
+            DriveParams::DcMotor { gear_ratio, gear_efficiency, rotor_inertia_kgm2, .. } => {
+                gear_efficiency * gear_ratio * gear_ratio * rotor_inertia_kgm2
+            }
         }
     }
 }
@@ -265,13 +238,7 @@ pub struct Actuator {
 impl Actuator {
     /// An actuator driving a hub whose impulse mobility is `hub_mobility` (`(M^-1)_00`).
     pub fn new(p: ActuatorParams, hub_mobility: f64) -> Self {
-        Self {
-            p,
-            hub_mobility,
-            lag_torque_nm: 0.0,
-            stuck: true,
-            last_velocity: 0.0,
-        }
+        Self { p, hub_mobility, lag_torque_nm: 0.0, stuck: true, last_velocity: 0.0 }
     }
 
     /// The driver: saturation, dead band, quantisation.
@@ -292,24 +259,15 @@ impl Actuator {
     pub fn step(&mut self, u: f64, omega: f64, dt: f64) -> ActuatorOutput {
         let v = self.driver_output(u);
         let drive = match self.p.drive {
-            DriveParams::FirstOrder {
-                gamma_per_s,
-                gain_nm_per_u,
-            } => {
+            DriveParams::FirstOrder { gamma_per_s, gain_nm_per_u } => {
                 // Exact for a held input.
-                self.lag_torque_nm +=
-                    (1.0 - (-gamma_per_s * dt).exp()) * (gain_nm_per_u * v - self.lag_torque_nm);
+                self.lag_torque_nm += (1.0 - (-gamma_per_s * dt).exp()) * (gain_nm_per_u * v - self.lag_torque_nm);
                 self.lag_torque_nm
             }
-            DriveParams::Linear {
-                gain_nm_per_u,
-                damping_nms_per_rad,
-                lag_secs,
-            } => {
+            DriveParams::Linear { gain_nm_per_u, damping_nms_per_rad, lag_secs } => {
                 let target = gain_nm_per_u * v - damping_nms_per_rad * omega;
                 if lag_secs > 0.0 {
-                    self.lag_torque_nm +=
-                        (1.0 - (-dt / lag_secs).exp()) * (target - self.lag_torque_nm);
+                    self.lag_torque_nm += (1.0 - (-dt / lag_secs).exp()) * (target - self.lag_torque_nm);
                 } else {
                     self.lag_torque_nm = target;
                 }
@@ -365,24 +323,11 @@ mod tests {
 
     #[test]
     fn driver_clips_subtracts_the_dead_band_and_quantises() {
-        let a = Actuator::new(
-            ActuatorParams {
-                dac_bits: 0,
-                ..ActuatorParams::default()
-            },
-            500.0,
-        );
+        let a = Actuator::new(ActuatorParams { dac_bits: 0, ..ActuatorParams::default() }, 500.0);
         assert_eq!(a.driver_output(0.05), 0.0);
         assert!((a.driver_output(1.0) - 0.9).abs() < 1e-15);
         assert!((a.driver_output(-7.0) + 2.9).abs() < 1e-15);
-        let q = Actuator::new(
-            ActuatorParams {
-                dac_bits: 4,
-                dead_band_u: 0.0,
-                ..ActuatorParams::default()
-            },
-            500.0,
-        );
+        let q = Actuator::new(ActuatorParams { dac_bits: 4, dead_band_u: 0.0, ..ActuatorParams::default() }, 500.0);
         // 4 bits over +-3 V: lsb = 6/15 = 0.4 V.
         assert!((q.driver_output(1.0) - 1.2).abs() < 1e-12);
     }

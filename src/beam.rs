@@ -86,12 +86,7 @@ pub enum BeamError {
 impl BeamSpec {
     /// The default device at N elements, midpoint layout, no damping.
     pub fn default_device(elements: usize) -> Self {
-        Self {
-            props: BeamProperties::default_device(),
-            elements,
-            layout: Layout::Midpoint,
-            damping: Damping::None,
-        }
+        Self { props: BeamProperties::default_device(), elements, layout: Layout::Midpoint, damping: Damping::None }
     }
 
     /// Checks the properties.
@@ -102,34 +97,18 @@ impl BeamSpec {
         for (field, value) in self.props.fields() {
             let optional = matches!(field, "tip_mass_kg" | "tip_inertia_kgm2");
             if !value.is_finite() {
-                return Err(BeamError::Property {
-                    field,
-                    value,
-                    reason: "must be finite",
-                });
+                return Err(BeamError::Property { field, value, reason: "must be finite" });
             }
             if optional && value < 0.0 {
-                return Err(BeamError::Property {
-                    field,
-                    value,
-                    reason: "must be >= 0",
-                });
+                return Err(BeamError::Property { field, value, reason: "must be >= 0" });
             }
             if !optional && value <= 0.0 {
-                return Err(BeamError::Property {
-                    field,
-                    value,
-                    reason: "must be > 0",
-                });
+                return Err(BeamError::Property { field, value, reason: "must be > 0" });
             }
         }
         match self.damping {
             Damping::FirstModeRatio(z) | Damping::PerJoint(z) if !(z.is_finite() && z >= 0.0) => {
-                Err(BeamError::Property {
-                    field: "damping",
-                    value: z,
-                    reason: "must be finite and >= 0",
-                })
+                Err(BeamError::Property { field: "damping", value: z, reason: "must be finite and >= 0" })
             }
             _ => Ok(()),
         }
@@ -142,46 +121,27 @@ impl BeamSpec {
         let n = self.elements;
         let d = p.length_m / n as f64;
         let ei = p.ei_nm2();
-        let seg = |x0: f64, x1: f64| StripSegment {
-            x0_m: x0,
-            x1_m: x1,
-            thickness_m: p.thickness_m,
-            width_m: p.width_m,
-        };
+        let seg =
+            |x0: f64, x1: f64| StripSegment { x0_m: x0, x1_m: x1, thickness_m: p.thickness_m, width_m: p.width_m };
 
         // Segment extents per body (body 0 = hub) and the joint positions.
-        let (hub_seg, body_segs, joint_x): (Option<StripSegment>, Vec<StripSegment>, Vec<f64>) =
-            match self.layout {
-                Layout::Midpoint => {
-                    let joints: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * d).collect();
-                    let mut segs = Vec::with_capacity(n);
-                    for i in 0..n {
-                        let x1 = if i + 1 == n {
-                            p.length_m
-                        } else {
-                            joints[i] + d
-                        };
-                        segs.push(seg(joints[i], x1));
-                    }
-                    (Some(seg(0.0, 0.5 * d)), segs, joints)
+        let (hub_seg, body_segs, joint_x): (Option<StripSegment>, Vec<StripSegment>, Vec<f64>) = match self.layout {
+            Layout::Midpoint => {
+                let joints: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * d).collect();
+                let mut segs = Vec::with_capacity(n);
+                for i in 0..n {
+                    let x1 = if i + 1 == n { p.length_m } else { joints[i] + d };
+                    segs.push(seg(joints[i], x1));
                 }
-                Layout::Naive | Layout::RootDouble => {
-                    let joints: Vec<f64> = (0..n).map(|i| i as f64 * d).collect();
-                    let segs = (0..n)
-                        .map(|i| {
-                            seg(
-                                joints[i],
-                                if i + 1 == n {
-                                    p.length_m
-                                } else {
-                                    (i + 1) as f64 * d
-                                },
-                            )
-                        })
-                        .collect();
-                    (None, segs, joints)
-                }
-            };
+                (Some(seg(0.0, 0.5 * d)), segs, joints)
+            }
+            Layout::Naive | Layout::RootDouble => {
+                let joints: Vec<f64> = (0..n).map(|i| i as f64 * d).collect();
+                let segs =
+                    (0..n).map(|i| seg(joints[i], if i + 1 == n { p.length_m } else { (i + 1) as f64 * d })).collect();
+                (None, segs, joints)
+            }
+        };
         let stiffness = |i: usize| {
             if i == 0 && self.layout == Layout::RootDouble {
                 2.0 * ei / d
@@ -192,32 +152,17 @@ impl BeamSpec {
 
         let hub_disk = disk_mass_props(HUB_MASS_KG, p.hub_inertia_kgm2, [0.0; 3]);
         let (hub_mass, hub_visuals) = match hub_seg {
-            Some(s) => (
-                hub_disk.combine(&s.mass_props(p.density_kgpm3)),
-                vec![s.visual()],
-            ),
+            Some(s) => (hub_disk.combine(&s.mass_props(p.density_kgpm3)), vec![s.visual()]),
             None => (hub_disk, vec![]),
         };
-        let mut bodies = vec![Body {
-            name: "hub".into(),
-            mass: hub_mass,
-            visuals: hub_visuals,
-        }];
+        let mut bodies = vec![Body { name: "hub".into(), mass: hub_mass, visuals: hub_visuals }];
         let mut elastic = Vec::with_capacity(n);
         for (i, s) in body_segs.iter().enumerate() {
             let mut mass: MassProps = s.mass_props(p.density_kgpm3);
             if i + 1 == n && (p.tip_mass_kg > 0.0 || p.tip_inertia_kgm2 > 0.0) {
-                mass = mass.combine(&disk_mass_props(
-                    p.tip_mass_kg,
-                    p.tip_inertia_kgm2,
-                    [p.length_m, 0.0, 0.0],
-                ));
+                mass = mass.combine(&disk_mass_props(p.tip_mass_kg, p.tip_inertia_kgm2, [p.length_m, 0.0, 0.0]));
             }
-            bodies.push(Body {
-                name: format!("segment_{}", i + 1),
-                mass,
-                visuals: vec![s.visual()],
-            });
+            bodies.push(Body { name: format!("segment_{}", i + 1), mass, visuals: vec![s.visual()] });
             elastic.push(ElasticJoint {
                 name: format!("joint_{}", i + 1),
                 position_m: [joint_x[i], 0.0, 0.0],
@@ -227,15 +172,8 @@ impl BeamSpec {
             });
         }
         let mut model = LinkModel {
-            name: format!(
-                "flexlink_beam_{}_n{}",
-                self.layout.name().replace('-', "_"),
-                n
-            ),
-            hub_joint: HubJoint {
-                name: "hub_joint".into(),
-                damping_nms_per_rad: 0.0,
-            },
+            name: format!("flexlink_beam_{}_n{}", self.layout.name().replace('-', "_"), n),
+            hub_joint: HubJoint { name: "hub_joint".into(), damping_nms_per_rad: 0.0 },
             bodies,
             elastic,
             tip_m: [p.length_m, 0.0, 0.0],
@@ -243,17 +181,11 @@ impl BeamSpec {
         };
         match self.damping {
             Damping::None => {}
-            Damping::PerJoint(c) => model
-                .elastic
-                .iter_mut()
-                .for_each(|j| j.damping_nms_per_rad = c),
+            Damping::PerJoint(c) => model.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = c),
             Damping::FirstModeRatio(zeta) => {
                 let w1 = LumpedModel::from_model(&model).modes(false).omega_radps[0];
                 let beta = 2.0 * zeta / w1;
-                model
-                    .elastic
-                    .iter_mut()
-                    .for_each(|j| j.damping_nms_per_rad = beta * j.stiffness_nm_per_rad);
+                model.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = beta * j.stiffness_nm_per_rad);
             }
         }
         Ok(model)
@@ -297,8 +229,7 @@ impl EulerBernoulli {
         match hub {
             HubCondition::Free => {
                 let jr = p.hub_inertia_kgm2 / (rho_a * p.length_m.powi(3));
-                jr * l.powi(3) * one_p_cc + sc_m_cs + 2.0 * mu * l * ss
-                    - jr * mu * l.powi(4) * sc_m_cs
+                jr * l.powi(3) * one_p_cc + sc_m_cs + 2.0 * mu * l * ss - jr * mu * l.powi(4) * sc_m_cs
                     + 2.0 * jt * l.powi(3) * c
                     - jr * jt * l.powi(6) * sc_p_cs
                     - jt * mu * l.powi(4) * sc_m_cs
@@ -350,10 +281,7 @@ impl EulerBernoulli {
     pub fn frequencies_hz(&self, count: usize, hub: HubCondition) -> Vec<f64> {
         let p = &self.props;
         let scale = (p.ei_nm2() / (p.rho_a_kgpm() * p.length_m.powi(4))).sqrt();
-        self.lambdas(count, hub)
-            .into_iter()
-            .map(|l| l * l * scale / (2.0 * std::f64::consts::PI))
-            .collect()
+        self.lambdas(count, hub).into_iter().map(|l| l * l * scale / (2.0 * std::f64::consts::PI)).collect()
     }
 }
 
@@ -379,10 +307,9 @@ mod tests {
     #[test]
     fn free_hub_eigenvalues_match_the_table() {
         // physics.md section 3 table, J_r = 1 and J_r = 0.1.
-        for (jr, want) in [
-            (1.0, [2.010003, 4.703794, 7.856824, 10.996293]),
-            (0.1, [2.638925, 4.793771, 7.875653, 11.003104]),
-        ] {
+        for (jr, want) in
+            [(1.0, [2.010003, 4.703794, 7.856824, 10.996293]), (0.1, [2.638925, 4.793771, 7.875653, 11.003104])]
+        {
             let l = with_jr(jr).lambdas(4, HubCondition::Free);
             for (got, w) in l.iter().zip(want) {
                 assert!((got - w).abs() < 2e-6, "J_r {jr}: {got} vs {w}");
@@ -393,9 +320,7 @@ mod tests {
     #[test]
     fn default_device_frequencies_match_the_worked_example() {
         // physics.md: f = 6.419, 21.30, 57.53, 112.30 Hz (clamped 3.262, 20.44, 57.23, 112.15).
-        let eb = EulerBernoulli {
-            props: BeamProperties::default_device(),
-        };
+        let eb = EulerBernoulli { props: BeamProperties::default_device() };
         let f = eb.frequencies_hz(4, HubCondition::Free);
         for (got, want) in f.iter().zip([6.419, 21.30, 57.53, 112.30]) {
             assert!((got / want - 1.0).abs() < 1e-3, "{got} vs {want}");

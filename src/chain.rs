@@ -37,12 +37,7 @@ pub struct ChainParams {
 
 impl Default for ChainParams {
     fn default() -> Self {
-        Self {
-            dt_secs: 1e-3,
-            solver_iterations: 2,
-            spring_theta: 0.5,
-            clamped: false,
-        }
+        Self { dt_secs: 1e-3, solver_iterations: 2, spring_theta: 0.5, clamped: false }
     }
 }
 
@@ -101,11 +96,7 @@ impl RapierChain {
             });
         }
         if params.solver_iterations == 0 {
-            return Err(ChainError::Param {
-                field: "solver_iterations",
-                value: 0.0,
-                reason: "must be >= 1",
-            });
+            return Err(ChainError::Param { field: "solver_iterations", value: 0.0, reason: "must be >= 1" });
         }
         if !(0.5..=1.0).contains(&params.spring_theta) {
             return Err(ChainError::Param {
@@ -123,30 +114,20 @@ impl RapierChain {
         let mut bodies = Vec::with_capacity(model.bodies.len());
         for (b, body) in model.bodies.iter().enumerate() {
             let origin = model.joint_position_m(b);
-            let rb = if b == 0 && params.clamped {
-                RigidBodyBuilder::fixed()
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
+            let rb = if b == 0 && params.clamped { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
             let rb = rb
                 .translation(Vector::new(origin[0], origin[1], origin[2]))
                 .additional_mass_properties(body.mass.to_parry(origin))
                 .can_sleep(false);
             let h = world.insert_body(rb);
             for v in &body.visuals {
-                let c = [
-                    v.center_m[0] - origin[0],
-                    v.center_m[1] - origin[1],
-                    v.center_m[2] - origin[2],
-                ];
+                let c = [v.center_m[0] - origin[0], v.center_m[1] - origin[1], v.center_m[2] - origin[2]];
                 let collider = ColliderBuilder::new(SharedShape::new(box_cuboid(v)))
                     .translation(Vector::new(c[0], c[1], c[2]))
                     .density(0.0)
                     .collision_groups(InteractionGroups::none())
                     .solver_groups(InteractionGroups::none());
-                world
-                    .colliders
-                    .insert_with_parent(collider, h, &mut world.bodies);
+                world.colliders.insert_with_parent(collider, h, &mut world.bodies);
             }
             bodies.push(h);
         }
@@ -165,49 +146,26 @@ impl RapierChain {
                 .local_anchor1(Vector::new(anchor[0], anchor[1], anchor[2]))
                 .local_anchor2(Vector::ZERO)
                 .contacts_enabled(false);
-            let handle = world
-                .multibody_joints
-                .insert(parent, bodies[b], joint, true)
-                .ok_or(ChainError::Joint(b))?;
+            let handle = world.multibody_joints.insert(parent, bodies[b], joint, true).ok_or(ChainError::Joint(b))?;
             joints.push(handle);
         }
         let mut joint_kc = Vec::with_capacity(joints.len());
         for (i, &handle) in joints.iter().enumerate() {
             let b = i + first;
-            let (mb, link_id) = world
-                .multibody_joints
-                .get_mut(handle)
-                .ok_or(ChainError::Joint(b))?;
+            let (mb, link_id) = world.multibody_joints.get_mut(handle).ok_or(ChainError::Joint(b))?;
             let (k, r, c) = if b == 0 {
                 (0.0, 0.0, model.hub_joint.damping_nms_per_rad)
             } else {
                 let j = &model.elastic[b - 1];
-                (
-                    j.stiffness_nm_per_rad,
-                    j.spring_reference_rad,
-                    j.damping_nms_per_rad,
-                )
+                (j.stiffness_nm_per_rad, j.spring_reference_rad, j.damping_nms_per_rad)
             };
             let link = mb.link_mut(link_id).ok_or(ChainError::Joint(b))?;
             link.joint.set_spring(3, k, r);
             joint_kc.push((k, c));
         }
         let n = model.dofs();
-        let state = ChainState {
-            time_secs: 0.0,
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            qdd: vec![0.0; n],
-        };
-        let mut chain = Self {
-            world,
-            params,
-            bodies,
-            joints,
-            planar: PlanarChain::new(model),
-            state,
-            joint_kc,
-        };
+        let state = ChainState { time_secs: 0.0, q: vec![0.0; n], qd: vec![0.0; n], qdd: vec![0.0; n] };
+        let mut chain = Self { world, params, bodies, joints, planar: PlanarChain::new(model), state, joint_kc };
         chain.apply_damping();
         chain.read_state();
         Ok(chain)
@@ -327,14 +285,12 @@ impl RapierChain {
 
     /// Tip kinematics from the current state.
     pub fn tip(&self) -> TipKinematics {
-        self.planar
-            .tip(&self.state.q, &self.state.qd, &self.state.qdd)
+        self.planar.tip(&self.state.q, &self.state.qd, &self.state.qdd)
     }
 
     /// Kinetic plus spring energy (J).
     pub fn energy_j(&self) -> f64 {
-        self.planar.kinetic_energy_j(&self.state.q, &self.state.qd)
-            + self.planar.spring_energy_j(&self.state.q)
+        self.planar.kinetic_energy_j(&self.state.q, &self.state.qd) + self.planar.spring_energy_j(&self.state.q)
     }
 
     /// Poses of every body's frame as rapier holds them: `(x, y, angle about z)`.
@@ -374,11 +330,7 @@ impl RapierChain {
         rb.colliders()
             .iter()
             .filter_map(|&c| self.world.colliders.get(c))
-            .filter_map(|c| {
-                c.shape()
-                    .as_cuboid()
-                    .map(|cu| [cu.half_extents.x, cu.half_extents.y, cu.half_extents.z])
-            })
+            .filter_map(|c| c.shape().as_cuboid().map(|cu| [cu.half_extents.x, cu.half_extents.y, cu.half_extents.z]))
             .collect()
     }
 }

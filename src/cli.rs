@@ -196,11 +196,7 @@ pub struct PlotArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// For sweep tables: the metrics to plot against N.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "itae,tip_accel_rms_mps2,max_abs_u"
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "itae,tip_accel_rms_mps2,max_abs_u")]
     pub metrics: Vec<String>,
     /// Overwrite the output.
     #[arg(long)]
@@ -244,14 +240,8 @@ pub fn write_atomically(path: &Path, text: &[u8], force: bool) -> Result<()> {
     if path.exists() && !force {
         bail!("{} exists; pass --force to overwrite it", path.display());
     }
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .context("output path has no file name")?
-        .to_string_lossy();
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().context("output path has no file name")?.to_string_lossy();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path)
@@ -263,12 +253,8 @@ pub fn write_atomically(path: &Path, text: &[u8], force: bool) -> Result<()> {
 }
 
 fn model_beam(a: &BeamArgs) -> Result<()> {
-    let layout = Layout::from_name(&a.layout).with_context(|| {
-        format!(
-            "--layout {:?}: expected one of midpoint, naive, root-2ei",
-            a.layout
-        )
-    })?;
+    let layout = Layout::from_name(&a.layout)
+        .with_context(|| format!("--layout {:?}: expected one of midpoint, naive, root-2ei", a.layout))?;
     let damping = match (a.damping_ratio, a.joint_damping_nms) {
         (Some(z), _) => Damping::FirstModeRatio(z),
         (_, Some(c)) => Damping::PerJoint(c),
@@ -297,12 +283,7 @@ fn model_beam(a: &BeamArgs) -> Result<()> {
         damping
     );
     write_atomically(&a.out, write_urdf(&model, &comment).as_bytes(), a.force)?;
-    eprintln!(
-        "wrote {} ({} elements, layout {})",
-        a.out.display(),
-        a.elements,
-        layout.name()
-    );
+    eprintln!("wrote {} ({} elements, layout {})", a.out.display(), a.elements, layout.name());
     Ok(())
 }
 
@@ -315,10 +296,7 @@ fn modes(a: &ModesArgs) -> Result<()> {
     } else {
         let hub = if a.clamped { "clamped hub" } else { "free hub" };
         println!("{}: {} elements, {hub}", a.model.display(), r.elements);
-        println!(
-            "{:>6} {:>12} {:>12} {:>12} {:>10}",
-            "mode", "rapier Hz", "lumped Hz", "beam Hz", "vs beam"
-        );
+        println!("{:>6} {:>12} {:>12} {:>12} {:>10}", "mode", "rapier Hz", "lumped Hz", "beam Hz", "vs beam");
         for i in 0..r.lumped_hz.len().max(r.rapier_hz.len()) {
             let cell = |v: Option<&f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
             let err = match (r.rapier_hz.get(i), r.beam_hz.get(i)) {
@@ -348,42 +326,20 @@ fn pulse(a: &PulseArgs) -> Result<()> {
         ("--dt-secs", a.dt_secs),
     ] {
         if !v.is_finite() || (name != "--torque-nm" && v < 0.0) {
-            bail!(
-                "{name} {v}: must be finite{}",
-                if name == "--torque-nm" {
-                    ""
-                } else {
-                    " and >= 0"
-                }
-            );
+            bail!("{name} {v}: must be finite{}", if name == "--torque-nm" { "" } else { " and >= 0" });
         }
     }
     let n = model.dofs();
     let steps = (a.duration_secs / a.dt_secs).round() as usize;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let header: Vec<String> = std::iter::once("time_s".to_string())
-        .chain((0..n).map(|i| {
-            if i == 0 {
-                "theta_rad".into()
-            } else {
-                format!("phi{i}_rad")
-            }
-        }))
-        .chain((0..n).map(|i| {
-            if i == 0 {
-                "theta_radps".into()
-            } else {
-                format!("phi{i}_radps")
-            }
-        }))
+        .chain((0..n).map(|i| if i == 0 { "theta_rad".into() } else { format!("phi{i}_rad") }))
+        .chain((0..n).map(|i| if i == 0 { "theta_radps".into() } else { format!("phi{i}_radps") }))
         .collect();
     writeln!(out, "{}", header.join(","))?;
     let mut write_row = |t: f64, q: &[f64], qd: &[f64]| -> std::io::Result<()> {
-        let cells: Vec<String> = std::iter::once(t)
-            .chain(q.iter().copied())
-            .chain(qd.iter().copied())
-            .map(|v| format!("{v:e}"))
-            .collect();
+        let cells: Vec<String> =
+            std::iter::once(t).chain(q.iter().copied()).chain(qd.iter().copied()).map(|v| format!("{v:e}")).collect();
         writeln!(out, "{}", cells.join(","))
     };
     let torque = |k: usize| {
@@ -395,10 +351,7 @@ fn pulse(a: &PulseArgs) -> Result<()> {
     };
     match a.backend.as_str() {
         "rapier" => {
-            let params = crate::chain::ChainParams {
-                dt_secs: a.dt_secs,
-                ..Default::default()
-            };
+            let params = crate::chain::ChainParams { dt_secs: a.dt_secs, ..Default::default() };
             let mut c = crate::chain::RapierChain::new(&model, params)?;
             for k in 0..steps {
                 c.step(torque(k));
@@ -406,10 +359,7 @@ fn pulse(a: &PulseArgs) -> Result<()> {
             }
         }
         "lumped" => {
-            let mut s = crate::lumped::LumpedSim::new(
-                crate::lumped::LumpedModel::from_model(&model),
-                a.dt_secs,
-            );
+            let mut s = crate::lumped::LumpedSim::new(crate::lumped::LumpedModel::from_model(&model), a.dt_secs);
             for k in 0..steps {
                 s.step(torque(k));
                 write_row(s.time_secs(), s.q(), s.qd())?;
@@ -431,29 +381,15 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
         None
     } else {
         Some(a.out.clone().unwrap_or_else(|| {
-            PathBuf::from(
-                a.scenario
-                    .file_stem()
-                    .map_or("run".into(), |s| s.to_string_lossy().into_owned()),
-            )
-            .with_extension("mcap")
+            PathBuf::from(a.scenario.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned()))
+                .with_extension("mcap")
         }))
     };
     let file = a.scenario.display().to_string();
-    let info = RunInfo {
-        scenario_file: &file,
-        scenario_text: &loaded.text,
-        urdf_text: &loaded.urdf_text,
-        seed: sc.seed,
-    };
+    let info =
+        RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
     let mut mcap = match &out {
-        Some(p) => Some(McapRecorder::create(
-            p,
-            a.force,
-            &loaded.model,
-            &info,
-            sc.output.scene_hz,
-        )?),
+        Some(p) => Some(McapRecorder::create(p, a.force, &loaded.model, &info, sc.output.scene_hz)?),
         None => None,
     };
     let mut csv = match &a.csv {
@@ -474,10 +410,8 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
         if terminal && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
             let b = indicatif::ProgressBar::new(1000);
             b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {percent:>3}% sim {msg} eta {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% sim {msg} eta {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             bar = Some(b);
         }
@@ -486,8 +420,7 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
             b.set_message(format!("{:.1} s", f * sc.duration_secs));
         }
     };
-    let outcome = crate::run::run(&loaded, &mut recorders, &mut progress)
-        .with_context(|| format!("running {file}"))?;
+    let outcome = crate::run::run(&loaded, &mut recorders, &mut progress).with_context(|| format!("running {file}"))?;
     drop(recorders);
     if let Some(m) = mcap {
         m.finish()?;
@@ -509,19 +442,13 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
             sc.seed
         );
         println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}", s.itae, s.iae, s.ise);
-        println!(
-            "  max |u| {:.3}  final error {:+.4} rad",
-            s.max_abs_u, s.final_error_rad
-        );
+        println!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad);
         println!(
             "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
             1e3 * s.tip_deflection_rms_m,
             s.tip_accel_rms_mps2
         );
-        println!(
-            "  wall {:.3} s, real-time factor {:.1}",
-            s.wall_secs, s.realtime_factor
-        );
+        println!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor);
         if let Some(p) = &out {
             println!("  wrote {}", p.display());
         }
@@ -536,10 +463,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
         if a.elements.contains(&0) {
             bail!("--elements: element counts must be at least 1");
         }
-        axes.push(Axis {
-            key: "model.elements".into(),
-            values: a.elements.iter().map(|n| n.to_string()).collect(),
-        });
+        axes.push(Axis { key: "model.elements".into(), values: a.elements.iter().map(|n| n.to_string()).collect() });
     }
     for s in &a.sets {
         axes.push(Axis::parse(s)?);
@@ -547,16 +471,10 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     let shard = match &a.shard {
         None => None,
         Some(s) => {
-            let (i, n) = s
-                .split_once('/')
-                .with_context(|| format!("--shard {s:?}: expected I/N"))?;
+            let (i, n) = s.split_once('/').with_context(|| format!("--shard {s:?}: expected I/N"))?;
             let (i, n): (usize, usize) = (
-                i.trim()
-                    .parse()
-                    .with_context(|| format!("--shard {s:?}: I"))?,
-                n.trim()
-                    .parse()
-                    .with_context(|| format!("--shard {s:?}: N"))?,
+                i.trim().parse().with_context(|| format!("--shard {s:?}: I"))?,
+                n.trim().parse().with_context(|| format!("--shard {s:?}: N"))?,
             );
             if n == 0 || i >= n {
                 bail!("--shard {s:?}: need 0 <= I < N");
@@ -566,14 +484,8 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     };
     // Check the base scenario before starting anything.
     crate::scenario::load(&a.scenario)?;
-    let stem = a
-        .scenario
-        .file_stem()
-        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-    let dir = a
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
+    let stem = a.scenario.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    let dir = a.out_dir.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
     let csv_path = dir.join(format!("sweep{suffix}.csv"));
@@ -583,26 +495,15 @@ fn sweep(a: &SweepArgs) -> Result<()> {
             bail!("{} exists; pass --force to overwrite it", p.display());
         }
     }
-    let total = crate::sweep::grid(&axes)
-        .into_iter()
-        .filter(|p| shard.is_none_or(|(i, n)| p.index % n == i))
-        .count();
+    let total = crate::sweep::grid(&axes).into_iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).count();
     let bar = indicatif::ProgressBar::new(total as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let jobs = a
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let rows = run_sweep(
-        &a.scenario,
-        &axes,
-        shard,
-        jobs,
-        if a.mcap { Some(dir.as_path()) } else { None },
-        &|| bar.inc(1),
-    )?;
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let rows =
+        run_sweep(&a.scenario, &axes, shard, jobs, if a.mcap { Some(dir.as_path()) } else { None }, &|| bar.inc(1))?;
     bar.finish_and_clear();
     write_atomically(&csv_path, to_csv(&rows).as_bytes(), true)?;
     write_atomically(&md_path, to_markdown(&rows).as_bytes(), true)?;
@@ -614,10 +515,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     if failed > 0 {
-        eprintln!(
-            "{failed} of {} points failed (see the error column)",
-            rows.len()
-        );
+        eprintln!("{failed} of {} points failed (see the error column)", rows.len());
     }
     Ok(())
 }
@@ -640,12 +538,8 @@ fn sweep_merge(a: &MergeArgs) -> Result<()> {
 }
 
 fn plot(a: &PlotArgs) -> Result<()> {
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| a.input.with_extension("svg"));
-    let text_head =
-        std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let out = a.out.clone().unwrap_or_else(|| a.input.with_extension("svg"));
+    let text_head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
     let is_sweep = text_head.starts_with(b"index,");
     let fig = if is_sweep {
         let metrics: Vec<&str> = a.metrics.iter().map(String::as_str).collect();
@@ -671,10 +565,7 @@ fn compare_runs(a: &CompareArgs) -> Result<()> {
     } else {
         println!("A {na}: ITAE {:.4}", c.itae_a);
         println!("B {nb}: ITAE {:.4}", c.itae_b);
-        println!(
-            "hub angle RMS difference {:.4} rad",
-            c.hub_angle_rms_diff_rad
-        );
+        println!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad);
     }
     if let Some(out) = &a.out {
         crate::plot::write_svg(&c.figure, out, a.force)?;

@@ -25,11 +25,7 @@ pub struct MassProps {
 
 impl MassProps {
     /// No mass.
-    pub const ZERO: Self = Self {
-        mass_kg: 0.0,
-        com_m: [0.0; 3],
-        inertia_kgm2: [[0.0; 3]; 3],
-    };
+    pub const ZERO: Self = Self { mass_kg: 0.0, com_m: [0.0; 3], inertia_kgm2: [[0.0; 3]; 3] };
 
     /// From parry's mass properties, as seen in the frame they are expressed in.
     pub fn from_parry(mp: &MassProperties) -> Self {
@@ -42,21 +38,13 @@ impl MassProps {
             }
         }
         let c = mp.local_com;
-        Self {
-            mass_kg: mp.mass(),
-            com_m: [c.x, c.y, c.z],
-            inertia_kgm2: inertia,
-        }
+        Self { mass_kg: mp.mass(), com_m: [c.x, c.y, c.z], inertia_kgm2: inertia }
     }
 
     /// To parry's mass properties, with the centre of mass shifted by `-origin_m` (so the result is
     /// relative to a body frame placed at `origin_m` with the same axes).
     pub fn to_parry(&self, origin_m: [f64; 3]) -> MassProperties {
-        let com = Vector::new(
-            self.com_m[0] - origin_m[0],
-            self.com_m[1] - origin_m[1],
-            self.com_m[2] - origin_m[2],
-        );
+        let com = Vector::new(self.com_m[0] - origin_m[0], self.com_m[1] - origin_m[1], self.com_m[2] - origin_m[2]);
         let i = &self.inertia_kgm2;
         let m = Matrix::from_cols_array_2d(&[
             [i[0][0], i[1][0], i[2][0]],
@@ -95,11 +83,7 @@ pub struct StripSegment {
 impl StripSegment {
     /// The parry shape of the segment, centred on its own origin.
     pub fn cuboid(&self) -> Cuboid {
-        Cuboid::new(Vector::new(
-            0.5 * (self.x1_m - self.x0_m),
-            0.5 * self.thickness_m,
-            0.5 * self.width_m,
-        ))
+        Cuboid::new(Vector::new(0.5 * (self.x1_m - self.x0_m), 0.5 * self.thickness_m, 0.5 * self.width_m))
     }
 
     /// Centre of the segment in the plane frame at rest (m).
@@ -118,10 +102,7 @@ impl StripSegment {
     /// The box to show for this segment.
     pub fn visual(&self) -> BoxVisual {
         let he = self.cuboid().half_extents;
-        BoxVisual {
-            center_m: self.center_m(),
-            size_m: [2.0 * he.x, 2.0 * he.y, 2.0 * he.z],
-        }
+        BoxVisual { center_m: self.center_m(), size_m: [2.0 * he.x, 2.0 * he.y, 2.0 * he.z] }
     }
 }
 
@@ -129,20 +110,12 @@ impl StripSegment {
 /// or a tip payload): inertia `(j/2, j/2, j)` about its centre.
 pub fn disk_mass_props(mass_kg: f64, inertia_z_kgm2: f64, at_m: [f64; 3]) -> MassProps {
     let h = 0.5 * inertia_z_kgm2;
-    MassProps {
-        mass_kg,
-        com_m: at_m,
-        inertia_kgm2: [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, inertia_z_kgm2]],
-    }
+    MassProps { mass_kg, com_m: at_m, inertia_kgm2: [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, inertia_z_kgm2]] }
 }
 
 /// The parry cuboid matching a box visual (half extents), for colliders.
 pub fn box_cuboid(b: &BoxVisual) -> Cuboid {
-    Cuboid::new(Vector::new(
-        0.5 * b.size_m[0],
-        0.5 * b.size_m[1],
-        0.5 * b.size_m[2],
-    ))
+    Cuboid::new(Vector::new(0.5 * b.size_m[0], 0.5 * b.size_m[1], 0.5 * b.size_m[2]))
 }
 
 #[cfg(test)]
@@ -153,12 +126,7 @@ mod tests {
     fn segment_mass_props_match_the_closed_form() {
         // A 0.1 m x 1 mm x 20 mm steel segment from x = 0.2: m = rho V = 7850 * 2e-6 = 0.0157 kg,
         // Izz about its centre = m (a^2 + b^2) / 12 with a = 0.1, b = 1e-3.
-        let s = StripSegment {
-            x0_m: 0.2,
-            x1_m: 0.3,
-            thickness_m: 1e-3,
-            width_m: 0.02,
-        };
+        let s = StripSegment { x0_m: 0.2, x1_m: 0.3, thickness_m: 1e-3, width_m: 0.02 };
         let mp = s.mass_props(7850.0);
         let m = 7850.0 * 0.1 * 1e-3 * 0.02;
         assert!((mp.mass_kg - m).abs() < 1e-15);

@@ -75,11 +75,7 @@ impl PlanarChain {
         };
         let links = (0..nb)
             .map(|b| {
-                let next = if b + 1 < nb {
-                    a(b + 1)
-                } else {
-                    [model.tip_m[0], model.tip_m[1]]
-                };
+                let next = if b + 1 < nb { a(b + 1) } else { [model.tip_m[0], model.tip_m[1]] };
                 [next[0] - a(b)[0], next[1] - a(b)[1]]
             })
             .collect();
@@ -93,15 +89,9 @@ impl PlanarChain {
             links_m: links,
             com_offset_m: com,
             mass_kg: model.bodies.iter().map(|b| b.mass.mass_kg).collect(),
-            izz_kgm2: model
-                .bodies
-                .iter()
-                .map(|b| b.mass.inertia_kgm2[2][2])
-                .collect(),
+            izz_kgm2: model.bodies.iter().map(|b| b.mass.inertia_kgm2[2][2]).collect(),
             stiffness: model.stiffness_vector(),
-            reference_rad: std::iter::once(0.0)
-                .chain(model.elastic.iter().map(|j| j.spring_reference_rad))
-                .collect(),
+            reference_rad: std::iter::once(0.0).chain(model.elastic.iter().map(|j| j.spring_reference_rad)).collect(),
         }
     }
 
@@ -121,10 +111,7 @@ impl PlanarChain {
         let mut p = [0.0, 0.0];
         let mut out = Vec::with_capacity(q.len());
         for (b, &t) in th.iter().enumerate() {
-            out.push(PlanarPose {
-                position_m: p,
-                angle_rad: t,
-            });
+            out.push(PlanarPose { position_m: p, angle_rad: t });
             let l = rot(t, self.links_m[b]);
             p = [p[0] + l[0], p[1] + l[1]];
         }
@@ -161,17 +148,9 @@ impl PlanarChain {
         let last = q.len() - 1;
         let l = self.links_m[last];
         let len = (l[0] * l[0] + l[1] * l[1]).sqrt();
-        let scale = if len > 0.0 {
-            (len - inset_m).max(0.0) / len
-        } else {
-            0.0
-        };
+        let scale = if len > 0.0 { (len - inset_m).max(0.0) / len } else { 0.0 };
         let (p, v, a) = self.point(last, [l[0] * scale, l[1] * scale], q, qd, qdd);
-        let (p_tip, _, _) = if inset_m == 0.0 {
-            (p, v, a)
-        } else {
-            self.point(last, l, q, qd, qdd)
-        };
+        let (p_tip, _, _) = if inset_m == 0.0 { (p, v, a) } else { self.point(last, l, q, qd, qdd) };
         let theta_tip: f64 = q.iter().sum();
         let ex = rot(theta_tip, [1.0, 0.0]);
         let ey = perp(ex);
@@ -194,27 +173,20 @@ impl PlanarChain {
         for b in 0..q.len() {
             w += qd[b];
             let (_, v, _) = self.point(b, self.com_offset_m[b], q, qd, &zeros);
-            e += 0.5 * self.mass_kg[b] * (v[0] * v[0] + v[1] * v[1])
-                + 0.5 * self.izz_kgm2[b] * w * w;
+            e += 0.5 * self.mass_kg[b] * (v[0] * v[0] + v[1] * v[1]) + 0.5 * self.izz_kgm2[b] * w * w;
         }
         e
     }
 
     /// Spring energy (J).
     pub fn spring_energy_j(&self, q: &[f64]) -> f64 {
-        q.iter()
-            .zip(&self.stiffness)
-            .zip(&self.reference_rad)
-            .map(|((q, k), r)| 0.5 * k * (q - r) * (q - r))
-            .sum()
+        q.iter().zip(&self.stiffness).zip(&self.reference_rad).map(|((q, k), r)| 0.5 * k * (q - r) * (q - r)).sum()
     }
 
     /// Centre of mass of every body in the plane (m).
     pub fn com_positions_m(&self, q: &[f64]) -> Vec<V2> {
         let zeros = vec![0.0; q.len()];
-        (0..q.len())
-            .map(|b| self.point(b, self.com_offset_m[b], q, &zeros, &zeros).0)
-            .collect()
+        (0..q.len()).map(|b| self.point(b, self.com_offset_m[b], q, &zeros, &zeros).0).collect()
     }
 }
 
@@ -242,11 +214,7 @@ mod tests {
         // Straight link spinning at w: radial acceleration -w^2 L, tangential alpha L.
         let model = BeamSpec::default_device(3).build().unwrap();
         let chain = PlanarChain::new(&model);
-        let tip = chain.tip(
-            &[0.7, 0.0, 0.0, 0.0],
-            &[2.0, 0.0, 0.0, 0.0],
-            &[3.0, 0.0, 0.0, 0.0],
-        );
+        let tip = chain.tip(&[0.7, 0.0, 0.0, 0.0], &[2.0, 0.0, 0.0, 0.0], &[3.0, 0.0, 0.0, 0.0]);
         assert!((tip.radial_mps2 + 4.0 * 0.5).abs() < 1e-12);
         assert!((tip.tangential_mps2 - 3.0 * 0.5).abs() < 1e-12);
         assert!(tip.deflection_m.abs() < 1e-15);

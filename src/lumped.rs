@@ -38,28 +38,19 @@ impl Modes {
     /// state built from the modes). `mass` is the model's full mass matrix.
     pub fn project(&self, mass: &DMatrix<f64>, q: &[f64]) -> Vec<f64> {
         let mq = mass * DVector::from_column_slice(q);
-        (0..self.shapes.ncols())
-            .map(|c| self.shapes.column(c).dot(&mq))
-            .collect()
+        (0..self.shapes.ncols()).map(|c| self.shapes.column(c).dot(&mq)).collect()
     }
 
     /// Energy in each mode, `(eta'^2 + omega^2 eta^2) / 2` (J).
     pub fn modal_energy_j(&self, mass: &DMatrix<f64>, q: &[f64], qd: &[f64]) -> Vec<f64> {
         let eta = self.project(mass, q);
         let etad = self.project(mass, qd);
-        eta.iter()
-            .zip(&etad)
-            .zip(&self.omega_radps)
-            .map(|((e, ed), w)| 0.5 * (ed * ed + w * w * e * e))
-            .collect()
+        eta.iter().zip(&etad).zip(&self.omega_radps).map(|((e, ed), w)| 0.5 * (ed * ed + w * w * e * e)).collect()
     }
 
     /// Frequencies in Hz.
     pub fn hz(&self) -> Vec<f64> {
-        self.omega_radps
-            .iter()
-            .map(|w| w / (2.0 * std::f64::consts::PI))
-            .collect()
+        self.omega_radps.iter().map(|w| w / (2.0 * std::f64::consts::PI)).collect()
     }
 }
 
@@ -100,21 +91,12 @@ impl LumpedModel {
     pub fn modes(&self, clamped: bool) -> Modes {
         let n = self.dofs();
         let first = usize::from(clamped);
-        let m = self
-            .mass
-            .view((first, first), (n - first, n - first))
-            .into_owned();
+        let m = self.mass.view((first, first), (n - first, n - first)).into_owned();
         let k = DMatrix::from_diagonal(&self.stiffness.rows(first, n - first).into_owned());
         // M = L L^T; L^-1 K L^-T is symmetric with the same eigenvalues as M^-1 K.
-        let chol = m
-            .clone()
-            .cholesky()
-            .expect("the lumped mass matrix is positive definite");
+        let chol = m.clone().cholesky().expect("the lumped mass matrix is positive definite");
         let l = chol.l();
-        let linv = l
-            .clone()
-            .try_inverse()
-            .expect("Cholesky factor is invertible");
+        let linv = l.clone().try_inverse().expect("Cholesky factor is invertible");
         let a = &linv * &k * linv.transpose();
         let a = 0.5 * (&a + a.transpose());
         let eig = a.symmetric_eigen();
@@ -137,11 +119,7 @@ impl LumpedModel {
             omega.push(w);
             zeta.push(if w > 0.0 { d / (2.0 * w) } else { 0.0 });
         }
-        Modes {
-            omega_radps: omega,
-            shapes,
-            damping_ratio: zeta,
-        }
+        Modes { omega_radps: omega, shapes, damping_ratio: zeta }
     }
 
     /// Kinetic energy `q'^T M q' / 2` (J).
@@ -152,21 +130,14 @@ impl LumpedModel {
 
     /// Spring energy `sum k q^2 / 2` (J).
     pub fn spring_energy_j(&self, q: &[f64]) -> f64 {
-        q.iter()
-            .zip(self.stiffness.iter())
-            .map(|(q, k)| 0.5 * k * q * q)
-            .sum()
+        q.iter().zip(self.stiffness.iter()).map(|(q, k)| 0.5 * k * q * q).sum()
     }
 
     /// The exact zero-order-hold discretisation at step `dt_secs`: `x[k+1] = Phi x[k] + Gamma tau[k]`
     /// with `x = [q, q']`, computed from one matrix exponential of the augmented system.
     pub fn discretize(&self, dt_secs: f64) -> Discrete {
         let n = self.dofs();
-        let minv = self
-            .mass
-            .clone()
-            .try_inverse()
-            .expect("the lumped mass matrix is invertible");
+        let minv = self.mass.clone().try_inverse().expect("the lumped mass matrix is invertible");
         let mut aug = DMatrix::zeros(2 * n + 1, 2 * n + 1);
         for i in 0..n {
             aug[(i, n + i)] = 1.0;
@@ -214,14 +185,7 @@ impl LumpedSim {
     pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
         let disc = model.discretize(dt_secs);
         let n = model.dofs();
-        Self {
-            model,
-            disc,
-            x: DVector::zeros(2 * n),
-            next: DVector::zeros(2 * n),
-            dt_secs,
-            time_secs: 0.0,
-        }
+        Self { model, disc, x: DVector::zeros(2 * n), next: DVector::zeros(2 * n), dt_secs, time_secs: 0.0 }
     }
 
     /// Advances one step with the hub torque held (N m).
@@ -303,8 +267,8 @@ impl TwoDof {
             StiffnessRule::ThreeEiOverL => 3.0 * ei_l,
             StiffnessRule::ClampedFirstMode => 4.1208 * ei_l,
             StiffnessRule::FreeFirstMode => {
-                let f = crate::beam::EulerBernoulli { props: *props }
-                    .frequencies_hz(1, crate::beam::HubCondition::Free)[0];
+                let f =
+                    crate::beam::EulerBernoulli { props: *props }.frequencies_hz(1, crate::beam::HubCondition::Free)[0];
                 let w = 2.0 * std::f64::consts::PI * f;
                 w * w * jh * jl / (jh + jl)
             }
@@ -335,10 +299,7 @@ impl TwoDof {
         LumpedModel {
             mass: DMatrix::from_row_slice(2, 2, &[jh + jl, jl, jl, jl]),
             stiffness: DVector::from_vec(vec![0.0, self.stiffness_nm_per_rad]),
-            damping: DVector::from_vec(vec![
-                self.hub_damping_nms_per_rad,
-                self.damping_nms_per_rad,
-            ]),
+            damping: DVector::from_vec(vec![self.hub_damping_nms_per_rad, self.damping_nms_per_rad]),
         }
     }
 }
@@ -372,29 +333,18 @@ mod tests {
         // physics.md section 1, the segment strips are 1 mm thick so the centroidal inertia carries
         // a (t/d)^2 = O(1e-5) term the closed form (slender bars) leaves out.
         let want2 = [[8.0 / 3.0, 5.0 / 6.0], [5.0 / 6.0, 1.0 / 3.0]];
-        let want3 = [
-            [9.0, 14.0 / 3.0, 4.0 / 3.0],
-            [14.0 / 3.0, 8.0 / 3.0, 5.0 / 6.0],
-            [4.0 / 3.0, 5.0 / 6.0, 1.0 / 3.0],
-        ];
+        let want3 =
+            [[9.0, 14.0 / 3.0, 4.0 / 3.0], [14.0 / 3.0, 8.0 / 3.0, 5.0 / 6.0], [4.0 / 3.0, 5.0 / 6.0, 1.0 / 3.0]];
         let a2 = naive_a(2);
         let a3 = naive_a(3);
         for r in 0..2 {
             for c in 0..2 {
-                assert!(
-                    (a2[(r, c)] - want2[r][c]).abs() < 1e-4,
-                    "l=2 ({r},{c}) {}",
-                    a2[(r, c)]
-                );
+                assert!((a2[(r, c)] - want2[r][c]).abs() < 1e-4, "l=2 ({r},{c}) {}", a2[(r, c)]);
             }
         }
         for r in 0..3 {
             for c in 0..3 {
-                assert!(
-                    (a3[(r, c)] - want3[r][c]).abs() < 1e-4,
-                    "l=3 ({r},{c}) {}",
-                    a3[(r, c)]
-                );
+                assert!((a3[(r, c)] - want3[r][c]).abs() < 1e-4, "l=3 ({r},{c}) {}", a3[(r, c)]);
             }
         }
     }
@@ -420,10 +370,7 @@ mod tests {
 
     #[test]
     fn two_dof_lumped_modes_match_the_closed_form() {
-        let t = TwoDof::from_beam(
-            &crate::model::BeamProperties::default_device(),
-            StiffnessRule::ThreeEiOverL,
-        );
+        let t = TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::ThreeEiOverL);
         let m = t.lumped().modes(false);
         assert!((m.omega_radps[0] / t.omega_radps() - 1.0).abs() < 1e-12);
         let c = t.lumped().modes(true);
@@ -434,10 +381,7 @@ mod tests {
     fn zoh_conserves_the_angular_momentum_balance() {
         // The springs are internal, so the angular momentum about the hub axis, (M q')_0, grows
         // exactly as tau t under a held torque: 0.01 N m for 0.5 s gives 5e-3 N m s.
-        let t = TwoDof::from_beam(
-            &crate::model::BeamProperties::default_device(),
-            StiffnessRule::EiOverL,
-        );
+        let t = TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::EiOverL);
         let mut sim = LumpedSim::new(t.lumped(), 1e-3);
         for _ in 0..500 {
             sim.step(0.01);

@@ -88,11 +88,7 @@ impl Metrics {
             first_mode_energy_j: self.e1 / n,
             higher_mode_energy_j: self.e_hi / n,
             wall_secs,
-            realtime_factor: if wall_secs > 0.0 {
-                self.s.sim_secs / wall_secs
-            } else {
-                f64::INFINITY
-            },
+            realtime_factor: if wall_secs > 0.0 { self.s.sim_secs / wall_secs } else { f64::INFINITY },
             ..self.s
         }
     }
@@ -110,11 +106,6 @@ mod tests {
             m.push(k as f64 * 1e-3, -0.5, 0.0, 0.0, 0.0);
         }
         let s = m.summary(1.0);
-        assert!(
-            (s.itae - 1.0).abs() < 1e-12
-                && (s.iae - 1.0).abs() < 1e-12
-                && (s.ise - 0.5).abs() < 1e-12,
-            "{s:?}"
-        );
+        assert!((s.itae - 1.0).abs() < 1e-12 && (s.iae - 1.0).abs() < 1e-12 && (s.ise - 0.5).abs() < 1e-12, "{s:?}");
     }
 }

@@ -175,9 +175,7 @@ impl LinkModel {
 
     /// Joint stiffnesses, hub first (0 for the hub).
     pub fn stiffness_vector(&self) -> Vec<f64> {
-        std::iter::once(0.0)
-            .chain(self.elastic.iter().map(|j| j.stiffness_nm_per_rad))
-            .collect()
+        std::iter::once(0.0).chain(self.elastic.iter().map(|j| j.stiffness_nm_per_rad)).collect()
     }
 
     /// Joint dampings, hub first.

@@ -28,12 +28,7 @@ pub struct MeasureParams {
 impl Default for MeasureParams {
     fn default() -> Self {
         Self {
-            chain: ChainParams {
-                dt_secs: 2e-4,
-                solver_iterations: 2,
-                spring_theta: 0.5,
-                clamped: false,
-            },
+            chain: ChainParams { dt_secs: 2e-4, solver_iterations: 2, spring_theta: 0.5, clamped: false },
             duration_secs: 2.0,
             impulse_nms: 1e-6,
             hub_rate_radps: 0.0,
@@ -42,10 +37,7 @@ impl Default for MeasureParams {
 }
 
 /// Free vibration of the engine's chain after a tip pulse: the elastic channels every step.
-pub fn free_vibration(
-    model: &LinkModel,
-    params: &MeasureParams,
-) -> Result<Vec<Vec<f64>>, ChainError> {
+pub fn free_vibration(model: &LinkModel, params: &MeasureParams) -> Result<Vec<Vec<f64>>, ChainError> {
     let mut chain = RapierChain::new(model, params.chain)?;
     if params.hub_rate_radps != 0.0 {
         let mut qd = vec![0.0; model.dofs()];
@@ -59,11 +51,7 @@ pub fn free_vibration(
     let mut channels = vec![Vec::with_capacity(steps); n + 1];
     let pulse_steps = 2;
     for s in 0..steps {
-        let tip_torque = if s < pulse_steps {
-            params.impulse_nms / (pulse_steps as f64 * dt)
-        } else {
-            0.0
-        };
+        let tip_torque = if s < pulse_steps { params.impulse_nms / (pulse_steps as f64 * dt) } else { 0.0 };
         chain.step_with(0.0, tip_torque);
         channels[0].push(chain.tip().deflection_m);
         for (c, phi) in channels[1..].iter_mut().zip(&chain.state().q[1..]) {
@@ -74,22 +62,12 @@ pub fn free_vibration(
 }
 
 /// The lowest `count` flexible frequencies of the engine's chain (Hz), measured.
-pub fn rapier_frequencies_hz(
-    model: &LinkModel,
-    params: &MeasureParams,
-    count: usize,
-) -> Result<Vec<f64>, ChainError> {
+pub fn rapier_frequencies_hz(model: &LinkModel, params: &MeasureParams, count: usize) -> Result<Vec<f64>, ChainError> {
     let channels = free_vibration(model, params)?;
     let dt = params.chain.dt_secs;
     let min_hz = 0.2;
     let max_hz = 0.4 / dt;
-    Ok(peak_frequencies_hz(
-        &channels,
-        dt,
-        min_hz,
-        max_hz,
-        count.min(model.elements()),
-    ))
+    Ok(peak_frequencies_hz(&channels, dt, min_hz, max_hz, count.min(model.elements())))
 }
 
 /// The three sets of frequencies `flexlink modes` reports.
@@ -122,33 +100,12 @@ pub fn report(
     p.chain.clamped = clamped;
     let mut undamped = model.clone();
     undamped.hub_joint.damping_nms_per_rad = 0.0;
-    undamped
-        .elastic
-        .iter_mut()
-        .for_each(|j| j.damping_nms_per_rad = 0.0);
+    undamped.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = 0.0);
     let rapier_hz = rapier_frequencies_hz(&undamped, &p, count)?;
-    let lumped_hz: Vec<f64> = LumpedModel::from_model(model)
-        .modes(clamped)
-        .hz()
-        .into_iter()
-        .take(count)
-        .collect();
-    let hub = if clamped {
-        HubCondition::Clamped
-    } else {
-        HubCondition::Free
-    };
-    let beam_hz = model
-        .beam
-        .map(|props| EulerBernoulli { props }.frequencies_hz(count, hub))
-        .unwrap_or_default();
-    Ok(ModesReport {
-        elements: model.elements(),
-        clamped,
-        rapier_hz,
-        lumped_hz,
-        beam_hz,
-    })
+    let lumped_hz: Vec<f64> = LumpedModel::from_model(model).modes(clamped).hz().into_iter().take(count).collect();
+    let hub = if clamped { HubCondition::Clamped } else { HubCondition::Free };
+    let beam_hz = model.beam.map(|props| EulerBernoulli { props }.frequencies_hz(count, hub)).unwrap_or_default();
+    Ok(ModesReport { elements: model.elements(), clamped, rapier_hz, lumped_hz, beam_hz })
 }
 
 /// Damping ratio of each of the first `count` modes as the engine integrates them, measured from the

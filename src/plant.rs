@@ -22,13 +22,7 @@ impl LumpedPlant {
     /// At rest at `q = 0`.
     pub fn new(model: LumpedModel) -> Self {
         let n = model.dofs();
-        Self {
-            model,
-            cache: HashMap::new(),
-            x: DVector::zeros(2 * n),
-            next: DVector::zeros(2 * n),
-            qdd: vec![0.0; n],
-        }
+        Self { model, cache: HashMap::new(), x: DVector::zeros(2 * n), next: DVector::zeros(2 * n), qdd: vec![0.0; n] }
     }
 
     fn step(&mut self, tau: f64, dt: f64) {
@@ -36,10 +30,7 @@ impl LumpedPlant {
         if self.cache.len() > 4096 {
             self.cache.clear();
         }
-        let d = self
-            .cache
-            .entry(dt.to_bits())
-            .or_insert_with(|| self.model.discretize(dt));
+        let d = self.cache.entry(dt.to_bits()).or_insert_with(|| self.model.discretize(dt));
         self.next.gemv(1.0, &d.phi, &self.x, 0.0);
         self.next.axpy(tau, &d.gamma, 1.0);
         for i in 0..n {

@@ -45,12 +45,7 @@ impl Panel {
     /// The data's extent over all traces (finite points only; positive only on log axes).
     pub fn ranges(&self) -> Ranges {
         let ok = |v: f64| v.is_finite() && (!self.log || v > 0.0);
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
         for t in &self.traces {
             for (&x, &y) in t.x.iter().zip(&t.y) {
                 if ok(x) && ok(y) {
@@ -84,10 +79,7 @@ fn padded(r: (f64, f64), log: bool) -> (f64, f64) {
 /// Draws `fig` as SVG at `path` (through a temporary file); returns each panel's data ranges.
 pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> {
     if path.extension().and_then(|e| e.to_str()) != Some("svg") {
-        bail!(
-            "{}: only SVG output is supported (give a .svg file name)",
-            path.display()
-        );
+        bail!("{}: only SVG output is supported (give a .svg file name)", path.display());
     }
     if fig.panels.is_empty() {
         bail!("nothing to plot");
@@ -95,8 +87,7 @@ pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> 
     let staged = Staged::new(path, force)?;
     let mut ranges = Vec::with_capacity(fig.panels.len());
     {
-        let root = SVGBackend::new(staged.path(), (1000, 260 * fig.panels.len() as u32))
-            .into_drawing_area();
+        let root = SVGBackend::new(staged.path(), (1000, 260 * fig.panels.len() as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
         let areas = root.split_evenly((fig.panels.len(), 1));
         for (area, panel) in areas.iter().zip(&fig.panels) {
@@ -107,10 +98,7 @@ pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> 
             ranges.push(r);
             let (x, y) = (padded(r.0, panel.log), padded(r.1, panel.log));
             let mut b = ChartBuilder::on(area);
-            b.caption(&panel.title, ("sans-serif", 18))
-                .margin(8)
-                .x_label_area_size(35)
-                .y_label_area_size(70);
+            b.caption(&panel.title, ("sans-serif", 18)).margin(8).x_label_area_size(35).y_label_area_size(70);
             macro_rules! draw {
                 ($chart:expr) => {{
                     let mut chart = $chart.map_err(|e| anyhow::anyhow!("{e:?}"))?;
@@ -122,23 +110,18 @@ pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> 
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
                     for (i, t) in panel.traces.iter().enumerate() {
                         let color = Palette99::pick(i).to_rgba();
-                        let pts: Vec<(f64, f64)> =
-                            t.x.iter()
-                                .zip(&t.y)
-                                .map(|(a, b)| (*a, *b))
-                                .filter(|(a, b)| {
-                                    a.is_finite()
-                                        && b.is_finite()
-                                        && (!panel.log || (*a > 0.0 && *b > 0.0))
-                                })
-                                .collect();
+                        let pts: Vec<(f64, f64)> = t
+                            .x
+                            .iter()
+                            .zip(&t.y)
+                            .map(|(a, b)| (*a, *b))
+                            .filter(|(a, b)| a.is_finite() && b.is_finite() && (!panel.log || (*a > 0.0 && *b > 0.0)))
+                            .collect();
                         chart
                             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                             .map_err(|e| anyhow::anyhow!("{e:?}"))?
                             .label(t.name.as_str())
-                            .legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                            });
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
                     }
                     chart
                         .configure_series_labels()
@@ -191,13 +174,7 @@ impl RunLog {
     pub fn itae(&self) -> f64 {
         let mut m = Metrics::default();
         for i in 0..self.t.len() {
-            m.push(
-                self.t[i],
-                self.theta_d[i] - self.theta[i],
-                self.u[i],
-                0.0,
-                0.0,
-            );
+            m.push(self.t[i], self.theta_d[i] - self.theta[i], self.u[i], 0.0, 0.0);
         }
         m.summary(1.0).itae
     }
@@ -219,10 +196,9 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
     let mut log = RunLog::default();
     let mut truth: [Vec<f64>; 4] = Default::default();
     let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
-    for m in mcap::MessageStream::new_with_options(
-        data,
-        enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs),
-    )? {
+    for m in
+        mcap::MessageStream::new_with_options(data, enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs))?
+    {
         let m = m?;
         let v: serde_json::Value = serde_json::from_slice(&m.data)?;
         match m.channel.topic.as_str() {
@@ -251,11 +227,7 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
         }
     }
     let n = log.t.len();
-    if n == 0
-        || [log.theta.len(), log.u.len(), truth[0].len()]
-            .iter()
-            .any(|&l| l != n)
-    {
+    if n == 0 || [log.theta.len(), log.u.len(), truth[0].len()].iter().any(|&l| l != n) {
         bail!("not a complete flexlink run MCAP (topics /reference, /state, /sensors, /control)");
     }
     log.truth = Some(truth);
@@ -270,10 +242,8 @@ pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let cols: Vec<&str> = line
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
+        let cols: Vec<&str> =
+            line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|s| !s.is_empty()).collect();
         let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
         let nums = match nums {
             Ok(v) => v,
@@ -281,22 +251,14 @@ pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
             Err(_) => bail!("{file}:{}: not a number in {line:?}", n + 1),
         };
         if nums.len() != 10 {
-            bail!(
-                "{file}:{}: expected 10 columns, found {}",
-                n + 1,
-                nums.len()
-            );
+            bail!("{file}:{}: expected 10 columns, found {}", n + 1, nums.len());
         }
         if nums.iter().any(|v| !v.is_finite()) {
             bail!("{file}:{}: a value is NaN or infinite", n + 1);
         }
         if let Some(&last) = log.t.last() {
             if nums[0] <= last {
-                bail!(
-                    "{file}:{}: time {} does not increase (previous {last})",
-                    n + 1,
-                    nums[0]
-                );
+                bail!("{file}:{}: time {} does not increase (previous {last})", n + 1, nums[0]);
             }
         }
         log.t.push(nums[0]);
@@ -316,46 +278,21 @@ pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
 }
 
 fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
-    Trace {
-        name: name.into(),
-        x: x.to_vec(),
-        y: y.to_vec(),
-    }
+    Trace { name: name.into(), x: x.to_vec(), y: y.to_vec() }
 }
 
 fn panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
-    Panel {
-        title: title.into(),
-        x_label: "time (s)".into(),
-        y_label: y_label.into(),
-        log: false,
-        traces,
-    }
+    Panel { title: title.into(), x_label: "time (s)".into(), y_label: y_label.into(), log: false, traces }
 }
 
 /// The paper's figures for a run: hub angle, reference and error; velocity and acceleration,
 /// estimated against true (when known); tip acceleration; control signal.
 pub fn run_figure(log: &RunLog) -> Figure {
     let t = &log.t;
-    let err: Vec<f64> = log
-        .theta_d
-        .iter()
-        .zip(&log.theta)
-        .map(|(a, b)| a - b)
-        .collect();
-    let mut p1 = vec![
-        trace("desired", t, &log.theta_d),
-        trace("measured", t, &log.theta),
-        trace("error", t, &err),
-    ];
-    let mut p2 = vec![
-        trace("desired", t, &log.vel_d),
-        trace("estimated", t, &log.vel_est),
-    ];
-    let mut p3 = vec![
-        trace("desired", t, &log.acc_d),
-        trace("estimated", t, &log.acc_est),
-    ];
+    let err: Vec<f64> = log.theta_d.iter().zip(&log.theta).map(|(a, b)| a - b).collect();
+    let mut p1 = vec![trace("desired", t, &log.theta_d), trace("measured", t, &log.theta), trace("error", t, &err)];
+    let mut p2 = vec![trace("desired", t, &log.vel_d), trace("estimated", t, &log.vel_est)];
+    let mut p3 = vec![trace("desired", t, &log.acc_d), trace("estimated", t, &log.acc_est)];
     let mut p4 = vec![trace("measured", t, &log.tip_accel)];
     if let Some([th, v, a, tip]) = &log.truth {
         p1.insert(2, trace("true", t, th));
@@ -378,22 +315,14 @@ pub fn run_figure(log: &RunLog) -> Figure {
 /// Power spectrum of the measured tip acceleration (log-log), taken at the mean sample time.
 fn tip_spectrum(log: &RunLog) -> Panel {
     let n = log.t.len();
-    let dt = if n > 1 {
-        (log.t[n - 1] - log.t[0]) / (n - 1) as f64
-    } else {
-        1.0
-    };
+    let dt = if n > 1 { (log.t[n - 1] - log.t[0]) / (n - 1) as f64 } else { 1.0 };
     let (f, p) = crate::spectral::power_spectrum(&log.tip_accel, dt);
     Panel {
         title: "tip acceleration spectrum (measured)".into(),
         x_label: "frequency (Hz)".into(),
         y_label: "power".into(),
         log: true,
-        traces: vec![Trace {
-            name: "tip accel".into(),
-            x: f,
-            y: p,
-        }],
+        traces: vec![Trace { name: "tip accel".into(), x: f, y: p }],
     }
 }
 
@@ -407,20 +336,14 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
     let n_col = col("elements").context("the table has no `elements` column")?;
     let err_col = col("error");
     let first_metric = col("itae").context("not a flexlink sweep table")?;
-    let group_cols: Vec<usize> = (1..n_col)
-        .filter(|&c| header[c] != "model.elements")
-        .collect();
+    let group_cols: Vec<usize> = (1..n_col).filter(|&c| header[c] != "model.elements").collect();
     let mut groups: std::collections::BTreeMap<String, Vec<Vec<String>>> = Default::default();
     for l in lines {
         let cells: Vec<String> = l.split(',').map(String::from).collect();
         if err_col.is_some_and(|c| cells.get(c).is_some_and(|e| !e.is_empty())) {
             continue;
         }
-        let key = group_cols
-            .iter()
-            .map(|&c| format!("{}={}", header[c], cells[c]))
-            .collect::<Vec<_>>()
-            .join(" ");
+        let key = group_cols.iter().map(|&c| format!("{}={}", header[c], cells[c])).collect::<Vec<_>>().join(" ");
         groups.entry(key).or_default().push(cells);
     }
     if groups.is_empty() {
@@ -429,17 +352,11 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
     let num = |s: &String| s.parse::<f64>().unwrap_or(f64::NAN);
     let mut panels = Vec::new();
     for m in metrics {
-        let c = col(m).with_context(|| {
-            format!("no column `{m}` (columns from {:?})", header[first_metric])
-        })?;
+        let c = col(m).with_context(|| format!("no column `{m}` (columns from {:?})", header[first_metric]))?;
         let traces = groups
             .iter()
             .map(|(k, rows)| Trace {
-                name: if k.is_empty() {
-                    m.to_string()
-                } else {
-                    k.clone()
-                },
+                name: if k.is_empty() { m.to_string() } else { k.clone() },
                 x: rows.iter().map(|r| num(&r[n_col])).collect(),
                 y: rows.iter().map(|r| num(&r[c])).collect(),
             })
@@ -459,10 +376,7 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
             traces.push(Trace {
                 name: format!("mode {k}"),
                 x: rows.iter().map(|r| num(&r[n_col])).collect(),
-                y: rows
-                    .iter()
-                    .map(|r| (num(&r[f]) / num(&r[b]) - 1.0).abs())
-                    .collect(),
+                y: rows.iter().map(|r| (num(&r[f]) / num(&r[b]) - 1.0).abs()).collect(),
             });
         }
     }
@@ -528,22 +442,9 @@ pub fn compare(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str) -> Result<Com
                     trace(name_b, &b.t, &b.theta),
                 ],
             ),
-            panel(
-                "hub angle difference (A - B)",
-                "rad",
-                vec![trace("difference", &diff_t, &diff)],
-            ),
-            panel(
-                "control signal",
-                "u",
-                vec![trace(name_a, &a.t, &a.u), trace(name_b, &b.t, &b.u)],
-            ),
+            panel("hub angle difference (A - B)", "rad", vec![trace("difference", &diff_t, &diff)]),
+            panel("control signal", "u", vec![trace(name_a, &a.t, &a.u), trace(name_b, &b.t, &b.u)]),
         ],
     };
-    Ok(Comparison {
-        itae_a: a.itae(),
-        itae_b: b.itae(),
-        hub_angle_rms_diff_rad: rms,
-        figure,
-    })
+    Ok(Comparison { itae_a: a.itae(), itae_b: b.itae(), hub_angle_rms_diff_rad: rms, figure })
 }

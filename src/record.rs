@@ -29,27 +29,13 @@ impl Staged {
         if target.exists() && !force {
             bail!("{} exists; pass --force to overwrite it", target.display());
         }
-        let dir = target
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+        let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         if !dir.is_dir() {
-            bail!(
-                "{}: the folder {} does not exist",
-                target.display(),
-                dir.display()
-            );
+            bail!("{}: the folder {} does not exist", target.display(), dir.display());
         }
-        let name = target
-            .file_name()
-            .context("output path has no file name")?
-            .to_string_lossy();
+        let name = target.file_name().context("output path has no file name")?.to_string_lossy();
         let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
-        Ok(Self {
-            tmp,
-            target: target.to_path_buf(),
-            done: false,
-        })
+        Ok(Self { tmp, target: target.to_path_buf(), done: false })
     }
 
     /// The temporary path to write.
@@ -59,13 +45,8 @@ impl Staged {
 
     /// Moves the finished file into place.
     pub fn commit(mut self) -> Result<()> {
-        std::fs::rename(&self.tmp, &self.target).with_context(|| {
-            format!(
-                "renaming {} to {}",
-                self.tmp.display(),
-                self.target.display()
-            )
-        })?;
+        std::fs::rename(&self.tmp, &self.target)
+            .with_context(|| format!("renaming {} to {}", self.tmp.display(), self.target.display()))?;
         self.done = true;
         Ok(())
     }
@@ -80,15 +61,7 @@ impl Drop for Staged {
 }
 
 /// Topics of a run MCAP, with their JSON schemas.
-pub const TOPICS: [&str; 7] = [
-    "/reference",
-    "/state",
-    "/sensors",
-    "/control",
-    "/actuator",
-    "/tf",
-    "/scene",
-];
+pub const TOPICS: [&str; 7] = ["/reference", "/state", "/sensors", "/control", "/actuator", "/tf", "/scene"];
 
 fn object_schema(title: &str, props: &[(&str, &str)]) -> Vec<u8> {
     let mut p = serde_json::Map::new();
@@ -99,8 +72,7 @@ fn object_schema(title: &str, props: &[(&str, &str)]) -> Vec<u8> {
         };
         p.insert((*k).to_string(), v);
     }
-    serde_json::to_vec(&json!({"title": title, "type": "object", "properties": p}))
-        .unwrap_or_default()
+    serde_json::to_vec(&json!({"title": title, "type": "object", "properties": p})).unwrap_or_default()
 }
 
 fn foxglove_schema(name: &str) -> Vec<u8> {
@@ -190,12 +162,7 @@ struct Quat {
 
 impl Quat {
     fn about_z(a: f64) -> Self {
-        Quat {
-            x: 0.0,
-            y: 0.0,
-            z: (0.5 * a).sin(),
-            w: (0.5 * a).cos(),
-        }
+        Quat { x: 0.0, y: 0.0, z: (0.5 * a).sin(), w: (0.5 * a).cos() }
     }
 }
 
@@ -277,16 +244,9 @@ pub struct RunInfo<'a> {
 impl McapRecorder {
     /// Opens `path` (through a temporary file) and writes the header, schemas, channels, metadata
     /// and attachments.
-    pub fn create(
-        path: &Path,
-        force: bool,
-        model: &LinkModel,
-        info: &RunInfo,
-        scene_hz: f64,
-    ) -> Result<Self> {
+    pub fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
         let staged = Staged::new(path, force)?;
-        let file = File::create(staged.path())
-            .with_context(|| format!("creating {}", staged.path().display()))?;
+        let file = File::create(staged.path()).with_context(|| format!("creating {}", staged.path().display()))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
@@ -385,16 +345,8 @@ impl McapRecorder {
                     ],
                 ),
             ),
-            (
-                "/tf",
-                "foxglove.FrameTransforms",
-                foxglove_schema("foxglove.FrameTransforms"),
-            ),
-            (
-                "/scene",
-                "foxglove.SceneUpdate",
-                foxglove_schema("foxglove.SceneUpdate"),
-            ),
+            ("/tf", "foxglove.FrameTransforms", foxglove_schema("foxglove.FrameTransforms")),
+            ("/scene", "foxglove.SceneUpdate", foxglove_schema("foxglove.SceneUpdate")),
         ];
         for (topic, name, schema) in specs {
             let sid = writer.add_schema(name, "jsonschema", &schema)?;
@@ -402,19 +354,13 @@ impl McapRecorder {
             channels.insert(topic, cid);
         }
         let mut meta = BTreeMap::new();
-        meta.insert(
-            "flexlink_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        );
+        meta.insert("flexlink_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         meta.insert("scenario_file".to_string(), info.scenario_file.to_string());
         meta.insert("seed".to_string(), info.seed.to_string());
         meta.insert("scenario".to_string(), info.scenario_text.to_string());
         meta.insert("model".to_string(), model.name.clone());
         meta.insert("elements".to_string(), model.elements().to_string());
-        writer.write_metadata(&mcap::records::Metadata {
-            name: "scenario".into(),
-            metadata: meta,
-        })?;
+        writer.write_metadata(&mcap::records::Metadata { name: "scenario".into(), metadata: meta })?;
         for (name, media, text) in [
             ("scenario.toml", "application/toml", info.scenario_text),
             ("model.urdf", "application/xml", info.urdf_text),
@@ -458,10 +404,7 @@ impl McapRecorder {
     }
 
     fn scene(&mut self, ns: u64, q: &[f64]) -> Result<()> {
-        let timestamp = Time {
-            sec: ns / 1_000_000_000,
-            nsec: (ns % 1_000_000_000) as u32,
-        };
+        let timestamp = Time { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 };
         let transforms: Vec<Transform> = (0..self.model.bodies.len())
             .map(|b| {
                 let (parent, offset) = if b == 0 {
@@ -469,20 +412,13 @@ impl McapRecorder {
                 } else {
                     let a = self.model.joint_position_m(b);
                     let p = self.model.joint_position_m(b - 1);
-                    (
-                        self.model.bodies[b - 1].name.as_str(),
-                        [a[0] - p[0], a[1] - p[1]],
-                    )
+                    (self.model.bodies[b - 1].name.as_str(), [a[0] - p[0], a[1] - p[1]])
                 };
                 Transform {
                     timestamp,
                     parent_frame_id: parent,
                     child_frame_id: &self.model.bodies[b].name,
-                    translation: Xyz {
-                        x: offset[0],
-                        y: offset[1],
-                        z: 0.0,
-                    },
+                    translation: Xyz { x: offset[0], y: offset[1], z: 0.0 },
                     rotation: Quat::about_z(q[b]),
                 }
             })
@@ -516,38 +452,21 @@ impl McapRecorder {
                                 orientation: Quat::about_z(0.0),
                             },
                             // Thin strips are drawn at least 4 mm thick so they stay visible.
-                            size: Xyz {
-                                x: v.size_m[0],
-                                y: v.size_m[1].max(0.004),
-                                z: v.size_m[2],
-                            },
-                            color: Color {
-                                r: 0.3,
-                                g: 0.55,
-                                b: 0.85,
-                                a: 1.0,
-                            },
+                            size: Xyz { x: v.size_m[0], y: v.size_m[1].max(0.004), z: v.size_m[2] },
+                            color: Color { r: 0.3, g: 0.55, b: 0.85, a: 1.0 },
                         })
                         .collect(),
                 }
             })
             .collect();
         self.buf.clear();
-        serde_json::to_writer(
-            &mut self.buf,
-            &SceneUpdate {
-                deletions: [],
-                entities,
-            },
-        )?;
+        serde_json::to_writer(&mut self.buf, &SceneUpdate { deletions: [], entities })?;
         self.put_buf("/scene", ns)
     }
 
     /// Writes the summary section and moves the file into place.
     pub fn finish(self) -> Result<()> {
-        let McapRecorder {
-            mut writer, staged, ..
-        } = self;
+        let McapRecorder { mut writer, staged, .. } = self;
         writer.finish()?;
         let mut inner = writer.into_inner();
         inner.flush()?;
@@ -651,10 +570,7 @@ impl CsvRecorder {
         let staged = Staged::new(path, force)?;
         let mut out = BufWriter::new(File::create(staged.path())?);
         writeln!(out, "{CSV_HEADER}")?;
-        Ok(Self {
-            out,
-            staged: Some(staged),
-        })
+        Ok(Self { out, staged: Some(staged) })
     }
 
     /// Flushes and moves the file into place.

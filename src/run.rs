@@ -133,9 +133,7 @@ fn intelligent<F: Real>(p: SmcParams) -> Result<Box<dyn Controller<F>>, ParamErr
 }
 
 /// The controller a scenario names, in arithmetic `F`.
-pub fn build_controller<F: Real>(
-    spec: &ControllerSpec,
-) -> Result<Box<dyn Controller<F>>, ParamError> {
+pub fn build_controller<F: Real>(spec: &ControllerSpec) -> Result<Box<dyn Controller<F>>, ParamError> {
     Ok(match spec {
         ControllerSpec::Intelligent(p) => intelligent::<F>(*p)?,
         ControllerSpec::Adaptive(p) => Box::new(AdaptiveSmc::<F>::adaptive(*p)?),
@@ -190,13 +188,11 @@ pub fn run(
 ) -> Result<RunOutcome, RunError> {
     match loaded.scenario.controller_precision {
         Precision::F32 => {
-            let mut c = build_controller::<f32>(&loaded.scenario.controller)
-                .map_err(RunError::Controller)?;
+            let mut c = build_controller::<f32>(&loaded.scenario.controller).map_err(RunError::Controller)?;
             run_with(loaded, c.as_mut(), recorders, progress)
         }
         Precision::F64 => {
-            let mut c = build_controller::<f64>(&loaded.scenario.controller)
-                .map_err(RunError::Controller)?;
+            let mut c = build_controller::<f64>(&loaded.scenario.controller).map_err(RunError::Controller)?;
             run_with(loaded, c.as_mut(), recorders, progress)
         }
     }
@@ -217,11 +213,7 @@ pub fn run_with<F: Real>(
     let sc = &loaded.scenario;
     let model = &loaded.model;
     let lumped = LumpedModel::from_model(model);
-    let mobility = lumped
-        .mass
-        .clone()
-        .try_inverse()
-        .map_or(1.0 / lumped.mass[(0, 0)], |m| m[(0, 0)]);
+    let mobility = lumped.mass.clone().try_inverse().map_or(1.0 / lumped.mass[(0, 0)], |m| m[(0, 0)]);
     let dt_max = sc.physics.dt_max_secs;
     let mut plant = match sc.physics.backend {
         Backend::Rapier => Plant::rapier(model, sc.chain_params(dt_max))?,
@@ -241,11 +233,7 @@ pub fn run_with<F: Real>(
     let mut next_control: u64 = 0;
     let mut next_accel: u64 = 0;
     // The encoder's own clock when it updates slower than the loop (u64::MAX: never an event).
-    let enc_ns = if enc.update_hz > 0.0 {
-        secs_to_ns(1.0 / enc.update_hz).max(1)
-    } else {
-        0
-    };
+    let enc_ns = if enc.update_hz > 0.0 { secs_to_ns(1.0 / enc.update_hz).max(1) } else { 0 };
     let mut next_encoder: u64 = if enc_ns > 0 { 0 } else { u64::MAX };
     let mut encoder_count: i64 = 0;
     let mut pending: VecDeque<(u64, f64)> = VecDeque::new();
@@ -253,21 +241,13 @@ pub fn run_with<F: Real>(
     let mut u_applied = 0.0;
     let mut accel_counts: i16 = 0;
     let mut last_act = ActuatorOutput::default();
-    let mut device = SimDevice::<F> {
-        next: Measurement::default(),
-        applied: None,
-    };
+    let mut device = SimDevice::<F> { next: Measurement::default(), applied: None };
     let mut metrics = Metrics::default();
     let mut last_progress = 0.0;
 
     let truth_at = |plant: &Plant| -> Truth {
         let (q, qd, qdd) = plant.state();
-        Truth {
-            q: q.to_vec(),
-            qd: qd.to_vec(),
-            qdd: qdd.to_vec(),
-            tip: planar.tip_inset(q, qd, qdd, accel.inset_m),
-        }
+        Truth { q: q.to_vec(), qd: qd.to_vec(), qdd: qdd.to_vec(), tip: planar.tip_inset(q, qd, qdd, accel.inset_m) }
     };
     let read_axis = |tip: &TipKinematics| match accel.axis {
         AccelAxis::Tangential => tip.tangential_mps2,
@@ -304,11 +284,7 @@ pub fn run_with<F: Real>(
                     tip_accel_mps2: read_axis(&truth.tip),
                 }
             } else {
-                let count = if enc_ns > 0 {
-                    encoder_count
-                } else {
-                    enc.count(q[0])
-                };
+                let count = if enc_ns > 0 { encoder_count } else { enc.count(q[0]) };
                 SensorSample {
                     timestamp_us: t_ns / 1000,
                     encoder_count: count,
@@ -359,11 +335,8 @@ pub fn run_with<F: Real>(
             break;
         }
         // Advance to the next event.
-        let next_event = next_control
-            .min(next_accel)
-            .min(next_encoder)
-            .min(pending.front().map_or(u64::MAX, |p| p.0))
-            .min(end_ns);
+        let next_event =
+            next_control.min(next_accel).min(next_encoder).min(pending.front().map_or(u64::MAX, |p| p.0)).min(end_ns);
         let span = next_event - t_ns;
         let n = span.div_ceil(secs_to_ns(dt_max).max(1)).max(1);
         let h = span as f64 * 1e-9 / n as f64;
@@ -373,17 +346,12 @@ pub fn run_with<F: Real>(
             plant.step(last_act.hub_torque_nm, h);
             let (q, qd, _) = plant.state();
             if let Some(reason) = diverged(q, qd) {
-                return Err(RunError::Diverged {
-                    time_secs: t_ns as f64 * 1e-9 + h,
-                    reason,
-                });
+                return Err(RunError::Diverged { time_secs: t_ns as f64 * 1e-9 + h, reason });
             }
         }
         t_ns = next_event;
     }
-    Ok(RunOutcome {
-        summary: metrics.summary(wall.elapsed().as_secs_f64()),
-    })
+    Ok(RunOutcome { summary: metrics.summary(wall.elapsed().as_secs_f64()) })
 }
 
 /// A non-finite state, a hub spinning faster than 1e4 rad/s, or a joint folded past 90 degrees.
@@ -394,12 +362,7 @@ fn diverged(q: &[f64], qd: &[f64]) -> Option<String> {
     if qd[0].abs() > 1e4 {
         return Some(format!("hub rate {:.3e} rad/s", qd[0]));
     }
-    if let Some((i, p)) = q
-        .iter()
-        .enumerate()
-        .skip(1)
-        .find(|(_, p)| p.abs() > std::f64::consts::FRAC_PI_2)
-    {
+    if let Some((i, p)) = q.iter().enumerate().skip(1).find(|(_, p)| p.abs() > std::f64::consts::FRAC_PI_2) {
         return Some(format!("elastic joint {i} folded to {p:.3} rad"));
     }
     None

@@ -61,12 +61,7 @@ pub struct PhysicsParams {
 
 impl Default for PhysicsParams {
     fn default() -> Self {
-        Self {
-            backend: Backend::Rapier,
-            dt_max_secs: 5e-4,
-            solver_iterations: 2,
-            spring_theta: 0.5,
-        }
+        Self { backend: Backend::Rapier, dt_max_secs: 5e-4, solver_iterations: 2, spring_theta: 0.5 }
     }
 }
 
@@ -210,20 +205,14 @@ pub struct Loaded {
 }
 
 fn invalid(file: &str, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: file.into(),
-        key: key.into(),
-        reason: reason.into(),
-    }
+    ScenarioError::Invalid { file: file.into(), key: key.into(), reason: reason.into() }
 }
 
 impl Scenario {
     /// Parses scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            file: file.into(),
-            message: e.to_string().trim_end().to_string(),
-        })
+        toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string().trim_end().to_string() })
     }
 
     /// Checks every range, naming the key.
@@ -262,30 +251,19 @@ impl Scenario {
                 format!("{} must lie in [0.5, 1] (stability)", ph.spring_theta),
             ));
         }
-        self.actuator.validate().map_err(|e| {
-            invalid(
-                file,
-                format!("actuator.{}", e.field),
-                format!("{} {}", e.value, e.reason),
-            )
-        })?;
+        self.actuator
+            .validate()
+            .map_err(|e| invalid(file, format!("actuator.{}", e.field), format!("{} {}", e.value, e.reason)))?;
         let s = &self.sensors;
         if s.encoder.counts_per_rev == 0 {
-            return Err(invalid(
-                file,
-                "sensors.encoder.counts_per_rev",
-                "must be > 0",
-            ));
+            return Err(invalid(file, "sensors.encoder.counts_per_rev", "must be > 0"));
         }
         nonneg("sensors.encoder.update_hz", s.encoder.update_hz)?;
         if ![2, 4, 8].contains(&s.accel.range_g) {
             return Err(invalid(
                 file,
                 "sensors.accel.range_g",
-                format!(
-                    "{} must be 2, 4 or 8 (the MMA8452Q's ranges)",
-                    s.accel.range_g
-                ),
+                format!("{} must be 2, 4 or 8 (the MMA8452Q's ranges)", s.accel.range_g),
             ));
         }
         positive("sensors.accel.odr_hz", s.accel.odr_hz)?;
@@ -296,10 +274,7 @@ impl Scenario {
                 format!("{} exceeds the MMA8452Q's 800 Hz", s.accel.odr_hz),
             ));
         }
-        nonneg(
-            "sensors.accel.noise_density_ug_per_sqrt_hz",
-            s.accel.noise_density_ug_per_sqrt_hz,
-        )?;
+        nonneg("sensors.accel.noise_density_ug_per_sqrt_hz", s.accel.noise_density_ug_per_sqrt_hz)?;
         if !s.accel.offset_g.is_finite() {
             return Err(invalid(file, "sensors.accel.offset_g", "must be finite"));
         }
@@ -308,11 +283,7 @@ impl Scenario {
         positive("timing.period_secs", t.period_secs)?;
         nonneg("timing.jitter_secs", t.jitter_secs)?;
         if t.jitter_secs >= t.period_secs {
-            return Err(invalid(
-                file,
-                "timing.jitter_secs",
-                "must be smaller than timing.period_secs",
-            ));
+            return Err(invalid(file, "timing.jitter_secs", "must be smaller than timing.period_secs"));
         }
         nonneg("timing.latency_secs", t.latency_secs)?;
         if t.period_secs < 1e-5 {
@@ -331,20 +302,14 @@ impl Scenario {
                     return Err(invalid(
                         file,
                         "controller.neuron_count",
-                        format!(
-                            "{} is not one of {:?}",
-                            p.neuron_count,
-                            crate::run::SUPPORTED_NEURON_COUNTS
-                        ),
+                        format!("{} is not one of {:?}", p.neuron_count, crate::run::SUPPORTED_NEURON_COUNTS),
                     ));
                 }
             }
             ControllerSpec::Adaptive(p) => check(p.validate())?,
             ControllerSpec::Pid(p) => check(p.validate())?,
         }
-        self.reference
-            .validate()
-            .map_err(|e| invalid(file, "reference", e.to_string()))?;
+        self.reference.validate().map_err(|e| invalid(file, "reference", e.to_string()))?;
         positive("output.scene_hz", self.output.scene_hz)?;
         Ok(())
     }
@@ -361,22 +326,10 @@ impl Scenario {
 }
 
 /// Resolves the model of a scenario: `(model, urdf text)`.
-fn resolve_model(
-    spec: &ModelSpec,
-    file: &str,
-    dir: &Path,
-) -> Result<(LinkModel, String), ScenarioError> {
+fn resolve_model(spec: &ModelSpec, file: &str, dir: &Path) -> Result<(LinkModel, String), ScenarioError> {
     match (&spec.urdf, &spec.beam) {
-        (Some(_), Some(_)) => Err(invalid(
-            file,
-            "model",
-            "give either `urdf` or `beam`, not both",
-        )),
-        (None, None) => Err(invalid(
-            file,
-            "model",
-            "give `urdf = \"path\"` or a `[model.beam]` table",
-        )),
+        (Some(_), Some(_)) => Err(invalid(file, "model", "give either `urdf` or `beam`, not both")),
+        (None, None) => Err(invalid(file, "model", "give `urdf = \"path\"` or a `[model.beam]` table")),
         (Some(path), None) => {
             for (key, set) in [
                 ("model.elements", spec.elements.is_some()),
@@ -384,57 +337,31 @@ fn resolve_model(
                 ("model.damping_ratio", spec.damping_ratio.is_some()),
             ] {
                 if set {
-                    return Err(invalid(
-                        file,
-                        key,
-                        "only with `beam` (a URDF fixes the chain)",
-                    ));
+                    return Err(invalid(file, key, "only with `beam` (a URDF fixes the chain)"));
                 }
             }
             let full = dir.join(path);
-            let model = crate::urdf::load_urdf(&full).map_err(|source| ScenarioError::Model {
-                file: file.into(),
-                source,
-            })?;
-            let text = std::fs::read_to_string(&full).map_err(|source| ScenarioError::Io {
-                file: full.display().to_string(),
-                source,
-            })?;
+            let model =
+                crate::urdf::load_urdf(&full).map_err(|source| ScenarioError::Model { file: file.into(), source })?;
+            let text = std::fs::read_to_string(&full)
+                .map_err(|source| ScenarioError::Io { file: full.display().to_string(), source })?;
             Ok((model, text))
         }
         (None, Some(props)) => {
             let layout = match &spec.layout {
                 None => Layout::Midpoint,
                 Some(l) => Layout::from_name(l).ok_or_else(|| {
-                    invalid(
-                        file,
-                        "model.layout",
-                        format!("{l:?}: expected midpoint, naive or root-2ei"),
-                    )
+                    invalid(file, "model.layout", format!("{l:?}: expected midpoint, naive or root-2ei"))
                 })?,
             };
             let elements = spec.elements.unwrap_or(8);
             if elements == 0 || elements > 256 {
-                return Err(invalid(
-                    file,
-                    "model.elements",
-                    format!("{elements} must lie in 1..=256"),
-                ));
+                return Err(invalid(file, "model.elements", format!("{elements} must lie in 1..=256")));
             }
-            let damping = spec
-                .damping_ratio
-                .map_or(Damping::None, Damping::FirstModeRatio);
-            let bs = BeamSpec {
-                props: *props,
-                elements,
-                layout,
-                damping,
-            };
-            let model = bs
-                .build()
-                .map_err(|e| invalid(file, "model.beam", e.to_string()))?;
-            let text =
-                crate::urdf::write_urdf(&model, &format!("generated by flexlink from {file}"));
+            let damping = spec.damping_ratio.map_or(Damping::None, Damping::FirstModeRatio);
+            let bs = BeamSpec { props: *props, elements, layout, damping };
+            let model = bs.build().map_err(|e| invalid(file, "model.beam", e.to_string()))?;
+            let text = crate::urdf::write_urdf(&model, &format!("generated by flexlink from {file}"));
             Ok((model, text))
         }
     }
@@ -443,10 +370,7 @@ fn resolve_model(
 /// Reads, checks and resolves a scenario file.
 pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
     from_text(&text, path, path.parent().unwrap_or(Path::new(".")))
 }
 
@@ -457,11 +381,5 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
     scenario.validate(&file)?;
     let (mut model, urdf_text) = resolve_model(&scenario.model, &file, dir)?;
     model.bodies[0].mass.inertia_kgm2[2][2] += scenario.actuator.reflected_inertia_kgm2();
-    Ok(Loaded {
-        scenario,
-        file: path.to_path_buf(),
-        text: text.to_string(),
-        model,
-        urdf_text,
-    })
+    Ok(Loaded { scenario, file: path.to_path_buf(), text: text.to_string(), model, urdf_text })
 }

@@ -22,10 +22,7 @@ pub struct EncoderParams {
 
 impl Default for EncoderParams {
     fn default() -> Self {
-        Self {
-            counts_per_rev: 4096,
-            update_hz: 0.0,
-        }
+        Self { counts_per_rev: 4096, update_hz: 0.0 }
     }
 }
 
@@ -135,11 +132,7 @@ pub struct TimingParams {
 
 impl Default for TimingParams {
     fn default() -> Self {
-        Self {
-            period_secs: 1.0 / 1200.0,
-            jitter_secs: 0.0,
-            latency_secs: 0.0,
-        }
+        Self { period_secs: 1.0 / 1200.0, jitter_secs: 0.0, latency_secs: 0.0 }
     }
 }
 

@@ -28,10 +28,7 @@ fn prepare(channels: &[Vec<f64>]) -> Vec<Vec<f64>> {
             let mean = c.iter().sum::<f64>() / n as f64;
             let rms = (c.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
             let scale = if rms > 0.0 { 1.0 / rms } else { 0.0 };
-            c.iter()
-                .zip(&w)
-                .map(|(v, w)| (v - mean) * scale * w)
-                .collect()
+            c.iter().zip(&w).map(|(v, w)| (v - mean) * scale * w).collect()
         })
         .collect()
 }
@@ -61,13 +58,7 @@ fn dtft_power(signals: &[Vec<f64>], f_hz: f64, dt_secs: f64) -> f64 {
 
 /// The lowest `count` spectral peaks (Hz) of the channels, sampled every `dt_secs`, between
 /// `min_hz` and `max_hz`. Peaks below `1e-8` of the strongest are ignored.
-pub fn peak_frequencies_hz(
-    channels: &[Vec<f64>],
-    dt_secs: f64,
-    min_hz: f64,
-    max_hz: f64,
-    count: usize,
-) -> Vec<f64> {
+pub fn peak_frequencies_hz(channels: &[Vec<f64>], dt_secs: f64, min_hz: f64, max_hz: f64, count: usize) -> Vec<f64> {
     let n = channels.first().map_or(0, Vec::len);
     if n < 16 || count == 0 {
         return vec![];
@@ -149,20 +140,12 @@ pub fn power_spectrum(signal: &[f64], dt_secs: f64) -> (Vec<f64>, Vec<f64>) {
         .iter()
         .enumerate()
         .map(|(i, v)| {
-            Complex::new(
-                (v - mean)
-                    * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos()),
-                0.0,
-            )
+            Complex::new((v - mean) * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos()), 0.0)
         })
         .collect();
-    FftPlanner::<f64>::new()
-        .plan_fft_forward(n)
-        .process(&mut buf);
+    FftPlanner::<f64>::new().plan_fft_forward(n).process(&mut buf);
     let df = 1.0 / (n as f64 * dt_secs);
-    (1..n / 2)
-        .map(|k| (k as f64 * df, buf[k].norm_sqr() / n as f64))
-        .unzip()
+    (1..n / 2).map(|k| (k as f64 * df, buf[k].norm_sqr() / n as f64)).unzip()
 }
 
 /// Fraction of the power of `(f, p)` in each band `[lo, hi)` (Hz).
@@ -171,11 +154,7 @@ pub fn band_fractions(f: &[f64], p: &[f64], bands: &[(f64, f64)]) -> Vec<f64> {
     bands
         .iter()
         .map(|&(lo, hi)| {
-            f.iter()
-                .zip(p)
-                .filter(|(f, _)| **f >= lo && **f < hi)
-                .map(|(_, p)| p)
-                .sum::<f64>()
+            f.iter().zip(p).filter(|(f, _)| **f >= lo && **f < hi).map(|(_, p)| p).sum::<f64>()
                 / total.max(f64::MIN_POSITIVE)
         })
         .collect()
@@ -187,9 +166,7 @@ mod tests {
     fn power_spectrum_peaks_at_the_tone() {
         // 17 Hz sampled at 1.2 kHz for 2 s: the largest bin is within one bin (0.5 Hz) of 17 Hz,
         // and over 99% of the power lies in 15..19 Hz.
-        let s: Vec<f64> = (0..2400)
-            .map(|i| (std::f64::consts::TAU * 17.0 * i as f64 / 1200.0).sin())
-            .collect();
+        let s: Vec<f64> = (0..2400).map(|i| (std::f64::consts::TAU * 17.0 * i as f64 / 1200.0).sin()).collect();
         let (f, p) = super::power_spectrum(&s, 1.0 / 1200.0);
         let k = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
         assert!((f[k] - 17.0).abs() <= 0.5, "{}", f[k]);

@@ -30,26 +30,132 @@ pub struct Axis {
 impl Axis {
     /// Parses `key=v1,v2,...`.
     pub fn parse(s: &str) -> Result<Axis> {
-        let (key, vals) = s
-            .split_once('=')
-            .with_context(|| format!("--set {s:?}: expected key=v1,v2,..."))?;
+        let (key, vals) = s.split_once('=').with_context(|| format!("--set {s:?}: expected key=v1,v2,..."))?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
             bail!("--set {s:?}: the key must be a dotted scenario key such as controller.varphi");
         }
-        let values: Vec<String> = vals
-            .split(',')
-            .map(|v| v.trim().to_string())
-            .filter(|v| !v.is_empty())
-            .collect();
+        let values: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
         if values.is_empty() {
             bail!("--set {s:?}: no values");
         }
-        Ok(Axis {
-            key: key.to_string(),
-            values,
-        })
+        Ok(Axis { key: key.to_string(), values })
     }
+}
+
+/// A parameter drawn per Monte Carlo run: `value = base (1 + pct/100 U(-1, 1))`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jitter {
+    /// Dotted key of a number set in the scenario.
+    pub key: String,
+    /// Half-width of the uniform variation (% of the base value).
+    pub pct: f64,
+}
+
+impl Jitter {
+    /// Parses `key=PCT`.
+    pub fn parse(s: &str) -> Result<Jitter> {
+        let (key, pct) = s.split_once('=').with_context(|| format!("--jitter {s:?}: expected key=PCT"))?;
+        let pct: f64 = pct.trim().parse().with_context(|| format!("--jitter {s:?}: PCT must be a number"))?;
+        if !(pct.is_finite() && pct >= 0.0) {
+            bail!("--jitter {s:?}: PCT must be finite and >= 0");
+        }
+        Ok(Jitter { key: key.trim().to_string(), pct })
+    }
+}
+
+/// The number at a dotted key of a TOML document.
+fn number_at(doc: &toml::Table, key: &str) -> Option<f64> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut table = doc;
+    for p in &parts[..parts.len() - 1] {
+        table = table.get(*p)?.as_table()?;
+    }
+    match table.get(parts[parts.len() - 1])? {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// `runs` Monte Carlo copies of every grid point, each with its own draws of the jittered
+/// parameters (a generator seeded from `seed` and the run number, so any run can be redone alone).
+pub fn monte_carlo(
+    base: &str,
+    grid_points: Vec<Point>,
+    jitters: &[Jitter],
+    runs: usize,
+    seed: u64,
+) -> Result<Vec<Point>> {
+    use rand::{RngExt as _, SeedableRng};
+    let doc: toml::Table = toml::from_str(base).context("the base scenario is not valid TOML")?;
+    let mut bases = Vec::with_capacity(jitters.len());
+    for j in jitters {
+        let b = number_at(&doc, &j.key).with_context(|| {
+            format!("--jitter {}: the scenario sets no number at this key (write it in the file to jitter it)", j.key)
+        })?;
+        bases.push(b);
+    }
+    let mut out = Vec::with_capacity(grid_points.len() * runs);
+    for p in grid_points {
+        for r in 0..runs {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut overrides = p.overrides.clone();
+            for (j, b) in jitters.iter().zip(&bases) {
+                let d: f64 = rng.random_range(-1.0..1.0);
+                overrides.push((j.key.clone(), format!("{:?}", b * (1.0 + j.pct / 100.0 * d))));
+            }
+            out.push(Point { index: out.len(), overrides });
+        }
+    }
+    Ok(out)
+}
+
+/// Median, quartiles and extremes of one metric over rows.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Distribution {
+    /// Smallest.
+    pub min: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+/// The distribution of a metric over the successful rows (linear interpolation between order
+/// statistics); `None` when there are none.
+pub fn distribution(rows: &[Row], metric_name: &str) -> Option<Distribution> {
+    let mut v: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.summary.as_ref())
+        .map(|s| metric(s, metric_name))
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let x = p * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x - x.floor());
+        v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
+    };
+    Some(Distribution { min: v[0], q1: q(0.25), median: q(0.5), q3: q(0.75), max: v[v.len() - 1] })
+}
+
+/// The distributions of every metric, as Markdown.
+pub fn distributions_markdown(rows: &[Row]) -> String {
+    let mut out = String::from("| metric | min | q1 | median | q3 | max |\n|---|---|---|---|---|---|\n");
+    for m in METRICS {
+        if let Some(d) = distribution(rows, m) {
+            out += &format!("| {m} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |\n", d.min, d.q1, d.median, d.q3, d.max);
+        }
+    }
+    out
 }
 
 /// One point of the grid.
@@ -76,34 +182,25 @@ pub fn grid(axes: &[Axis]) -> Vec<Point> {
             })
             .collect();
     }
-    points
-        .into_iter()
-        .enumerate()
-        .map(|(index, overrides)| Point { index, overrides })
-        .collect()
+    points.into_iter().enumerate().map(|(index, overrides)| Point { index, overrides }).collect()
 }
 
 fn literal(v: &str) -> toml::Value {
     // A TOML literal if it is one (number, bool, quoted string, inline table), else a bare string.
     match toml::from_str::<toml::Table>(&format!("x = {v}")) {
-        Ok(mut t) => t
-            .remove("x")
-            .unwrap_or_else(|| toml::Value::String(v.into())),
+        Ok(mut t) => t.remove("x").unwrap_or_else(|| toml::Value::String(v.into())),
         Err(_) => toml::Value::String(v.to_string()),
     }
 }
 
 /// The base scenario text with the overrides applied (tables created as needed).
 pub fn apply(base: &str, overrides: &[(String, String)]) -> Result<String> {
-    let mut doc: toml::Table =
-        toml::from_str(base).context("the base scenario is not valid TOML")?;
+    let mut doc: toml::Table = toml::from_str(base).context("the base scenario is not valid TOML")?;
     for (key, value) in overrides {
         let parts: Vec<&str> = key.split('.').collect();
         let mut table = &mut doc;
         for p in &parts[..parts.len() - 1] {
-            let entry = table
-                .entry(p.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let entry = table.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
             table = match entry {
                 toml::Value::Table(t) => t,
                 _ => bail!("--set {key}: `{p}` is not a table in the scenario"),
@@ -139,12 +236,7 @@ pub struct Row {
 }
 
 fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
-    let lumped: Vec<f64> = LumpedModel::from_model(&l.model)
-        .modes(false)
-        .hz()
-        .into_iter()
-        .take(3)
-        .collect();
+    let lumped: Vec<f64> = LumpedModel::from_model(&l.model).modes(false).hz().into_iter().take(3).collect();
     let beam = l.model.beam.map(|mut p| {
         // The plant's hub carries the drive's reflected rotor too.
         p.hub_inertia_kgm2 += l.scenario.actuator.reflected_inertia_kgm2();
@@ -215,16 +307,22 @@ pub fn run_sweep(
     mcap_dir: Option<&Path>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>> {
-    let base = std::fs::read_to_string(scenario)
-        .with_context(|| format!("reading {}", scenario.display()))?;
+    run_points(scenario, grid(axes), shard, jobs, mcap_dir, tick)
+}
+
+/// Runs the given points (those of `shard = (i, n)`) on `jobs` threads; rows sorted by index.
+pub fn run_points(
+    scenario: &Path,
+    points: Vec<Point>,
+    shard: Option<(usize, usize)>,
+    jobs: usize,
+    mcap_dir: Option<&Path>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Row>> {
+    let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
     let dir = scenario.parent().unwrap_or(Path::new("."));
-    let points: Vec<Point> = grid(axes)
-        .into_iter()
-        .filter(|p| shard.is_none_or(|(i, n)| p.index % n == i))
-        .collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()?;
+    let points: Vec<Point> = points.into_iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
     let mut rows: Vec<Row> = pool.install(|| {
         points
             .par_iter()
@@ -239,15 +337,8 @@ pub fn run_sweep(
     Ok(rows)
 }
 
-const METRICS: [&str; 7] = [
-    "itae",
-    "iae",
-    "ise",
-    "max_abs_u",
-    "tip_deflection_rms_m",
-    "tip_accel_rms_mps2",
-    "final_error_rad",
-];
+const METRICS: [&str; 7] =
+    ["itae", "iae", "ise", "max_abs_u", "tip_deflection_rms_m", "tip_accel_rms_mps2", "final_error_rad"];
 
 fn metric(s: &Summary, k: &str) -> f64 {
     match k {
@@ -268,25 +359,12 @@ fn header(axes: &[String]) -> Vec<String> {
     h.extend(axes.iter().cloned());
     h.push("elements".into());
     h.extend(METRICS.iter().map(|s| s.to_string()));
-    h.extend(
-        [
-            "f1_hz",
-            "f2_hz",
-            "f3_hz",
-            "beam_f1_hz",
-            "beam_f2_hz",
-            "beam_f3_hz",
-            "error",
-        ]
-        .map(String::from),
-    );
+    h.extend(["f1_hz", "f2_hz", "f3_hz", "beam_f1_hz", "beam_f2_hz", "beam_f3_hz", "error"].map(String::from));
     h
 }
 
 fn keys(rows: &[Row]) -> Vec<String> {
-    rows.first()
-        .map(|r| r.overrides.iter().map(|(k, _)| k.clone()).collect())
-        .unwrap_or_default()
+    rows.first().map(|r| r.overrides.iter().map(|(k, _)| k.clone()).collect()).unwrap_or_default()
 }
 
 fn cells(r: &Row) -> Vec<String> {
@@ -294,11 +372,7 @@ fn cells(r: &Row) -> Vec<String> {
     c.extend(r.overrides.iter().map(|(_, v)| v.clone()));
     c.push(r.elements.map_or(String::new(), |n| n.to_string()));
     for k in METRICS {
-        c.push(
-            r.summary
-                .as_ref()
-                .map_or(String::new(), |s| format!("{}", metric(s, k))),
-        );
+        c.push(r.summary.as_ref().map_or(String::new(), |s| format!("{}", metric(s, k))));
     }
     for list in [&r.modes_hz, &r.beam_hz] {
         for i in 0..3 {
@@ -321,12 +395,7 @@ fn csv_escape(s: &str) -> String {
 pub fn to_csv(rows: &[Row]) -> String {
     let mut out = header(&keys(rows)).join(",") + "\n";
     for r in rows {
-        out += &(cells(r)
-            .iter()
-            .map(|c| csv_escape(c))
-            .collect::<Vec<_>>()
-            .join(",")
-            + "\n");
+        out += &(cells(r).iter().map(|c| csv_escape(c)).collect::<Vec<_>>().join(",") + "\n");
     }
     out
 }
@@ -334,11 +403,7 @@ pub fn to_csv(rows: &[Row]) -> String {
 /// The table as Markdown (4 significant digits).
 pub fn to_markdown(rows: &[Row]) -> String {
     let h = header(&keys(rows));
-    let mut out = format!(
-        "| {} |\n|{}|\n",
-        h.join(" | "),
-        vec!["---"; h.len()].join("|")
-    );
+    let mut out = format!("| {} |\n|{}|\n", h.join(" | "), vec!["---"; h.len()].join("|"));
     for r in rows {
         let c: Vec<String> = cells(r)
             .into_iter()
@@ -379,10 +444,7 @@ pub fn merge(tables: &[(String, String)]) -> Result<String> {
     let mut rows: Vec<(usize, String)> = Vec::new();
     for (name, text) in tables {
         let mut lines = text.lines();
-        let h = lines
-            .next()
-            .with_context(|| format!("{name}: empty table"))?
-            .to_string();
+        let h = lines.next().with_context(|| format!("{name}: empty table"))?.to_string();
         match &header {
             None => header = Some(h),
             Some(prev) if *prev != h => bail!("{name}: its columns differ from the first table's"),
@@ -392,9 +454,8 @@ pub fn merge(tables: &[(String, String)]) -> Result<String> {
             if line.is_empty() {
                 continue;
             }
-            let idx: usize = split_csv_line(line)[0]
-                .parse()
-                .with_context(|| format!("{name}:{}: no point index", n + 2))?;
+            let idx: usize =
+                split_csv_line(line)[0].parse().with_context(|| format!("{name}:{}: no point index", n + 2))?;
             if rows.iter().any(|(i, _)| *i == idx) {
                 bail!("{name}:{}: point {idx} appears in two tables", n + 2);
             }
@@ -416,17 +477,12 @@ mod tests {
 
     #[test]
     fn grid_is_the_cartesian_product_in_order() {
-        let g = grid(&[
-            Axis::parse("model.elements=1,2").unwrap(),
-            Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap(),
-        ]);
+        let g =
+            grid(&[Axis::parse("model.elements=1,2").unwrap(), Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap()]);
         assert_eq!(g.len(), 6);
         assert_eq!(
             g[4].overrides,
-            vec![
-                ("model.elements".into(), "2".into()),
-                ("controller.varphi".into(), "0.2".into())
-            ]
+            vec![("model.elements".into(), "2".into()), ("controller.varphi".into(), "0.2".into())]
         );
     }
 
@@ -449,9 +505,6 @@ mod tests {
 
     #[test]
     fn csv_round_trips_through_the_splitter() {
-        assert_eq!(
-            split_csv_line("1,\"a,b\",\"say \"\"x\"\"\",3"),
-            vec!["1", "a,b", "say \"x\"", "3"]
-        );
+        assert_eq!(split_csv_line("1,\"a,b\",\"say \"\"x\"\"\",3"), vec!["1", "a,b", "say \"x\"", "3"]);
     }
 }

@@ -91,17 +91,9 @@ pub fn write_urdf(model: &LinkModel, comment: &str) -> String {
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
     let safe_comment = comment.replace("--", "- -");
     let _ = writeln!(s, "<!-- {safe_comment} -->");
-    let _ = writeln!(
-        s,
-        "<robot name=\"{}\" xmlns:flexlink=\"{FLEXLINK_NS}\">",
-        model.name
-    );
+    let _ = writeln!(s, "<robot name=\"{}\" xmlns:flexlink=\"{FLEXLINK_NS}\">", model.name);
     if let Some(b) = &model.beam {
-        let attrs: Vec<String> = b
-            .fields()
-            .iter()
-            .map(|(k, v)| format!("{k}=\"{}\"", fmt_f(*v)))
-            .collect();
+        let attrs: Vec<String> = b.fields().iter().map(|(k, v)| format!("{k}=\"{}\"", fmt_f(*v))).collect();
         let _ = writeln!(s, "  <flexlink:beam {}/>", attrs.join(" "));
     }
     let _ = writeln!(s, "  <link name=\"base\"/>");
@@ -110,33 +102,17 @@ pub fn write_urdf(model: &LinkModel, comment: &str) -> String {
     for (b, body) in model.bodies.iter().enumerate() {
         let origin = model.joint_position_m(b);
         let (jname, damping, spring) = if b == 0 {
-            (
-                &model.hub_joint.name,
-                model.hub_joint.damping_nms_per_rad,
-                None,
-            )
+            (&model.hub_joint.name, model.hub_joint.damping_nms_per_rad, None)
         } else {
             let j = &model.elastic[b - 1];
-            (
-                &j.name,
-                j.damping_nms_per_rad,
-                Some((j.stiffness_nm_per_rad, j.spring_reference_rad)),
-            )
+            (&j.name, j.damping_nms_per_rad, Some((j.stiffness_nm_per_rad, j.spring_reference_rad)))
         };
         let _ = writeln!(s, "  <joint name=\"{jname}\" type=\"continuous\">");
         let _ = writeln!(s, "    <parent link=\"{parent}\"/>");
         let _ = writeln!(s, "    <child link=\"{}\"/>", body.name);
-        let _ = writeln!(
-            s,
-            "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
-            fmt3(sub(origin, parent_origin))
-        );
+        let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>", fmt3(sub(origin, parent_origin)));
         let _ = writeln!(s, "    <axis xyz=\"0 0 1\"/>");
-        let _ = writeln!(
-            s,
-            "    <dynamics damping=\"{}\" friction=\"0\"/>",
-            fmt_f(damping)
-        );
+        let _ = writeln!(s, "    <dynamics damping=\"{}\" friction=\"0\"/>", fmt_f(damping));
         let _ = writeln!(s, "  </joint>");
         if let Some((k, r)) = spring {
             let _ = writeln!(
@@ -150,11 +126,7 @@ pub fn write_urdf(model: &LinkModel, comment: &str) -> String {
         let i = &m.inertia_kgm2;
         let _ = writeln!(s, "  <link name=\"{}\">", body.name);
         let _ = writeln!(s, "    <inertial>");
-        let _ = writeln!(
-            s,
-            "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
-            fmt3(sub(m.com_m, origin))
-        );
+        let _ = writeln!(s, "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>", fmt3(sub(m.com_m, origin)));
         let _ = writeln!(s, "      <mass value=\"{}\"/>", fmt_f(m.mass_kg));
         let _ = writeln!(
             s,
@@ -182,11 +154,7 @@ pub fn write_urdf(model: &LinkModel, comment: &str) -> String {
     let _ = writeln!(s, "  <joint name=\"tip_joint\" type=\"fixed\">");
     let _ = writeln!(s, "    <parent link=\"{parent}\"/>");
     let _ = writeln!(s, "    <child link=\"tip\"/>");
-    let _ = writeln!(
-        s,
-        "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
-        fmt3(sub(model.tip_m, parent_origin))
-    );
+    let _ = writeln!(s, "    <origin xyz=\"{}\" rpy=\"0 0 0\"/>", fmt3(sub(model.tip_m, parent_origin)));
     let _ = writeln!(s, "  </joint>");
     let _ = writeln!(s, "  <link name=\"tip\"/>");
     let _ = writeln!(s, "</robot>");
@@ -196,10 +164,7 @@ pub fn write_urdf(model: &LinkModel, comment: &str) -> String {
 /// Reads and checks a URDF file.
 pub fn load_urdf(path: &Path) -> Result<LinkModel, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
     parse_urdf(&text, &file)
 }
 
@@ -210,28 +175,19 @@ struct Extras {
 }
 
 fn invalid(file: &str, element: impl Into<String>, reason: impl Into<String>) -> ModelError {
-    ModelError::Invalid {
-        file: file.to_string(),
-        element: element.into(),
-        reason: reason.into(),
-    }
+    ModelError::Invalid { file: file.to_string(), element: element.into(), reason: reason.into() }
 }
 
 fn read_extras(doc: &roxmltree::Document, file: &str) -> Result<Extras, ModelError> {
     let mut springs = BTreeMap::new();
     let mut beam = None;
     let mut with_inertial = BTreeSet::new();
-    let num =
-        |node: roxmltree::Node, element: &str, what: &str, text: &str| -> Result<f64, ModelError> {
-            let pos = doc.text_pos_at(node.range().start);
-            text.trim().parse::<f64>().map_err(|_| {
-                invalid(
-                    file,
-                    element,
-                    format!("{what} {text:?} (line {}) is not a number", pos.row),
-                )
-            })
-        };
+    let num = |node: roxmltree::Node, element: &str, what: &str, text: &str| -> Result<f64, ModelError> {
+        let pos = doc.text_pos_at(node.range().start);
+        text.trim()
+            .parse::<f64>()
+            .map_err(|_| invalid(file, element, format!("{what} {text:?} (line {}) is not a number", pos.row)))
+    };
     for node in doc.root_element().children().filter(|n| n.is_element()) {
         let tag = node.tag_name();
         if tag.name() == "gazebo" && tag.namespace().is_none() {
@@ -243,12 +199,8 @@ fn read_extras(doc: &roxmltree::Document, file: &str) -> Result<Extras, ModelErr
             let mut r = 0.0;
             for c in node.children().filter(|n| n.is_element()) {
                 match c.tag_name().name() {
-                    "springStiffness" => {
-                        k = Some(num(c, &element, "springStiffness", c.text().unwrap_or(""))?)
-                    }
-                    "springReference" => {
-                        r = num(c, &element, "springReference", c.text().unwrap_or(""))?
-                    }
+                    "springStiffness" => k = Some(num(c, &element, "springStiffness", c.text().unwrap_or(""))?),
+                    "springReference" => r = num(c, &element, "springReference", c.text().unwrap_or(""))?,
                     _ => {}
                 }
             }
@@ -267,13 +219,7 @@ fn read_extras(doc: &roxmltree::Document, file: &str) -> Result<Extras, ModelErr
                 vals.iter()
                     .find(|(k, _)| *k == name)
                     .and_then(|(_, v)| *v)
-                    .ok_or_else(|| {
-                        invalid(
-                            file,
-                            "flexlink:beam",
-                            format!("attribute `{name}` is missing"),
-                        )
-                    })
+                    .ok_or_else(|| invalid(file, "flexlink:beam", format!("attribute `{name}` is missing")))
             };
             p.length_m = get("length_m")?;
             p.width_m = get("width_m")?;
@@ -285,104 +231,63 @@ fn read_extras(doc: &roxmltree::Document, file: &str) -> Result<Extras, ModelErr
             p.tip_inertia_kgm2 = get("tip_inertia_kgm2").unwrap_or(0.0);
             for (k, v) in p.fields() {
                 if !v.is_finite() || v < 0.0 {
-                    return Err(invalid(
-                        file,
-                        "flexlink:beam",
-                        format!("`{k}` = {v} must be finite and >= 0"),
-                    ));
+                    return Err(invalid(file, "flexlink:beam", format!("`{k}` = {v} must be finite and >= 0")));
                 }
             }
             beam = Some(p);
         } else if tag.name() == "link" {
-            if node
-                .children()
-                .any(|c| c.is_element() && c.tag_name().name() == "inertial")
-            {
+            if node.children().any(|c| c.is_element() && c.tag_name().name() == "inertial") {
                 with_inertial.insert(node.attribute("name").unwrap_or("").to_string());
             }
         }
     }
-    Ok(Extras {
-        springs,
-        beam,
-        with_inertial,
-    })
+    Ok(Extras { springs, beam, with_inertial })
 }
 
 fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, ya),
-    )
+    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
 }
 
 fn check_finite(file: &str, element: &str, what: &str, vals: &[f64]) -> Result<(), ModelError> {
     if vals.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(invalid(
-            file,
-            element,
-            format!("{what} has a non-finite number: {vals:?}"),
-        ))
+        Err(invalid(file, element, format!("{what} has a non-finite number: {vals:?}")))
     }
 }
 
 fn is_movable(t: &urdf_rs::JointType) -> bool {
-    matches!(
-        t,
-        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
-    )
+    matches!(t, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous)
 }
 
 /// Parses and checks URDF text; `file` names the source in errors.
 pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let pos = e.pos();
-        ModelError::Xml {
-            file: file.to_string(),
-            line: pos.row,
-            column: pos.col,
-            reason: e.to_string(),
-        }
+        ModelError::Xml { file: file.to_string(), line: pos.row, column: pos.col, reason: e.to_string() }
     })?;
     if doc.root_element().tag_name().name() != "robot" {
-        return Err(invalid(
-            file,
-            doc.root_element().tag_name().name(),
-            "the root element must be <robot>",
-        ));
+        return Err(invalid(file, doc.root_element().tag_name().name(), "the root element must be <robot>"));
     }
     let extras = read_extras(&doc, file)?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
-        file: file.to_string(),
-        reason: e.to_string(),
-    })?;
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| ModelError::Urdf { file: file.to_string(), reason: e.to_string() })?;
 
     // The tree: every link a child of at most one joint, every link the parent of at most one.
-    let links: BTreeMap<&str, &urdf_rs::Link> =
-        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let links: BTreeMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut child_of: BTreeMap<&str, &urdf_rs::Joint> = BTreeMap::new();
     let mut leaving: BTreeMap<&str, Vec<&urdf_rs::Joint>> = BTreeMap::new();
     for j in &robot.joints {
         let element = format!("joint \"{}\"", j.name);
         for l in [&j.parent.link, &j.child.link] {
             if !links.contains_key(l.as_str()) {
-                return Err(invalid(
-                    file,
-                    &element,
-                    format!("names link \"{l}\", which the file does not define"),
-                ));
+                return Err(invalid(file, &element, format!("names link \"{l}\", which the file does not define")));
             }
         }
         if child_of.insert(j.child.link.as_str(), j).is_some() {
-            return Err(invalid(
-                file,
-                &element,
-                format!("link \"{}\" has two parent joints", j.child.link),
-            ));
+            return Err(invalid(file, &element, format!("link \"{}\" has two parent joints", j.child.link)));
         }
         leaving.entry(j.parent.link.as_str()).or_default().push(j);
     }
@@ -399,20 +304,12 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             ));
         }
     }
-    let roots: Vec<&str> = links
-        .keys()
-        .copied()
-        .filter(|l| !child_of.contains_key(l))
-        .collect();
+    let roots: Vec<&str> = links.keys().copied().filter(|l| !child_of.contains_key(l)).collect();
     if roots.len() != 1 {
         return Err(invalid(
             file,
             "robot",
-            format!(
-                "needs exactly one root link, found {}: {}",
-                roots.len(),
-                roots.join(", ")
-            ),
+            format!("needs exactly one root link, found {}: {}", roots.len(), roots.join(", ")),
         ));
     }
 
@@ -429,37 +326,19 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
     let mut elastic: Vec<ElasticJoint> = Vec::new();
     let mut tip: Option<Vector3<f64>> = None;
 
-    let body_mass = |link: &urdf_rs::Link,
-                     world_from_link: &Isometry3<f64>|
-     -> Result<Option<MassProps>, ModelError> {
+    let body_mass = |link: &urdf_rs::Link, world_from_link: &Isometry3<f64>| -> Result<Option<MassProps>, ModelError> {
         let element = format!("link \"{}\"", link.name);
         if !extras.with_inertial.contains(&link.name) {
             return Ok(None);
         }
         let inl = &link.inertial;
         let i = &inl.inertia;
-        check_finite(
-            file,
-            &element,
-            "<inertial>",
-            &[inl.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz],
-        )?;
-        check_finite(
-            file,
-            &element,
-            "<inertial><origin>",
-            &[inl.origin.xyz.0, inl.origin.rpy.0].concat(),
-        )?;
+        check_finite(file, &element, "<inertial>", &[inl.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz])?;
+        check_finite(file, &element, "<inertial><origin>", &[inl.origin.xyz.0, inl.origin.rpy.0].concat())?;
         if inl.mass.value <= 0.0 {
-            return Err(invalid(
-                file,
-                &element,
-                format!("mass {} kg must be > 0", inl.mass.value),
-            ));
+            return Err(invalid(file, &element, format!("mass {} kg must be > 0", inl.mass.value)));
         }
-        let t = Matrix3::new(
-            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-        );
+        let t = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
         // Sylvester: all leading principal minors positive.
         let m1 = t[(0, 0)];
         let m2 = t[(0, 0)] * t[(1, 1)] - t[(0, 1)] * t[(1, 0)];
@@ -467,10 +346,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             return Err(invalid(
                 file,
                 &element,
-                format!(
-                    "inertia tensor {:?} is not positive definite",
-                    [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]
-                ),
+                format!("inertia tensor {:?} is not positive definite", [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]),
             ));
         }
         let world_from_inertial = world_from_link * iso(&inl.origin);
@@ -483,11 +359,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                 *v = tw[(a, b)];
             }
         }
-        Ok(Some(MassProps {
-            mass_kg: inl.mass.value,
-            com_m: [c.x, c.y, c.z],
-            inertia_kgm2: inertia,
-        }))
+        Ok(Some(MassProps { mass_kg: inl.mass.value, com_m: [c.x, c.y, c.z], inertia_kgm2: inertia }))
     };
     let boxes = |link: &urdf_rs::Link, world_from_link: &Isometry3<f64>| -> Vec<BoxVisual> {
         link.visual
@@ -495,10 +367,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             .filter_map(|v| match &v.geometry {
                 urdf_rs::Geometry::Box { size } => {
                     let c = (world_from_link * iso(&v.origin)).translation.vector;
-                    Some(BoxVisual {
-                        center_m: [c.x, c.y, c.z],
-                        size_m: size.0,
-                    })
+                    Some(BoxVisual { center_m: [c.x, c.y, c.z], size_m: size.0 })
                 }
                 _ => None,
             })
@@ -507,23 +376,14 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
     let mut hub_axis = Vector3::z();
     while let Some(j) = leaving.get(cur).map(|v| v[0]) {
         let element = format!("joint \"{}\"", j.name);
-        check_finite(
-            file,
-            &element,
-            "<origin>",
-            &[j.origin.xyz.0, j.origin.rpy.0].concat(),
-        )?;
+        check_finite(file, &element, "<origin>", &[j.origin.xyz.0, j.origin.rpy.0].concat())?;
         check_finite(file, &element, "<axis>", &j.axis.xyz.0)?;
         let world_from_child = world_from_cur * iso(&j.origin);
         let child = links[j.child.link.as_str()];
         let damping = j.dynamics.as_ref().map_or(0.0, |d| d.damping);
         check_finite(file, &element, "<dynamics damping>", &[damping])?;
         if damping < 0.0 {
-            return Err(invalid(
-                file,
-                &element,
-                format!("damping {damping} N m s/rad must be >= 0"),
-            ));
+            return Err(invalid(file, &element, format!("damping {damping} N m s/rad must be >= 0")));
         }
         if is_movable(&j.joint_type) {
             let a = Vector3::from(j.axis.xyz.0);
@@ -534,15 +394,13 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             let pos = world_from_child.translation.vector;
             if hub.is_none() {
                 hub_axis = aw;
-                hub = Some((
-                    HubJoint {
-                        name: j.name.clone(),
-                        damping_nms_per_rad: damping,
-                    },
-                    pos,
-                ));
+                hub = Some((HubJoint { name: j.name.clone(), damping_nms_per_rad: damping }, pos));
                 if extras.springs.contains_key(&j.name) {
-                    return Err(invalid(file, &element, "the hub joint has a spring; the hub is driven, its only elasticity is in the link"));
+                    return Err(invalid(
+                        file,
+                        &element,
+                        "the hub joint has a spring; the hub is driven, its only elasticity is in the link",
+                    ));
                 }
             } else {
                 if aw.cross(&hub_axis).norm() > 1e-9 || aw.dot(&hub_axis) < 0.0 {
@@ -553,15 +411,15 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                     ));
                 }
                 let Some(&(k, r)) = extras.springs.get(&j.name) else {
-                    return Err(invalid(file, &element, "elastic joint has no spring: add <gazebo reference=\"...\"><springStiffness>"));
-                };
-                check_finite(file, &element, "springStiffness/springReference", &[k, r])?;
-                if k < 0.0 {
                     return Err(invalid(
                         file,
                         &element,
-                        format!("spring stiffness {k} N m/rad must be >= 0"),
+                        "elastic joint has no spring: add <gazebo reference=\"...\"><springStiffness>",
                     ));
+                };
+                check_finite(file, &element, "springStiffness/springReference", &[k, r])?;
+                if k < 0.0 {
+                    return Err(invalid(file, &element, format!("spring stiffness {k} N m/rad must be >= 0")));
                 }
                 elastic.push(ElasticJoint {
                     name: j.name.clone(),
@@ -578,11 +436,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                     "a moving link needs an <inertial> with a positive mass",
                 )
             })?;
-            bodies.push(RawBody {
-                name: child.name.clone(),
-                mass,
-                visuals: boxes(child, &world_from_child),
-            });
+            bodies.push(RawBody { name: child.name.clone(), mass, visuals: boxes(child, &world_from_child) });
             tip = None;
         } else if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
             if let Some(body) = bodies.last_mut() {
@@ -598,46 +452,37 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             return Err(invalid(
                 file,
                 &element,
-                format!(
-                    "type {:?}: only revolute, continuous and fixed joints can be simulated",
-                    j.joint_type
-                ),
+                format!("type {:?}: only revolute, continuous and fixed joints can be simulated", j.joint_type),
             ));
         }
         world_from_cur = world_from_child;
         cur = j.child.link.as_str();
     }
     let Some((hub_joint, hub_pos)) = hub else {
-        return Err(invalid(
-            file,
-            "robot",
-            "no revolute or continuous joint: there is no hub",
-        ));
+        return Err(invalid(file, "robot", "no revolute or continuous joint: there is no hub"));
     };
     if elastic.is_empty() {
-        return Err(invalid(
-            file,
-            "robot",
-            "no elastic joint after the hub: the link must have at least one spring",
-        ));
+        return Err(invalid(file, "robot", "no elastic joint after the hub: the link must have at least one spring"));
     }
 
     // The plane frame: hub joint at the origin, common axis along +z.
-    let to_z = UnitQuaternion::rotation_between(&hub_axis, &Vector3::z()).unwrap_or_else(|| {
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-    });
+    let to_z = UnitQuaternion::rotation_between(&hub_axis, &Vector3::z())
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
     let rp: Rotation3<f64> = to_z.to_rotation_matrix();
     let plane = |v: Vector3<f64>| -> [f64; 3] {
         let p = rp * Point3::from(v - hub_pos);
         [p.x, p.y, p.z]
     };
-    let tip_m = match (tip, &extras.beam) {
-        (Some(t), _) => plane(t),
-        (None, Some(b)) => [b.length_m, 0.0, 0.0],
-        (None, None) => {
-            return Err(invalid(file, "robot", "no tip point: add a fixed joint to a link without <inertial> at the tip, or a <flexlink:beam> element"))
-        }
-    };
+    let tip_m =
+        match (tip, &extras.beam) {
+            (Some(t), _) => plane(t),
+            (None, Some(b)) => [b.length_m, 0.0, 0.0],
+            (None, None) => return Err(invalid(
+                file,
+                "robot",
+                "no tip point: add a fixed joint to a link without <inertial> at the tip, or a <flexlink:beam> element",
+            )),
+        };
     let bodies = bodies
         .into_iter()
         .map(|b| {
@@ -660,10 +505,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                 visuals: b
                     .visuals
                     .into_iter()
-                    .map(|v| BoxVisual {
-                        center_m: plane(Vector3::from(v.center_m)),
-                        size_m: v.size_m,
-                    })
+                    .map(|v| BoxVisual { center_m: plane(Vector3::from(v.center_m)), size_m: v.size_m })
                     .collect(),
             }
         })
@@ -675,12 +517,5 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             j
         })
         .collect();
-    Ok(LinkModel {
-        name: robot.name,
-        hub_joint,
-        bodies,
-        elastic,
-        tip_m,
-        beam: extras.beam,
-    })
+    Ok(LinkModel { name: robot.name, hub_joint, bodies, elastic, tip_m, beam: extras.beam })
 }

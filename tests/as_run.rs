@@ -20,9 +20,7 @@ impl Recorder for Errors {
 }
 
 fn peak_after(e: &[(f64, f64)], t0: f64) -> f64 {
-    e.iter()
-        .filter(|(t, _)| *t >= t0)
-        .fold(0.0, |m, (_, e)| m.max(e.abs()))
+    e.iter().filter(|(t, _)| *t >= t0).fold(0.0, |m, (_, e)| m.max(e.abs()))
 }
 
 #[test]
@@ -36,16 +34,8 @@ fn as_run_scenarios_show_the_papers_ordering() {
         out.push((s, peak_after(&e.0, 5.0)));
     }
     let ((si, pi), (sa, pa)) = (out[0], out[1]);
-    assert!(
-        si.itae < 0.85 * sa.itae,
-        "intelligent {} vs adaptive {}",
-        si.itae,
-        sa.itae
-    );
+    assert!(si.itae < 0.85 * sa.itae, "intelligent {} vs adaptive {}", si.itae, sa.itae);
     assert!(pi < 0.2, "intelligent error peaks after 5 s: {pi}");
     assert!(pa > 0.25, "adaptive error peaks after 5 s: {pa}");
-    assert!(
-        si.max_abs_u <= 2.8 + 1e-6,
-        "the intelligent run's command is clipped at 2.8"
-    );
+    assert!(si.max_abs_u <= 2.8 + 1e-6, "the intelligent run's command is clipped at 2.8");
 }

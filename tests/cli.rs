@@ -7,10 +7,7 @@ fn flexlink() -> Command {
 }
 
 fn model(n: usize) -> String {
-    format!(
-        "{}/models/steel-strip-n{n}.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    format!("{}/models/steel-strip-n{n}.urdf", env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Test 7 (across processes): the same model and input give byte-identical trajectories from two
@@ -18,15 +15,8 @@ fn model(n: usize) -> String {
 #[test]
 fn pulse_response_is_byte_identical_across_processes() {
     let run = || {
-        let out = flexlink()
-            .args(["pulse", &model(8), "--duration-secs", "0.5"])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = flexlink().args(["pulse", &model(8), "--duration-secs", "0.5"]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         out.stdout
     };
     let a = run();
@@ -36,10 +26,7 @@ fn pulse_response_is_byte_identical_across_processes() {
 
 #[test]
 fn modes_json_has_the_documented_keys() {
-    let out = flexlink()
-        .args(["modes", &model(4), "--json"])
-        .output()
-        .unwrap();
+    let out = flexlink().args(["modes", &model(4), "--json"]).output().unwrap();
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["elements"], 4);
@@ -50,19 +37,11 @@ fn modes_json_has_the_documented_keys() {
 
 #[test]
 fn bad_model_is_a_clear_error_and_no_panic() {
-    let bad = format!(
-        "{}/tests/bad_urdf/missing_spring.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let bad = format!("{}/tests/bad_urdf/missing_spring.urdf", env!("CARGO_MANIFEST_DIR"));
     let out = flexlink().args(["modes", &bad]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.starts_with("error: ")
-            && err.contains("missing_spring.urdf")
-            && err.contains("joint_2"),
-        "{err}"
-    );
+    assert!(err.starts_with("error: ") && err.contains("missing_spring.urdf") && err.contains("joint_2"), "{err}");
     assert!(!err.contains("panicked"));
 }
 
@@ -72,29 +51,17 @@ fn model_beam_never_overwrites_or_half_writes() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("m.urdf");
     std::fs::write(&path, "keep me").unwrap();
-    let out = flexlink()
-        .args(["model", "beam", "--elements", "2", "--out"])
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out = flexlink().args(["model", "beam", "--elements", "2", "--out"]).arg(&path).output().unwrap();
     assert!(!out.status.success());
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
     // A bad property: an error naming it, and nothing written.
     let fresh = dir.join("bad.urdf");
-    let out = flexlink()
-        .args(["model", "beam", "--length-m", "-1", "--out"])
-        .arg(&fresh)
-        .output()
-        .unwrap();
+    let out = flexlink().args(["model", "beam", "--length-m", "-1", "--out"]).arg(&fresh).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("length_m"));
     assert!(!fresh.exists());
     // With --force it writes a loadable model.
-    let out = flexlink()
-        .args(["model", "beam", "--elements", "2", "--force", "--out"])
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out = flexlink().args(["model", "beam", "--elements", "2", "--force", "--out"]).arg(&path).output().unwrap();
     assert!(out.status.success());
     assert_eq!(flexlink::urdf::load_urdf(&path).unwrap().elements(), 2);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)

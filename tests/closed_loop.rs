@@ -61,19 +61,8 @@ fn paper_scenarios_run_on_the_default_model() {
         assert_eq!(s.samples, 12001);
         assert!(s.itae.is_finite() && s.itae > 0.0);
     }
-    assert!(
-        (i.itae / a.itae - 1.0).abs() < 0.05,
-        "intelligent {} adaptive {}",
-        i.itae,
-        a.itae
-    );
-    assert!(
-        i.itae > 1.5 * pd.itae && a.itae > 1.5 * pd.itae,
-        "{} {} vs PD {}",
-        i.itae,
-        a.itae,
-        pd.itae
-    );
+    assert!((i.itae / a.itae - 1.0).abs() < 0.05, "intelligent {} adaptive {}", i.itae, a.itae);
+    assert!(i.itae > 1.5 * pd.itae && a.itae > 1.5 * pd.itae, "{} {} vs PD {}", i.itae, a.itae, pd.itae);
     assert!(i.max_abs_u > 3.0 && a.max_abs_u > 3.0);
 }
 
@@ -88,19 +77,9 @@ fn ideal_sensors_recover_the_noise_free_result_and_noise_still_converges() {
         "{PD}\n[sensors.encoder]\ncounts_per_rev = 16777216\n[sensors.accel]\nnoise_density_ug_per_sqrt_hz = 0.0\noffset_g = 0.0\nrange_g = 8\n"
     )));
     let noisy = summary(&scenario(PD));
-    assert!(
-        (clean.itae / ideal.itae - 1.0).abs() < 0.02,
-        "clean {} vs ideal {}",
-        clean.itae,
-        ideal.itae
-    );
+    assert!((clean.itae / ideal.itae - 1.0).abs() < 0.02, "clean {} vs ideal {}", clean.itae, ideal.itae);
     assert!(noisy.final_error_rad.abs() < 0.1, "{noisy:?}");
-    assert!(
-        (noisy.itae / ideal.itae - 1.0).abs() < 0.15,
-        "noisy {} vs ideal {}",
-        noisy.itae,
-        ideal.itae
-    );
+    assert!((noisy.itae / ideal.itae - 1.0).abs() < 0.15, "noisy {} vs ideal {}", noisy.itae, ideal.itae);
 }
 
 /// Test 3a. Accelerometer statistics against the configuration: at rest (true acceleration 0) the
@@ -111,9 +90,8 @@ fn accelerometer_noise_offset_and_quantisation() {
     let p = AccelParams::default();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let n = 200_000;
-    let g: Vec<f64> = (0..n)
-        .map(|_| p.counts_to_mps2(p.sample_counts(0.0, &mut rng)) / flexlink::sensors::G0)
-        .collect();
+    let g: Vec<f64> =
+        (0..n).map(|_| p.counts_to_mps2(p.sample_counts(0.0, &mut rng)) / flexlink::sensors::G0).collect();
     let mean = g.iter().sum::<f64>() / n as f64;
     let rms = (g.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
     assert!((mean - 0.02).abs() < 2e-5, "mean {mean}");
@@ -139,42 +117,25 @@ fn hold_encoder_step_and_jitter_in_a_run() {
     let mut rec = Samples::default();
     run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
     let s = &rec.0;
-    let changes = s
-        .windows(2)
-        .filter(|w| w[0].sensors.tip_accel_mps2 != w[1].sensors.tip_accel_mps2)
-        .count();
+    let changes = s.windows(2).filter(|w| w[0].sensors.tip_accel_mps2 != w[1].sensors.tip_accel_mps2).count();
     let secs = s.last().unwrap().t_secs;
-    assert!(
-        changes as f64 <= 800.0 * secs + 1.0,
-        "{changes} changes in {secs} s"
-    );
-    assert!(
-        changes as f64 > 0.9 * 800.0 * secs,
-        "the accelerometer barely updated: {changes}"
-    );
+    assert!(changes as f64 <= 800.0 * secs + 1.0, "{changes} changes in {secs} s");
+    assert!(changes as f64 > 0.9 * 800.0 * secs, "the accelerometer barely updated: {changes}");
     let q = std::f64::consts::TAU / 4096.0;
     for x in s {
         let k = x.sensors.hub_angle_rad / q;
         assert!((k - k.round()).abs() < 1e-6);
         assert_eq!(x.sensors.encoder_count as f64, k.round());
     }
-    let periods: Vec<f64> = s
-        .windows(2)
-        .map(|w| (w[1].sensors.timestamp_us - w[0].sensors.timestamp_us) as f64 * 1e-6)
-        .collect();
+    let periods: Vec<f64> =
+        s.windows(2).map(|w| (w[1].sensors.timestamp_us - w[0].sensors.timestamp_us) as f64 * 1e-6).collect();
     let mean = periods.iter().sum::<f64>() / periods.len() as f64;
-    let sd =
-        (periods.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / periods.len() as f64).sqrt();
+    let sd = (periods.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / periods.len() as f64).sqrt();
     assert!((mean - 1.0 / 1200.0).abs() < 5e-6, "mean {mean}");
     assert!((sd / (2e-4 / 3f64.sqrt()) - 1.0).abs() < 0.05, "sd {sd}");
-    assert!(periods
-        .iter()
-        .all(|p| (p - 1.0 / 1200.0).abs() <= 2e-4 + 2e-6));
+    assert!(periods.iter().all(|p| (p - 1.0 / 1200.0).abs() <= 2e-4 + 2e-6));
     // The jitter draws use the run's generator: same seed, same clock.
-    let t = TimingParams {
-        jitter_secs: 2e-4,
-        ..TimingParams::default()
-    };
+    let t = TimingParams { jitter_secs: 2e-4, ..TimingParams::default() };
     let mut a = ChaCha8Rng::seed_from_u64(5);
     let mut b = ChaCha8Rng::seed_from_u64(5);
     assert_eq!(t.next_period(&mut a), t.next_period(&mut b));
@@ -188,19 +149,9 @@ fn stiction_holds_below_break_away_and_releases_above() {
     let model = flexlink::beam::BeamSpec::default_device(4).build().unwrap();
     let mobility = LumpedModel::from_model(&model).mass.try_inverse().unwrap()[(0, 0)];
     for (volts, moves) in [(0.3, false), (0.6, true)] {
-        let params = ActuatorParams {
-            dac_bits: 0,
-            ..ActuatorParams::default()
-        };
+        let params = ActuatorParams { dac_bits: 0, ..ActuatorParams::default() };
         let mut act = Actuator::new(params, mobility);
-        let mut plant = Plant::rapier(
-            &model,
-            ChainParams {
-                dt_secs: 5e-4,
-                ..ChainParams::default()
-            },
-        )
-        .unwrap();
+        let mut plant = Plant::rapier(&model, ChainParams { dt_secs: 5e-4, ..ChainParams::default() }).unwrap();
         for _ in 0..2000 {
             let out = act.step(volts, plant.state().1[0], 5e-4);
             plant.step(out.hub_torque_nm, 5e-4);
@@ -209,32 +160,21 @@ fn stiction_holds_below_break_away_and_releases_above() {
         if moves {
             assert!(theta > 0.05, "{volts} V: hub at {theta} rad");
         } else {
-            assert!(
-                theta.abs() < 1e-4,
-                "{volts} V: the hub crept to {theta} rad"
-            );
+            assert!(theta.abs() < 1e-4, "{volts} V: the hub crept to {theta} rad");
         }
     }
 }
 
 fn messages(path: &Path) -> (mcap::Summary, Vec<(String, u64, serde_json::Value)>) {
     let data = std::fs::read(path).unwrap();
-    let summary = mcap::Summary::read(&data)
-        .unwrap()
-        .expect("summary section");
+    let summary = mcap::Summary::read(&data).unwrap().expect("summary section");
     let mut out = Vec::new();
-    for m in mcap::MessageStream::new_with_options(
-        &data,
-        enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs),
-    )
-    .unwrap()
+    for m in
+        mcap::MessageStream::new_with_options(&data, enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs))
+            .unwrap()
     {
         let m = m.unwrap();
-        out.push((
-            m.channel.topic.clone(),
-            m.log_time,
-            serde_json::from_slice(&m.data).unwrap(),
-        ));
+        out.push((m.channel.topic.clone(), m.log_time, serde_json::from_slice(&m.data).unwrap()));
     }
     (summary, out)
 }
@@ -247,8 +187,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
         urdf_text: &l.urdf_text,
         seed: l.scenario.seed,
     };
-    let mut rec =
-        flexlink::record::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
+    let mut rec = flexlink::record::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
     let s = run(&l, &mut [&mut rec], &mut |_| {}).unwrap().summary;
     rec.finish().unwrap();
     s
@@ -266,8 +205,7 @@ fn mcap_reads_back_and_is_reproducible() {
     let a = dir.join("a.mcap");
     let s = run_to_mcap(&text, &a);
     let (summary, msgs) = messages(&a);
-    let topics: std::collections::BTreeSet<_> =
-        summary.channels.values().map(|c| c.topic.clone()).collect();
+    let topics: std::collections::BTreeSet<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
     for t in flexlink::record::TOPICS {
         assert!(topics.contains(t), "missing {t}");
     }
@@ -284,16 +222,9 @@ fn mcap_reads_back_and_is_reproducible() {
     // 60 Hz on a fixed grid over 2 s: 120 or 121 frames (the last grid point falls at 2 s).
     assert!((120..=121).contains(&count("/tf")), "{}", count("/tf"));
     assert_eq!(count("/scene"), count("/tf"));
-    assert!(
-        msgs.windows(2).all(|w| w[0].1 <= w[1].1),
-        "log time must not go back"
-    );
+    assert!(msgs.windows(2).all(|w| w[0].1 <= w[1].1), "log time must not go back");
     // Values: max |u| and ITAE recomputed from the file equal the summary.
-    let u_max = msgs
-        .iter()
-        .filter(|m| m.0 == "/control")
-        .map(|m| m.2["u"].as_f64().unwrap().abs())
-        .fold(0.0, f64::max);
+    let u_max = msgs.iter().filter(|m| m.0 == "/control").map(|m| m.2["u"].as_f64().unwrap().abs()).fold(0.0, f64::max);
     assert_eq!(u_max, s.max_abs_u);
     let mut itae = 0.0;
     let (mut last_t, mut last_e) = (None::<f64>, 0.0f64);
@@ -322,28 +253,14 @@ fn mcap_reads_back_and_is_reproducible() {
     run_to_mcap(&format!("seed = 2\n{text}"), &c);
     let (_, other) = messages(&c);
     let pick = |v: &[(String, u64, serde_json::Value)], t: &str| -> Vec<(u64, serde_json::Value)> {
-        v.iter()
-            .filter(|m| m.0 == t)
-            .map(|m| (m.1, m.2.clone()))
-            .collect()
+        v.iter().filter(|m| m.0 == t).map(|m| (m.1, m.2.clone())).collect()
     };
     assert_eq!(pick(&msgs, "/reference"), pick(&other, "/reference"));
     let sa = pick(&msgs, "/sensors");
     let sc = pick(&other, "/sensors");
-    assert_eq!(
-        sa.iter().map(|m| m.0).collect::<Vec<_>>(),
-        sc.iter().map(|m| m.0).collect::<Vec<_>>()
-    );
-    let differing = sa
-        .iter()
-        .zip(&sc)
-        .filter(|(x, y)| x.1["accel_counts"] != y.1["accel_counts"])
-        .count();
-    assert!(
-        differing > sa.len() / 2,
-        "the noise should differ: {differing} of {}",
-        sa.len()
-    );
+    assert_eq!(sa.iter().map(|m| m.0).collect::<Vec<_>>(), sc.iter().map(|m| m.0).collect::<Vec<_>>());
+    let differing = sa.iter().zip(&sc).filter(|(x, y)| x.1["accel_counts"] != y.1["accel_counts"]).count();
+    assert!(differing > sa.len() / 2, "the noise should differ: {differing} of {}", sa.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -354,35 +271,17 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     let cases = [
         ("unknown_key.toml", "unknown field `kp_gain`"),
         ("wrong_type.toml", "duration_secs"),
-        (
-            "negative_duration.toml",
-            "`duration_secs`: -1 must be finite and > 0",
-        ),
-        (
-            "bad_range.toml",
-            "`sensors.accel.range_g`: 3 must be 2, 4 or 8",
-        ),
+        ("negative_duration.toml", "`duration_secs`: -1 must be finite and > 0"),
+        ("bad_range.toml", "`sensors.accel.range_g`: 3 must be 2, 4 or 8"),
         ("odr_too_high.toml", "`sensors.accel.odr_hz`: 1600 exceeds"),
         ("nan_value.toml", "`controller.varphi`: must be finite"),
         ("missing_model.toml", "`model`: give `urdf"),
-        (
-            "both_models.toml",
-            "`model`: give either `urdf` or `beam`, not both",
-        ),
+        ("both_models.toml", "`model`: give either `urdf` or `beam`, not both"),
         ("missing_urdf.toml", "does-not-exist.urdf: cannot read"),
         ("bad_controller_kind.toml", "unknown variant `fuzzy`"),
-        (
-            "bad_neuron_count.toml",
-            "`controller.neuron_count`: 8 is not one of",
-        ),
-        (
-            "bad_stiction.toml",
-            "`actuator.friction.stiction_nm`: 0.01 must be >= friction.coulomb_nm",
-        ),
-        (
-            "jitter_too_large.toml",
-            "`timing.jitter_secs`: must be smaller than timing.period_secs",
-        ),
+        ("bad_neuron_count.toml", "`controller.neuron_count`: 8 is not one of"),
+        ("bad_stiction.toml", "`actuator.friction.stiction_nm`: 0.01 must be >= friction.coulomb_nm"),
+        ("jitter_too_large.toml", "`timing.jitter_secs`: must be smaller than timing.period_secs"),
         ("bad_layout.toml", "`model.layout`: \"zigzag\""),
         ("not_toml.toml", "TOML parse error"),
     ];
@@ -390,18 +289,11 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     let mut seen = std::collections::BTreeSet::new();
     for (file, want) in cases {
         let err = load(&dir.join(file)).expect_err(file).to_string();
-        assert!(
-            err.contains(file),
-            "{file}: error does not name the file: {err}"
-        );
+        assert!(err.contains(file), "{file}: error does not name the file: {err}");
         assert!(err.contains(want), "{file}: expected {want:?} in {err:?}");
         assert!(seen.insert(err), "{file}: same message as another case");
     }
-    assert_eq!(
-        std::fs::read_dir(&dir).unwrap().count(),
-        cases.len(),
-        "every file in the corpus is covered"
-    );
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every file in the corpus is covered");
     // Through the binary: exit 1, a clear message, no MCAP written.
     let out_dir = std::env::temp_dir().join(format!("flexlink-bad-{}", std::process::id()));
     std::fs::create_dir_all(&out_dir).unwrap();
@@ -415,15 +307,8 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.starts_with("error: ") && err.contains("range_g") && !err.contains("panicked"),
-        "{err}"
-    );
-    assert_eq!(
-        std::fs::read_dir(&out_dir).unwrap().count(),
-        0,
-        "no output, not even a partial one"
-    );
+    assert!(err.starts_with("error: ") && err.contains("range_g") && !err.contains("panicked"), "{err}");
+    assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0, "no output, not even a partial one");
     std::fs::remove_dir_all(&out_dir).unwrap();
 }
 
@@ -445,11 +330,6 @@ kind = "pid"
 kp = 1e6
 kd = 0.0
 "#;
-    let err = run(&scenario(text), &mut [], &mut |_| {})
-        .expect_err("must diverge")
-        .to_string();
-    assert!(
-        err.contains("diverged at t = ") && err.contains("smaller physics.dt_max_secs"),
-        "{err}"
-    );
+    let err = run(&scenario(text), &mut [], &mut |_| {}).expect_err("must diverge").to_string();
+    assert!(err.contains("diverged at t = ") && err.contains("smaller physics.dt_max_secs"), "{err}");
 }

@@ -8,19 +8,11 @@ use flexlink::model::{BeamProperties, LinkModel};
 use flexlink::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
 
 fn spec(n: usize, layout: Layout) -> BeamSpec {
-    BeamSpec {
-        layout,
-        ..BeamSpec::default_device(n)
-    }
+    BeamSpec { layout, ..BeamSpec::default_device(n) }
 }
 
 fn fine(clamped: bool) -> ChainParams {
-    ChainParams {
-        dt_secs: 1e-4,
-        solver_iterations: 4,
-        spring_theta: 0.5,
-        clamped,
-    }
+    ChainParams { dt_secs: 1e-4, solver_iterations: 4, spring_theta: 0.5, clamped }
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -50,11 +42,7 @@ fn one_element_chain_follows_the_two_dof_model() {
     let steps = (2.0 / p.dt_secs) as usize;
     let (mut th_c, mut th_l, mut ph_c, mut ph_l) = (vec![], vec![], vec![], vec![]);
     for s in 0..steps {
-        let tau = if (s as f64) * p.dt_secs < 0.05 {
-            5e-3
-        } else {
-            0.0
-        };
+        let tau = if (s as f64) * p.dt_secs < 0.05 { 5e-3 } else { 0.0 };
         chain.step(tau);
         sim.step(tau);
         th_c.push(chain.state().q[0]);
@@ -86,10 +74,7 @@ fn engine_modes_match_the_linear_model() {
             let want = LumpedModel::from_model(&model).modes(clamped).hz();
             assert_eq!(got.len(), n.min(3), "N={n}: found {got:?}");
             for (g, w) in got.iter().zip(&want) {
-                assert!(
-                    (g / w - 1.0).abs() < 2e-3,
-                    "N={n} clamped={clamped}: {g} vs {w}"
-                );
+                assert!((g / w - 1.0).abs() < 2e-3, "N={n} clamped={clamped}: {g} vs {w}");
             }
         }
     }
@@ -97,13 +82,8 @@ fn engine_modes_match_the_linear_model() {
 
 fn rel_errors(layout: Layout, n: usize, hub: HubCondition) -> Vec<f64> {
     let model = spec(n, layout).build().unwrap();
-    let lumped = LumpedModel::from_model(&model)
-        .modes(hub == HubCondition::Clamped)
-        .hz();
-    let beam = EulerBernoulli {
-        props: model.beam.unwrap(),
-    }
-    .frequencies_hz(3, hub);
+    let lumped = LumpedModel::from_model(&model).modes(hub == HubCondition::Clamped).hz();
+    let beam = EulerBernoulli { props: model.beam.unwrap() }.frequencies_hz(3, hub);
     lumped.iter().zip(&beam).map(|(l, b)| l / b - 1.0).collect()
 }
 
@@ -115,46 +95,23 @@ fn chain_converges_to_the_beam_at_the_expected_order() {
     for hub in [HubCondition::Clamped, HubCondition::Free] {
         let e8 = rel_errors(Layout::Midpoint, 8, hub);
         let e16 = rel_errors(Layout::Midpoint, 16, hub);
-        assert!(
-            e8[0] > 0.0 && e8[0] < 4e-3,
-            "{hub:?} N=8 mode-1 error {:+.3e}",
-            e8[0]
-        );
-        assert!(
-            e16[0] > 0.0 && e16[0] < 1e-3,
-            "{hub:?} N=16 mode-1 error {:+.3e}",
-            e16[0]
-        );
+        assert!(e8[0] > 0.0 && e8[0] < 4e-3, "{hub:?} N=8 mode-1 error {:+.3e}", e8[0]);
+        assert!(e16[0] > 0.0 && e16[0] < 1e-3, "{hub:?} N=16 mode-1 error {:+.3e}", e16[0]);
         for m in 0..3 {
             let order = (e8[m] / e16[m]).log2();
-            assert!(
-                (1.8..=2.2).contains(&order),
-                "{hub:?} midpoint mode {} order {order:.3}",
-                m + 1
-            );
+            assert!((1.8..=2.2).contains(&order), "{hub:?} midpoint mode {} order {order:.3}", m + 1);
         }
         let n8 = rel_errors(Layout::Naive, 8, hub);
         let n16 = rel_errors(Layout::Naive, 16, hub);
         for m in 0..3 {
-            assert!(
-                n8[m] < 0.0 && n16[m] < 0.0,
-                "{hub:?} naive mode {} must be too soft",
-                m + 1
-            );
+            assert!(n8[m] < 0.0 && n16[m] < 0.0, "{hub:?} naive mode {} must be too soft", m + 1);
             let order = (n8[m] / n16[m]).log2();
-            assert!(
-                (0.8..=1.2).contains(&order),
-                "{hub:?} naive mode {} order {order:.3}",
-                m + 1
-            );
+            assert!((0.8..=1.2).contains(&order), "{hub:?} naive mode {} order {order:.3}", m + 1);
         }
         // Root-2EI layout: second order from below.
         let b8 = rel_errors(Layout::RootDouble, 8, hub);
         let b16 = rel_errors(Layout::RootDouble, 16, hub);
-        assert!(
-            b8[0] < 0.0 && (1.8..=2.2).contains(&(b8[0] / b16[0]).log2()),
-            "{hub:?} root-2EI {b8:?} {b16:?}"
-        );
+        assert!(b8[0] < 0.0 && (1.8..=2.2).contains(&(b8[0] / b16[0]).log2()), "{hub:?} root-2EI {b8:?} {b16:?}");
     }
     // And the engine itself, not only the lumped model: clamped N = 8 and 16, mode 1.
     for (n, bound) in [(8, 4e-3), (16, 1e-3)] {
@@ -162,10 +119,7 @@ fn chain_converges_to_the_beam_at_the_expected_order() {
         let mut mp = MeasureParams::default();
         mp.chain.clamped = true;
         let f = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
-        let b = EulerBernoulli {
-            props: model.beam.unwrap(),
-        }
-        .frequencies_hz(1, HubCondition::Clamped)[0];
+        let b = EulerBernoulli { props: model.beam.unwrap() }.frequencies_hz(1, HubCondition::Clamped)[0];
         let e = f / b - 1.0;
         assert!(e > 0.0 && e < bound, "engine N={n}: {e:+.3e}");
     }
@@ -177,11 +131,7 @@ fn chain_converges_to_the_beam_at_the_expected_order() {
 fn layout_errors_match_the_published_check_values() {
     let c = rel_errors(Layout::Midpoint, 8, HubCondition::Clamped);
     let b = rel_errors(Layout::RootDouble, 8, HubCondition::Clamped);
-    for (got, want) in c
-        .iter()
-        .zip([3.6e-3, 1.3e-2, 2.0e-2])
-        .chain(b.iter().zip([-7.1e-3, -2.4e-2, -3.9e-2]))
-    {
+    for (got, want) in c.iter().zip([3.6e-3, 1.3e-2, 2.0e-2]).chain(b.iter().zip([-7.1e-3, -2.4e-2, -3.9e-2])) {
         assert!((got / want - 1.0).abs() < 0.06, "{got:+.3e} vs {want:+.3e}");
     }
 }
@@ -204,22 +154,14 @@ fn work_in_equals_energy_after_a_pulse() {
             work += 0.02 * 0.5 * (before + chain.state().qd[0]) * p.dt_secs;
         }
         let e = chain.energy_j();
-        assert!(
-            (e / work - 1.0).abs() < 5e-3,
-            "N={n}: energy {e:.6e} vs work {work:.6e}"
-        );
+        assert!((e / work - 1.0).abs() < 5e-3, "N={n}: energy {e:.6e} vs work {work:.6e}");
     }
 }
 
 /// Test 4b. With structural damping (zeta_1 = 1%) the energy after the pulse never rises.
 #[test]
 fn damped_energy_falls_monotonically() {
-    let model = BeamSpec {
-        damping: Damping::FirstModeRatio(0.01),
-        ..BeamSpec::default_device(8)
-    }
-    .build()
-    .unwrap();
+    let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
     let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
     for _ in 0..20 {
         chain.step(0.02);
@@ -228,10 +170,7 @@ fn damped_energy_falls_monotonically() {
     for s in 0..3000 {
         chain.step(0.0);
         let e = chain.energy_j();
-        assert!(
-            e <= last * (1.0 + 1e-12),
-            "energy rose at step {s}: {last} -> {e}"
-        );
+        assert!(e <= last * (1.0 + 1e-12), "energy rose at step {s}: {last} -> {e}");
         last = e;
     }
 }
@@ -240,12 +179,7 @@ fn damped_energy_falls_monotonically() {
 /// zeta = 0.02 exactly (stiffness-proportional damping is classical).
 #[test]
 fn modal_damping_ratio_is_honoured() {
-    let model = BeamSpec {
-        damping: Damping::FirstModeRatio(0.02),
-        ..BeamSpec::default_device(8)
-    }
-    .build()
-    .unwrap();
+    let model = BeamSpec { damping: Damping::FirstModeRatio(0.02), ..BeamSpec::default_device(8) }.build().unwrap();
     let z = LumpedModel::from_model(&model).modes(false).damping_ratio;
     assert!((z[0] - 0.02).abs() < 1e-12, "{z:?}");
 }
@@ -258,13 +192,7 @@ fn modal_damping_ratio_is_honoured() {
 fn numerical_damping_is_beta_omega_h_over_two() {
     let model = spec(8, Layout::Midpoint).build().unwrap();
     let w = LumpedModel::from_model(&model).modes(false).omega_radps;
-    for p in [
-        ChainParams::default(),
-        ChainParams {
-            spring_theta: 1.0,
-            ..ChainParams::default()
-        },
-    ] {
+    for p in [ChainParams::default(), ChainParams { spring_theta: 1.0, ..ChainParams::default() }] {
         let h = p.dt_secs / p.solver_iterations as f64;
         let z = engine_damping_ratios(&model, p, 3.0, 2).unwrap();
         for m in 0..2 {
@@ -287,12 +215,7 @@ fn geometric_stiffness(model: &LinkModel, omega: f64) -> nalgebra::DMatrix<f64> 
     let n = model.elements();
     let v = |q: &[f64]| -> f64 {
         let c = chain.com_positions_m(q);
-        -0.5 * omega
-            * omega
-            * c.iter()
-                .zip(&chain.mass_kg)
-                .map(|(c, m)| m * (c[0] * c[0] + c[1] * c[1]))
-                .sum::<f64>()
+        -0.5 * omega * omega * c.iter().zip(&chain.mass_kg).map(|(c, m)| m * (c[0] * c[0] + c[1] * c[1])).sum::<f64>()
     };
     let h = 1e-4;
     let mut k = nalgebra::DMatrix::zeros(n, n);
@@ -324,17 +247,11 @@ fn spinning_link_stiffens() {
     let omega = 12.0;
     let lumped = LumpedModel::from_model(&model);
     let f0 = lumped.modes(true).hz()[0];
-    let mut mp = MeasureParams {
-        duration_secs: 3.0,
-        ..MeasureParams::default()
-    };
+    let mut mp = MeasureParams { duration_secs: 3.0, ..MeasureParams::default() };
     let still = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
     mp.hub_rate_radps = omega;
     let spinning = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
-    assert!(
-        spinning > still * 1.02,
-        "no stiffening: {still} -> {spinning} Hz"
-    );
+    assert!(spinning > still * 1.02, "no stiffening: {still} -> {spinning} Hz");
 
     let n = model.elements();
     let m = lumped.mass.view((1, 1), (n, n)).into_owned();
@@ -343,16 +260,10 @@ fn spinning_link_stiffens() {
     let chol = m.cholesky().unwrap();
     let linv = chol.l().try_inverse().unwrap();
     let a = &linv * k * linv.transpose();
-    let w2 = a
-        .symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let w2 = a.symmetric_eigen().eigenvalues.iter().cloned().fold(f64::INFINITY, f64::min);
     let f_hand = w2.sqrt() / (2.0 * std::f64::consts::PI);
     let w0 = 2.0 * std::f64::consts::PI * f0;
-    let f_southwell =
-        (w0 * w0 + (1.193 - 1.0) * omega * omega).sqrt() / (2.0 * std::f64::consts::PI);
+    let f_southwell = (w0 * w0 + (1.193 - 1.0) * omega * omega).sqrt() / (2.0 * std::f64::consts::PI);
     let rise = spinning - still;
     assert!(
         (rise / (f_hand - f0) - 1.0).abs() < 0.10,
@@ -390,22 +301,11 @@ fn engine_bodies_carry_the_model_mass_properties() {
     let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
     // Rapier settles a body's mass properties at the start of its first step.
     chain.step(0.0);
-    for (b, (body, (m, com, izz))) in model
-        .bodies
-        .iter()
-        .zip(chain.body_mass_properties())
-        .enumerate()
-    {
+    for (b, (body, (m, com, izz))) in model.bodies.iter().zip(chain.body_mass_properties()).enumerate() {
         let origin = model.joint_position_m(b);
         assert!((m / body.mass.mass_kg - 1.0).abs() < 1e-12, "body {b}");
-        assert!(
-            (com[0] - (body.mass.com_m[0] - origin[0])).abs() < 1e-12,
-            "body {b}"
-        );
-        assert!(
-            (izz / body.mass.inertia_kgm2[2][2] - 1.0).abs() < 1e-9,
-            "body {b}"
-        );
+        assert!((com[0] - (body.mass.com_m[0] - origin[0])).abs() < 1e-12, "body {b}");
+        assert!((izz / body.mass.inertia_kgm2[2][2] - 1.0).abs() < 1e-9, "body {b}");
         let boxes = chain.collider_half_extents(b);
         assert_eq!(boxes.len(), body.visuals.len());
         for (h, v) in boxes.iter().zip(&body.visuals) {
@@ -430,8 +330,8 @@ fn engine_poses_agree_with_planar_kinematics() {
             (r[0] - k.position_m[0]).abs() < 1e-9 && (r[1] - k.position_m[1]).abs() < 1e-9,
             "body {b}: {r:?} vs {k:?}"
         );
-        let d = (r[2] - k.angle_rad + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-            - std::f64::consts::PI;
+        let d =
+            (r[2] - k.angle_rad + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
         assert!(d.abs() < 1e-9, "body {b} angle {} vs {}", r[2], k.angle_rad);
     }
 }

@@ -25,17 +25,10 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let l = from_text(PD, &root.join("pd.toml"), &root).unwrap();
     let (m, c) = (d.join("run.mcap"), d.join("run.csv"));
-    let info = RunInfo {
-        scenario_file: "pd.toml",
-        scenario_text: PD,
-        urdf_text: &l.urdf_text,
-        seed: 1,
-    };
+    let info = RunInfo { scenario_file: "pd.toml", scenario_text: PD, urdf_text: &l.urdf_text, seed: 1 };
     let mut rec = McapRecorder::create(&m, true, &l.model, &info, 60.0).unwrap();
     let mut csv = CsvRecorder::create(&c, true).unwrap();
-    let s = run(&l, &mut [&mut rec, &mut csv], &mut |_| {})
-        .unwrap()
-        .summary;
+    let s = run(&l, &mut [&mut rec, &mut csv], &mut |_| {}).unwrap().summary;
     rec.finish().unwrap();
     csv.finish().unwrap();
     (m, c, s.max_abs_u)
@@ -59,25 +52,14 @@ fn run_plot_is_written_and_spans_the_run() {
     }
     // The spectrum runs from one bin to below Nyquist (1.2 kHz loop: under 600 Hz).
     assert!(ranges[5].0 .0 > 0.0 && ranges[5].0 .1 < 600.0);
-    let (umin, umax) = log
-        .u
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| {
-            (a.min(u), b.max(u))
-        });
+    let (umin, umax) = log.u.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| (a.min(u), b.max(u)));
     assert_eq!(ranges[4].1, (umin, umax));
     assert_eq!(umin.abs().max(umax.abs()), max_u);
     let thd = log.theta_d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     assert!(ranges[0].1 .1 >= thd);
     // Refuses to overwrite, and PNG is refused with a clear reason.
-    assert!(write_svg(&fig, &out, false)
-        .unwrap_err()
-        .to_string()
-        .contains("--force"));
-    assert!(write_svg(&fig, &d.join("run.png"), false)
-        .unwrap_err()
-        .to_string()
-        .contains("only SVG"));
+    assert!(write_svg(&fig, &out, false).unwrap_err().to_string().contains("--force"));
+    assert!(write_svg(&fig, &d.join("run.png"), false).unwrap_err().to_string().contains("only SVG"));
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -106,35 +88,14 @@ fn compare_a_run_with_its_own_log() {
     let (m, c, _) = run_files(&d);
     let (a, b) = (read_run(&m).unwrap(), read_run(&c).unwrap());
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();
-    assert!(
-        cmp.hub_angle_rms_diff_rad < 1e-5,
-        "{}",
-        cmp.hub_angle_rms_diff_rad
-    );
-    assert!(
-        (cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4,
-        "{} vs {}",
-        cmp.itae_a,
-        cmp.itae_b
-    );
+    assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
+    assert!((cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4, "{} vs {}", cmp.itae_a, cmp.itae_b);
     write_svg(&cmp.figure, &d.join("cmp.svg"), false).unwrap();
     for (text, want) in [
-        (
-            "0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0\n",
-            "log.csv:2: expected 10 columns, found 9",
-        ),
-        (
-            "0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0,NaN\n",
-            "log.csv:2: a value is NaN",
-        ),
-        (
-            "0.2,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0,0\n",
-            "log.csv:2: time 0.1 does not increase",
-        ),
-        (
-            "0,0,0,0,0,0,0,0,0,0\n0.1,0,x,0,0,0,0,0,0,0\n",
-            "log.csv:2: not a number",
-        ),
+        ("0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0\n", "log.csv:2: expected 10 columns, found 9"),
+        ("0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0,NaN\n", "log.csv:2: a value is NaN"),
+        ("0.2,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0,0\n", "log.csv:2: time 0.1 does not increase"),
+        ("0,0,0,0,0,0,0,0,0,0\n0.1,0,x,0,0,0,0,0,0,0\n", "log.csv:2: not a number"),
     ] {
         let e = read_log(text, "log.csv").unwrap_err().to_string();
         assert!(e.contains(want), "{e}");

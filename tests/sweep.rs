@@ -34,10 +34,7 @@ fn base_file(name: &str) -> PathBuf {
 fn a_sweep_table_equals_its_single_runs() {
     let file = base_file("single");
     let axes = vec![
-        Axis {
-            key: "model.elements".into(),
-            values: vec!["1".into(), "3".into()],
-        },
+        Axis { key: "model.elements".into(), values: vec!["1".into(), "3".into()] },
         Axis::parse("controller.kp=4,8,-1").unwrap(),
     ];
     let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
@@ -45,18 +42,12 @@ fn a_sweep_table_equals_its_single_runs() {
     for r in &rows {
         let kp = &r.overrides[1].1;
         if kp == "-1" {
-            assert!(
-                r.error.as_deref().unwrap().contains("controller.kp"),
-                "{:?}",
-                r.error
-            );
+            assert!(r.error.as_deref().unwrap().contains("controller.kp"), "{:?}", r.error);
             continue;
         }
         let text = apply(BASE, &r.overrides).unwrap();
         let loaded = flexlink::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
-        let mut single = flexlink::run::run(&loaded, &mut [], &mut |_| {})
-            .unwrap()
-            .summary;
+        let mut single = flexlink::run::run(&loaded, &mut [], &mut |_| {}).unwrap().summary;
         single.wall_secs = 0.0;
         single.realtime_factor = 0.0;
         assert_eq!(r.summary.unwrap(), single, "point {}", r.index);
@@ -70,29 +61,18 @@ fn a_sweep_table_equals_its_single_runs() {
 fn sweep_frequency_error_converges_at_second_order() {
     let file = base_file("order");
     let axes = vec![
-        Axis {
-            key: "model.elements".into(),
-            values: vec!["8".into(), "16".into()],
-        },
+        Axis { key: "model.elements".into(), values: vec!["8".into(), "16".into()] },
         Axis::parse("duration_secs=0.01").unwrap(),
     ];
     let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
     let err = |r: &flexlink::sweep::Row| -> Vec<f64> {
-        r.modes_hz
-            .iter()
-            .zip(&r.beam_hz)
-            .map(|(a, b)| a / b - 1.0)
-            .collect()
+        r.modes_hz.iter().zip(&r.beam_hz).map(|(a, b)| a / b - 1.0).collect()
     };
     let (e8, e16) = (err(&rows[0]), err(&rows[1]));
     for m in 0..3 {
         assert!(e8[m] > 0.0 && e16[m] > 0.0);
         let order = (e8[m] / e16[m]).log2();
-        assert!(
-            (1.8..=2.2).contains(&order),
-            "mode {}: order {order}",
-            m + 1
-        );
+        assert!((1.8..=2.2).contains(&order), "mode {}: order {order}", m + 1);
     }
     std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
@@ -102,28 +82,17 @@ fn sweep_frequency_error_converges_at_second_order() {
 fn sharded_sweeps_merge_into_the_unsharded_one() {
     let file = base_file("shards");
     let axes = vec![
-        Axis {
-            key: "model.elements".into(),
-            values: vec!["1".into(), "2".into()],
-        },
+        Axis { key: "model.elements".into(), values: vec!["1".into(), "2".into()] },
         Axis::parse("controller.kd=0.2,0.4").unwrap(),
     ];
     assert_eq!(grid(&axes).len(), 4);
     let full = to_csv(&run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap());
     let shards: Vec<(String, String)> = (0..3)
-        .map(|i| {
-            (
-                format!("shard{i}"),
-                to_csv(&run_sweep(&file, &axes, Some((i, 3)), 1, None, &|| {}).unwrap()),
-            )
-        })
+        .map(|i| (format!("shard{i}"), to_csv(&run_sweep(&file, &axes, Some((i, 3)), 1, None, &|| {}).unwrap())))
         .collect();
     assert_eq!(merge(&shards).unwrap(), full);
     let twice = vec![shards[0].clone(), shards[0].clone()];
-    assert!(merge(&twice)
-        .unwrap_err()
-        .to_string()
-        .contains("appears in two tables"));
+    assert!(merge(&twice).unwrap_err().to_string().contains("appears in two tables"));
     std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
 
@@ -131,17 +100,10 @@ fn sharded_sweeps_merge_into_the_unsharded_one() {
 #[test]
 fn elements_need_a_beam_model() {
     let file = root().join("scenarios/hub-pd.toml");
-    let axes = vec![Axis {
-        key: "model.elements".into(),
-        values: vec!["4".into()],
-    }];
+    let axes = vec![Axis { key: "model.elements".into(), values: vec!["4".into()] }];
     let rows = run_sweep(Path::new(&file), &axes, None, 1, None, &|| {}).unwrap();
     assert!(
-        rows[0]
-            .error
-            .as_deref()
-            .unwrap()
-            .contains("--elements needs a scenario whose [model] is `beam"),
+        rows[0].error.as_deref().unwrap().contains("--elements needs a scenario whose [model] is `beam"),
         "{:?}",
         rows[0].error
     );

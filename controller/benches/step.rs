@@ -11,10 +11,7 @@ fn bench<C: Controller<f32>>(c: &mut Criterion, name: &str, mut ctl: C) {
     let inputs: Vec<_> = (0..10_000u64)
         .map(|k| {
             let t = k as f64 * 1e-3;
-            let m = (
-                0.7 * (3.0 * t).sin() as f32,
-                (2.0 * (40.0 * t).sin()) as f32,
-            );
+            let m = (0.7 * (3.0 * t).sin() as f32, (2.0 * (40.0 * t).sin()) as f32);
             (m, Trajectory::PAPER.sample::<f32>(t))
         })
         .collect();
@@ -23,11 +20,7 @@ fn bench<C: Controller<f32>>(c: &mut Criterion, name: &str, mut ctl: C) {
         b.iter(|| {
             k += 1;
             let ((angle, accel), r) = &inputs[(k % 10_000) as usize];
-            let m = Measurement {
-                timestamp_us: k * 1000,
-                hub_angle_rad: *angle,
-                tip_accel_mps2: *accel,
-            };
+            let m = Measurement { timestamp_us: k * 1000, hub_angle_rad: *angle, tip_accel_mps2: *accel };
             black_box(ctl.step(black_box(&m), black_box(r)))
         })
     });
@@ -40,21 +33,9 @@ fn steps(c: &mut Criterion) {
         std::mem::size_of::<AdaptiveSmc<f32>>(),
         std::mem::size_of::<HubPid<f32>>()
     );
-    bench(
-        c,
-        "intelligent_f32_7_step",
-        Intelligent::<f32, 7>::intelligent(SmcParams::default()).unwrap(),
-    );
-    bench(
-        c,
-        "adaptive_f32_step",
-        AdaptiveSmc::<f32>::adaptive(SmcParams::default()).unwrap(),
-    );
-    bench(
-        c,
-        "pid_f32_step",
-        HubPid::<f32>::new(PidParams::default()).unwrap(),
-    );
+    bench(c, "intelligent_f32_7_step", Intelligent::<f32, 7>::intelligent(SmcParams::default()).unwrap());
+    bench(c, "adaptive_f32_step", AdaptiveSmc::<f32>::adaptive(SmcParams::default()).unwrap());
+    bench(c, "pid_f32_step", HubPid::<f32>::new(PidParams::default()).unwrap());
 }
 
 criterion_group! {

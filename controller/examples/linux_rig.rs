@@ -29,10 +29,7 @@ impl QuadratureCounter for SysfsCounter {
     const BITS: u32 = 32;
     fn raw_count(&mut self) -> Result<u32, Self::Error> {
         let s = fs::read_to_string(&self.0)?;
-        s.trim()
-            .parse::<u64>()
-            .map(|v| v as u32)
-            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+        s.trim().parse::<u64>().map(|v| v as u32).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
     }
 }
 
@@ -80,36 +77,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir_line: u32 = args.get(3).map_or(Ok(17), |s| s.parse())?;
 
     let mut accel = Mma8452q::new(I2cdev::new(i2c_path)?, Address::Sa0High);
-    accel
-        .init(Config::default())
-        .map_err(|e| format!("accelerometer: {e:?}"))?;
-    let encoder = Encoder::new(
-        SysfsCounter("/sys/bus/counter/devices/counter0/count0/count".into()),
-        EncoderConfig::default(),
-    )?;
-    let line = Chip::new(chip_path)?.get_line(dir_line)?.request(
-        LineRequestFlags::OUTPUT,
-        0,
-        "flexlink-dir",
-    )?;
-    let pwm = SysfsPwm {
-        dir: "/sys/class/pwm/pwmchip0/pwm0".into(),
-        period_ns: 50_000,
-    };
-    let motor = HBridge::new(
-        pwm,
-        CdevPin::new(line)?,
-        DriveConfig {
-            supply_v: 12.0,
-            ..DriveConfig::default()
-        },
-    )
-    .map_err(|e| format!("motor: {e:?}"))?;
+    accel.init(Config::default()).map_err(|e| format!("accelerometer: {e:?}"))?;
+    let encoder =
+        Encoder::new(SysfsCounter("/sys/bus/counter/devices/counter0/count0/count".into()), EncoderConfig::default())?;
+    let line = Chip::new(chip_path)?.get_line(dir_line)?.request(LineRequestFlags::OUTPUT, 0, "flexlink-dir")?;
+    let pwm = SysfsPwm { dir: "/sys/class/pwm/pwmchip0/pwm0".into(), period_ns: 50_000 };
+    let motor = HBridge::new(pwm, CdevPin::new(line)?, DriveConfig { supply_v: 12.0, ..DriveConfig::default() })
+        .map_err(|e| format!("motor: {e:?}"))?;
     let clock = MonotonicClock(Instant::now());
-    let mut rig = Rig::new(accel, encoder, motor, clock, SafetyConfig::default())
-        .map_err(|e| format!("rig: {e:?}"))?;
-    let mut controller =
-        Intelligent::<f32, 7>::intelligent(SmcParams::default()).map_err(|e| format!("{e}"))?;
+    let mut rig = Rig::new(accel, encoder, motor, clock, SafetyConfig::default()).map_err(|e| format!("rig: {e:?}"))?;
+    let mut controller = Intelligent::<f32, 7>::intelligent(SmcParams::default()).map_err(|e| format!("{e}"))?;
 
     rig.arm();
     let start = Instant::now();

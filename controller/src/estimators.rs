@@ -28,12 +28,7 @@ pub struct Levant1<F> {
 impl<F: Real> Levant1<F> {
     /// A differentiator for signals with `|f''| <= lipschitz`.
     pub fn new(lipschitz: F) -> Self {
-        Self {
-            lipschitz,
-            z0: F::ZERO,
-            z1: F::ZERO,
-            started: false,
-        }
+        Self { lipschitz, z0: F::ZERO, z1: F::ZERO, started: false }
     }
 
     /// Takes the sample `f` taken `dt` after the previous one; returns `(f, f')` estimates. The first
@@ -83,15 +78,7 @@ impl<F: Real> Levant2<F> {
     /// A differentiator for signals with `|f'''| <= lipschitz`.
     pub fn new(lipschitz: F) -> Self {
         let l13 = lipschitz.cbrt();
-        Self {
-            lipschitz,
-            l13,
-            l23: l13 * l13,
-            z0: F::ZERO,
-            z1: F::ZERO,
-            z2: F::ZERO,
-            started: false,
-        }
+        Self { lipschitz, l13, l23: l13 * l13, z0: F::ZERO, z1: F::ZERO, z2: F::ZERO, started: false }
     }
 
     /// Takes the sample `f` taken `dt` after the previous one; returns `(f, f', f'')` estimates.
@@ -134,11 +121,7 @@ pub struct LowPass<F> {
 impl<F: Real> LowPass<F> {
     /// A filter with time constant `tau_secs`.
     pub fn new(tau_secs: F) -> Self {
-        Self {
-            tau_secs,
-            y: F::ZERO,
-            started: false,
-        }
+        Self { tau_secs, y: F::ZERO, started: false }
     }
 
     /// Filters one sample.
@@ -170,10 +153,7 @@ pub struct FilteredDerivative<F> {
 impl<F: Real> FilteredDerivative<F> {
     /// A derivative filtered at `bandwidth_radps`.
     pub fn new(bandwidth_radps: F) -> Self {
-        Self {
-            bandwidth_radps,
-            lp: LowPass::new(F::ONE / bandwidth_radps),
-        }
+        Self { bandwidth_radps, lp: LowPass::new(F::ONE / bandwidth_radps) }
     }
 
     /// Takes one sample; returns the derivative estimate.
@@ -192,10 +172,7 @@ impl<F: Real> FilteredDerivative<F> {
 /// How the hub's velocity and acceleration are estimated from the encoder angle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum HubDifferentiator {
     /// One second-order Levant differentiator on theta (the paper's choice).
     Levant2 {
@@ -220,9 +197,7 @@ pub enum HubDifferentiator {
 
 impl Default for HubDifferentiator {
     fn default() -> Self {
-        HubDifferentiator::Levant2 {
-            lipschitz_radps3: 200.0,
-        }
+        HubDifferentiator::Levant2 { lipschitz_radps3: 200.0 }
     }
 }
 
@@ -278,20 +253,12 @@ impl EstimatorParams {
             }
         };
         match self.hub {
-            HubDifferentiator::Levant2 { lipschitz_radps3 } => {
-                pos("lipschitz_radps3", lipschitz_radps3)?
-            }
-            HubDifferentiator::Levant1Cascade {
-                vel_lipschitz_radps2,
-                acc_lipschitz_radps3,
-            } => {
+            HubDifferentiator::Levant2 { lipschitz_radps3 } => pos("lipschitz_radps3", lipschitz_radps3)?,
+            HubDifferentiator::Levant1Cascade { vel_lipschitz_radps2, acc_lipschitz_radps3 } => {
                 pos("vel_lipschitz_radps2", vel_lipschitz_radps2)?;
                 pos("acc_lipschitz_radps3", acc_lipschitz_radps3)?;
             }
-            HubDifferentiator::Filtered {
-                vel_bandwidth_radps,
-                acc_bandwidth_radps,
-            } => {
+            HubDifferentiator::Filtered { vel_bandwidth_radps, acc_bandwidth_radps } => {
                 pos("vel_bandwidth_radps", vel_bandwidth_radps)?;
                 pos("acc_bandwidth_radps", acc_bandwidth_radps)?;
             }
@@ -335,12 +302,7 @@ pub struct ElasticEstimator<F> {
 impl<F: Real> ElasticEstimator<F> {
     /// An estimator for an accelerometer `link_length_m` from the axis.
     pub fn new(link_length_m: F, dc_block_secs: F, leak_secs: F) -> Self {
-        Self {
-            link_length_m,
-            dc_block_secs,
-            leak_secs,
-            ..Default::default()
-        }
+        Self { link_length_m, dc_block_secs, leak_secs, ..Default::default() }
     }
 
     /// Takes the tangential tip acceleration (m/s^2) and the hub acceleration estimate (rad/s^2).

@@ -2,8 +2,7 @@
 //! estimators.
 
 use crate::estimators::{
-    ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2,
-    LowPass,
+    ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2, LowPass,
 };
 use crate::real::Real;
 use crate::{Measurement, Reject};
@@ -52,20 +51,11 @@ impl<F: Real> Frontend<F> {
     /// A front end with validated parameters.
     pub fn new(p: &EstimatorParams) -> Self {
         let hub = match p.hub {
-            HubDifferentiator::Levant2 { lipschitz_radps3 } => {
-                Hub::Levant2(Levant2::new(F::c(lipschitz_radps3)))
+            HubDifferentiator::Levant2 { lipschitz_radps3 } => Hub::Levant2(Levant2::new(F::c(lipschitz_radps3))),
+            HubDifferentiator::Levant1Cascade { vel_lipschitz_radps2, acc_lipschitz_radps3 } => {
+                Hub::Cascade(Levant1::new(F::c(vel_lipschitz_radps2)), Levant1::new(F::c(acc_lipschitz_radps3)))
             }
-            HubDifferentiator::Levant1Cascade {
-                vel_lipschitz_radps2,
-                acc_lipschitz_radps3,
-            } => Hub::Cascade(
-                Levant1::new(F::c(vel_lipschitz_radps2)),
-                Levant1::new(F::c(acc_lipschitz_radps3)),
-            ),
-            HubDifferentiator::Filtered {
-                vel_bandwidth_radps,
-                acc_bandwidth_radps,
-            } => Hub::Filtered(
+            HubDifferentiator::Filtered { vel_bandwidth_radps, acc_bandwidth_radps } => Hub::Filtered(
                 FilteredDerivative::new(F::c(vel_bandwidth_radps)),
                 FilteredDerivative::new(F::c(acc_bandwidth_radps)),
             ),
@@ -86,11 +76,7 @@ impl<F: Real> Frontend<F> {
 
     /// Checks a sample and its reference, then updates the estimates; a refused sample leaves every
     /// state untouched.
-    pub fn accept(
-        &mut self,
-        m: &Measurement<F>,
-        r: &crate::Reference<F>,
-    ) -> Result<Estimates<F>, Reject> {
+    pub fn accept(&mut self, m: &Measurement<F>, r: &crate::Reference<F>) -> Result<Estimates<F>, Reject> {
         if !r.is_finite() {
             return Err(Reject::NonFiniteReference);
         }

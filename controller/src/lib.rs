@@ -112,23 +112,14 @@ pub struct Command<F> {
 
 impl<F: Real> Command<F> {
     fn rejected(&self, why: Reject) -> Command<F> {
-        Command {
-            status: Status::Rejected(why),
-            ..*self
-        }
+        Command { status: Status::Rejected(why), ..*self }
     }
 }
 
 /// Applies the optional limit; a non-finite law output becomes a zero command with [`Status::Fault`].
 pub(crate) fn finish<F: Real>(u: F, limit: Option<f64>, terms: Terms<F>) -> Command<F> {
     if !u.is_finite() {
-        return Command {
-            u: F::ZERO,
-            u_unlimited: F::ZERO,
-            saturated: false,
-            status: Status::Fault,
-            terms,
-        };
+        return Command { u: F::ZERO, u_unlimited: F::ZERO, saturated: false, status: Status::Fault, terms };
     }
     let (applied, saturated) = match limit {
         Some(l) => {
@@ -138,13 +129,7 @@ pub(crate) fn finish<F: Real>(u: F, limit: Option<f64>, terms: Terms<F>) -> Comm
         }
         None => (u, false),
     };
-    Command {
-        u: applied,
-        u_unlimited: u,
-        saturated,
-        status: Status::Ok,
-        terms,
-    }
+    Command { u: applied, u_unlimited: u, saturated, status: Status::Ok, terms }
 }
 
 /// A controller: one sample in, one command out.
@@ -189,13 +174,10 @@ impl ParamError {
     /// The parameter concerned, when there is one.
     pub fn field(&self) -> Option<&'static str> {
         match self {
-            ParamError::NotFinite(n)
-            | ParamError::NotPositive(n)
-            | ParamError::Negative(n)
-            | ParamError::Zero(n) => Some(n),
-            ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => {
-                Some("neuron_count")
+            ParamError::NotFinite(n) | ParamError::NotPositive(n) | ParamError::Negative(n) | ParamError::Zero(n) => {
+                Some(n)
             }
+            ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => Some("neuron_count"),
         }
     }
 
@@ -207,9 +189,7 @@ impl ParamError {
             ParamError::Negative(_) => "must be finite and >= 0",
             ParamError::Zero(_) => "must not be 0",
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
-            ParamError::PublishedLayoutNeedsSeven { .. } => {
-                "the published neuron layout has 7 neurons"
-            }
+            ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
         }
     }
 }
@@ -221,14 +201,12 @@ impl core::fmt::Display for ParamError {
             ParamError::NotPositive(n) => write!(f, "`{n}` must be finite and > 0"),
             ParamError::Negative(n) => write!(f, "`{n}` must be finite and >= 0"),
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
-            ParamError::NeuronCount { expected, got } => write!(
-                f,
-                "`neuron_count` is {expected} but the controller has {got} neurons"
-            ),
-            ParamError::PublishedLayoutNeedsSeven { got } => write!(
-                f,
-                "the published neuron layout has 7 neurons, not {got}: use a uniform layout"
-            ),
+            ParamError::NeuronCount { expected, got } => {
+                write!(f, "`neuron_count` is {expected} but the controller has {got} neurons")
+            }
+            ParamError::PublishedLayoutNeedsSeven { got } => {
+                write!(f, "the published neuron layout has 7 neurons, not {got}: use a uniform layout")
+            }
         }
     }
 }

@@ -25,10 +25,7 @@ pub struct Adaptive<F> {
 impl<F: Real> Adaptive<F> {
     /// With rate `nu`.
     pub fn new(nu: F) -> Self {
-        Self {
-            nu,
-            d_hat: [F::ZERO],
-        }
+        Self { nu, d_hat: [F::ZERO] }
     }
 }
 
@@ -49,10 +46,7 @@ impl<F: Real> DisturbanceEstimate<F> for Adaptive<F> {
 /// Where the N Gaussian neurons sit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum NeuronLayout {
     /// The published 7 neurons (N must be 7): centres
     /// `[-1.2, -1/1.5, -1/3, 0, 1/3, 1/1.5, 1.2] varphi`, widths `[1/2, 1/2, 1/4, 1/4, 1/4, 1/2, 1/2] varphi`.
@@ -92,14 +86,7 @@ impl<F: Real, const N: usize> GaussianNetwork<F, N> {
         for (k, w) in inv_widths.iter_mut().zip(&widths) {
             *k = F::ONE / (F::c(core::f64::consts::SQRT_2) * *w);
         }
-        Self {
-            nu,
-            centers,
-            widths,
-            weights: [F::ZERO; N],
-            activations: [F::ZERO; N],
-            inv_widths,
-        }
+        Self { nu, centers, widths, weights: [F::ZERO; N], activations: [F::ZERO; N], inv_widths }
     }
 
     /// Centres and widths of a layout for boundary-layer width `varphi`; `None` when the layout does
@@ -120,18 +107,11 @@ impl<F: Real, const N: usize> GaussianNetwork<F, N> {
                 }
                 Some((c, w))
             }
-            NeuronLayout::Uniform {
-                span_varphi,
-                width_varphi,
-            } => {
+            NeuronLayout::Uniform { span_varphi, width_varphi } => {
                 let mut c = [F::ZERO; N];
                 let w = [F::c(width_varphi) * varphi; N];
                 for (i, ci) in c.iter_mut().enumerate() {
-                    let x = if N == 1 {
-                        0.0
-                    } else {
-                        -span_varphi + 2.0 * span_varphi * i as f64 / (N - 1) as f64
-                    };
+                    let x = if N == 1 { 0.0 } else { -span_varphi + 2.0 * span_varphi * i as f64 / (N - 1) as f64 };
                     *ci = F::c(x) * varphi;
                 }
                 Some((c, w))

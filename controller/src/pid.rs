@@ -45,12 +45,7 @@ impl Default for PidParams {
 impl PidParams {
     /// Checks ranges: finite, non-negative gains.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (name, v) in [
-            ("kp", self.kp),
-            ("kd", self.kd),
-            ("ki", self.ki),
-            ("integral_limit", self.integral_limit),
-        ] {
+        for (name, v) in [("kp", self.kp), ("kd", self.kd), ("ki", self.ki), ("integral_limit", self.integral_limit)] {
             if !v.is_finite() {
                 return Err(ParamError::NotFinite(name));
             }
@@ -80,12 +75,7 @@ impl<F: Real> HubPid<F> {
     /// A PID with validated parameters.
     pub fn new(params: PidParams) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self {
-            params,
-            frontend: Frontend::new(&params.estimator),
-            integral: F::ZERO,
-            last: Command::default(),
-        })
+        Ok(Self { params, frontend: Frontend::new(&params.estimator), integral: F::ZERO, last: Command::default() })
     }
 }
 
@@ -103,14 +93,7 @@ impl<F: Real> Controller<F> for HubPid<F> {
         let lim = F::c(p.integral_limit);
         self.integral = (self.integral + e * est.dt_secs).clamp_to(-lim, lim);
         let u = -(F::c(p.kp) * e + F::c(p.kd) * ed + F::c(p.ki) * self.integral);
-        let terms = Terms {
-            e,
-            e_dot: ed,
-            e_ddot: edd,
-            u_equivalent: u,
-            estimates: est,
-            ..Terms::default()
-        };
+        let terms = Terms { e, e_dot: ed, e_ddot: edd, u_equivalent: u, estimates: est, ..Terms::default() };
         self.last = finish(u, p.u_limit, terms);
         if self.last.status == crate::Status::Fault {
             self.integral = F::ZERO;

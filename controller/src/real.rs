@@ -125,26 +125,8 @@ macro_rules! real_impl {
     };
 }
 
-real_impl!(
-    f32,
-    libm::sqrtf,
-    libm::expf,
-    libm::powf,
-    libm::cbrtf,
-    libm::fabsf,
-    libm::cosf,
-    libm::sinf
-);
-real_impl!(
-    f64,
-    libm::sqrt,
-    libm::exp,
-    libm::pow,
-    libm::cbrt,
-    libm::fabs,
-    libm::cos,
-    libm::sin
-);
+real_impl!(f32, libm::sqrtf, libm::expf, libm::powf, libm::cbrtf, libm::fabsf, libm::cosf, libm::sinf);
+real_impl!(f64, libm::sqrt, libm::exp, libm::pow, libm::cbrt, libm::fabs, libm::cos, libm::sin);
 
 /// `sat(x) = clamp(x, -1, 1)`, the boundary-layer saturation of the sliding-mode law.
 #[inline]

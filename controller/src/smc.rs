@@ -42,10 +42,7 @@ impl ErrorSign {
 /// The sliding surface and its `s_r'`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Surface {
     /// Eq. 6 with `alpha_a`, `lambda_a`, `alpha_u`, `lambda_u`, and `s_r'` its derivative.
     #[default]
@@ -190,12 +187,9 @@ impl SmcParams {
         if self.ms_hat == 0.0 {
             return Err(E::Zero("ms_hat"));
         }
-        for (name, v) in [
-            ("kappa", self.kappa),
-            ("nu", self.nu),
-            ("lambda_a", self.lambda_a),
-            ("lambda_u", self.lambda_u),
-        ] {
+        for (name, v) in
+            [("kappa", self.kappa), ("nu", self.nu), ("lambda_a", self.lambda_a), ("lambda_u", self.lambda_u)]
+        {
             if v < 0.0 {
                 return Err(E::Negative(name));
             }
@@ -210,11 +204,7 @@ impl SmcParams {
                 }
             }
         }
-        if let NeuronLayout::Uniform {
-            span_varphi,
-            width_varphi,
-        } = self.neurons
-        {
+        if let NeuronLayout::Uniform { span_varphi, width_varphi } = self.neurons {
             if !span_varphi.is_finite() || span_varphi < 0.0 {
                 return Err(E::Negative("span_varphi"));
             }
@@ -248,17 +238,11 @@ impl<F: Real, const N: usize> SlidingMode<F, GaussianNetwork<F, N>> {
     pub fn intelligent(params: SmcParams) -> Result<Self, ParamError> {
         params.validate()?;
         if params.neuron_count != N {
-            return Err(ParamError::NeuronCount {
-                expected: params.neuron_count,
-                got: N,
-            });
+            return Err(ParamError::NeuronCount { expected: params.neuron_count, got: N });
         }
         let (c, w) = GaussianNetwork::<F, N>::layout(params.neurons, F::c(params.varphi))
             .ok_or(ParamError::PublishedLayoutNeedsSeven { got: N })?;
-        Ok(Self::with_estimate(
-            params,
-            GaussianNetwork::new(F::c(params.nu), c, w),
-        ))
+        Ok(Self::with_estimate(params, GaussianNetwork::new(F::c(params.nu), c, w)))
     }
 }
 
@@ -296,35 +280,19 @@ impl<F: Real, D: DisturbanceEstimate<F>> SlidingMode<F, D> {
     /// The law itself, from estimates: what [`Controller::step`] runs after the front end.
     pub fn law(&mut self, est: &Estimates<F>, r: &Reference<F>) -> (F, Terms<F>) {
         let p = &self.params;
-        let (aa, la, au, lu) = (
-            F::c(p.alpha_a),
-            F::c(p.lambda_a),
-            F::c(p.alpha_u),
-            F::c(p.lambda_u),
-        );
+        let (aa, la, au, lu) = (F::c(p.alpha_a), F::c(p.lambda_a), F::c(p.alpha_u), F::c(p.lambda_u));
         let two = F::c(2.0);
         let sg = self.sign;
         let e = sg * (est.theta_rad - r.pos_rad);
         let ed = sg * (est.theta_dot_radps - r.vel_radps);
         let edd = sg * (est.theta_ddot_radps2 - r.acc_radps2);
-        let (ep, epd, epdd) = (
-            sg * est.phi_rad,
-            sg * est.phi_dot_radps,
-            sg * est.phi_ddot_radps2,
-        );
+        let (ep, epd, epdd) = (sg * est.phi_rad, sg * est.phi_dot_radps, sg * est.phi_ddot_radps2);
         let (s, s_r, s_r_dot) = match p.surface {
             Surface::Paper => {
-                let s_r = -sg * aa * r.acc_radps2
-                    + two * la * ed
-                    + la * la * e
-                    + two * lu * epd
-                    + lu * lu * ep;
+                let s_r = -sg * aa * r.acc_radps2 + two * la * ed + la * la * e + two * lu * epd + lu * lu * ep;
                 let s = sg * (aa * est.theta_ddot_radps2 + au * est.phi_ddot_radps2) + s_r;
-                let s_r_dot = -sg * aa * r.jerk_radps3
-                    + two * la * edd
-                    + la * la * ed
-                    + two * lu * epdd
-                    + lu * lu * epd;
+                let s_r_dot =
+                    -sg * aa * r.jerk_radps3 + two * la * edd + la * la * ed + two * lu * epdd + lu * lu * epd;
                 (s, s_r, s_r_dot)
             }
             Surface::Linear {
@@ -339,8 +307,7 @@ impl<F: Real, D: DisturbanceEstimate<F>> SlidingMode<F, D> {
                 let a = est.tip_accel_mps2 / F::c(p.estimator.link_length_m);
                 let s_r = F::c(e_coef) * e + F::c(e_dot_coef) * ed;
                 let s = s_r + F::c(e_ddot_coef) * edd + F::c(accel_coef) * a;
-                let s_r_dot =
-                    F::c(sr_e_dot_coef) * ed + F::c(sr_e_ddot_coef) * edd + F::c(sr_accel_coef) * a;
+                let s_r_dot = F::c(sr_e_dot_coef) * ed + F::c(sr_e_ddot_coef) * edd + F::c(sr_accel_coef) * a;
                 (s, s_r, s_r_dot)
             }
         };

@@ -30,10 +30,7 @@ impl<F: Real> Reference<F> {
 /// A reference trajectory, evaluated in `f64` time (seconds since the run started).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Trajectory {
     /// `theta_d = offset + amplitude cos(omega t)`; the paper's is amplitude pi/4, omega pi.
     Cosine {
@@ -83,35 +80,16 @@ impl Trajectory {
     /// Evaluates at `t_secs`, computed in `f64` and delivered in `F`.
     pub fn sample<F: Real>(&self, t_secs: f64) -> Reference<F> {
         let [p, v, a, j] = self.sample_f64(t_secs);
-        Reference {
-            pos_rad: F::c(p),
-            vel_radps: F::c(v),
-            acc_radps2: F::c(a),
-            jerk_radps3: F::c(j),
-        }
+        Reference { pos_rad: F::c(p), vel_radps: F::c(v), acc_radps2: F::c(a), jerk_radps3: F::c(j) }
     }
 
     fn sample_f64(&self, t: f64) -> [f64; 4] {
         match *self {
-            Trajectory::Cosine {
-                amplitude_rad: a,
-                omega_radps: w,
-                offset_rad,
-            } => {
+            Trajectory::Cosine { amplitude_rad: a, omega_radps: w, offset_rad } => {
                 let (s, c) = (libm::sin(w * t), libm::cos(w * t));
-                [
-                    offset_rad + a * c,
-                    -a * w * s,
-                    -a * w * w * c,
-                    a * w * w * w * s,
-                ]
+                [offset_rad + a * c, -a * w * s, -a * w * w * c, a * w * w * w * s]
             }
-            Trajectory::MinJerk {
-                from_rad,
-                to_rad,
-                start_secs,
-                duration_secs: d,
-            } => {
+            Trajectory::MinJerk { from_rad, to_rad, start_secs, duration_secs: d } => {
                 let u = ((t - start_secs) / d).clamp(0.0, 1.0);
                 let dx = to_rad - from_rad;
                 if t <= start_secs {
@@ -128,12 +106,7 @@ impl Trajectory {
                     dx / (d * d * d) * (60.0 - 360.0 * u + 360.0 * u2),
                 ]
             }
-            Trajectory::Chirp {
-                amplitude_rad: a,
-                f0_hz,
-                f1_hz,
-                duration_secs: d,
-            } => {
+            Trajectory::Chirp { amplitude_rad: a, f0_hz, f1_hz, duration_secs: d } => {
                 let tau = core::f64::consts::TAU;
                 let k = (f1_hz - f0_hz) / d;
                 if t >= d {
@@ -146,12 +119,7 @@ impl Trajectory {
                 let w = tau * (f0_hz + k * t);
                 let wd = tau * k;
                 let (s, c) = (libm::sin(ph), libm::cos(ph));
-                [
-                    a * s,
-                    a * c * w,
-                    a * (-s * w * w + c * wd),
-                    a * (-c * w * w * w - 3.0 * s * w * wd),
-                ]
+                [a * s, a * c * w, a * (-s * w * w + c * wd), a * (-c * w * w * w - 3.0 * s * w * wd)]
             }
         }
     }
@@ -167,21 +135,12 @@ impl Trajectory {
             }
         };
         match *self {
-            Trajectory::Cosine {
-                amplitude_rad,
-                omega_radps,
-                offset_rad,
-            } => {
+            Trajectory::Cosine { amplitude_rad, omega_radps, offset_rad } => {
                 finite("amplitude_rad", amplitude_rad)?;
                 finite("omega_radps", omega_radps)?;
                 finite("offset_rad", offset_rad)
             }
-            Trajectory::MinJerk {
-                from_rad,
-                to_rad,
-                start_secs,
-                duration_secs,
-            } => {
+            Trajectory::MinJerk { from_rad, to_rad, start_secs, duration_secs } => {
                 finite("from_rad", from_rad)?;
                 finite("to_rad", to_rad)?;
                 finite("start_secs", start_secs)?;
@@ -190,12 +149,7 @@ impl Trajectory {
                 }
                 Ok(())
             }
-            Trajectory::Chirp {
-                amplitude_rad,
-                f0_hz,
-                f1_hz,
-                duration_secs,
-            } => {
+            Trajectory::Chirp { amplitude_rad, f0_hz, f1_hz, duration_secs } => {
                 finite("amplitude_rad", amplitude_rad)?;
                 finite("f0_hz", f0_hz)?;
                 finite("f1_hz", f1_hz)?;

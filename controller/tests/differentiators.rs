@@ -7,11 +7,7 @@ use flexlink_controller::estimators::{Levant1, Levant2};
 /// theta = (pi/4) sin(pi t): |theta''| <= (pi/4) pi^2 = 7.75, |theta'''| <= (pi/4) pi^3 = 24.4.
 fn truth(t: f64) -> [f64; 3] {
     let (a, w) = (std::f64::consts::FRAC_PI_4, std::f64::consts::PI);
-    [
-        a * (w * t).sin(),
-        a * w * (w * t).cos(),
-        -a * w * w * (w * t).sin(),
-    ]
+    [a * (w * t).sin(), a * w * (w * t).cos(), -a * w * w * (w * t).sin()]
 }
 
 struct Errors {
@@ -38,11 +34,7 @@ fn run(seed: u64) -> Errors {
     let mut samples: Vec<(f64, f64)> = Vec::new();
     let mut est: Vec<(f64, f64, f64)> = Vec::new();
     while t < 10.0 {
-        let dt = if samples.is_empty() {
-            0.0
-        } else {
-            1e-3 * rng.uniform(0.8, 1.2)
-        };
+        let dt = if samples.is_empty() { 0.0 } else { 1e-3 * rng.uniform(0.8, 1.2) };
         t += dt;
         let y = quant(truth(t)[0]);
         let (_, v1) = l1.update(y, dt);
@@ -66,17 +58,7 @@ fn run(seed: u64) -> Errors {
         let cd = (yn - yp) / (tn - tp);
         let fda = ((yn - y) / (tn - t) - (y - yp) / (t - tp)) / (0.5 * (tn - tp));
         let (v1, v2, a2) = est[k];
-        for (i, e) in [
-            v1 - tr[1],
-            v2 - tr[1],
-            a2 - tr[2],
-            fd - tr[1],
-            cd - tr[1],
-            fda - tr[2],
-        ]
-        .iter()
-        .enumerate()
-        {
+        for (i, e) in [v1 - tr[1], v2 - tr[1], a2 - tr[2], fd - tr[1], cd - tr[1], fda - tr[2]].iter().enumerate() {
             acc[i] += e * e;
         }
         mx[0] = mx[0].max((v1 - tr[1]).abs());
@@ -111,11 +93,7 @@ fn differentiators_on_a_quantised_jittered_encoder() {
     let mu = 3.0;
     for seed in [1, 2, 3] {
         let e = run(seed);
-        assert!(
-            e.max_lev1_vel < mu * (l1 * eps).sqrt(),
-            "seed {seed}: levant1 velocity max error {}",
-            e.max_lev1_vel
-        );
+        assert!(e.max_lev1_vel < mu * (l1 * eps).sqrt(), "seed {seed}: levant1 velocity max error {}", e.max_lev1_vel);
         assert!(
             e.max_lev2_vel < mu * l2.powf(1.0 / 3.0) * eps.powf(2.0 / 3.0),
             "seed {seed}: levant2 velocity max error {}",
@@ -126,18 +104,8 @@ fn differentiators_on_a_quantised_jittered_encoder() {
             "seed {seed}: levant2 acceleration max error {}",
             e.max_lev2_acc
         );
-        assert!(
-            e.cd_vel > 4.0 * e.lev1_vel,
-            "seed {seed}: central {} vs levant1 {}",
-            e.cd_vel,
-            e.lev1_vel
-        );
+        assert!(e.cd_vel > 4.0 * e.lev1_vel, "seed {seed}: central {} vs levant1 {}", e.cd_vel, e.lev1_vel);
         assert!(e.fd_vel > e.cd_vel && e.cd_vel > e.lev2_vel, "seed {seed}");
-        assert!(
-            e.fd_acc > 100.0 * e.lev2_acc,
-            "seed {seed}: second difference {} vs levant2 {}",
-            e.fd_acc,
-            e.lev2_acc
-        );
+        assert!(e.fd_acc > 100.0 * e.lev2_acc, "seed {seed}: second difference {} vs levant2 {}", e.fd_acc, e.lev2_acc);
     }
 }

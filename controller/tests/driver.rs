@@ -10,9 +10,7 @@ use embedded_hal_mock::eh1::i2c::{Mock as I2cMock, Transaction as I2cTx};
 use embedded_hal_mock::eh1::pwm::{Mock as PwmMock, Transaction as PwmTx};
 use flexlink_controller::device::{control_step, Device};
 use flexlink_controller::driver::encoder::{Encoder, EncoderConfig, QuadratureCounter};
-use flexlink_controller::driver::mma8452q::{
-    reg, Address, Config, Error, Mma8452q, Range, TangentAxis, G0,
-};
+use flexlink_controller::driver::mma8452q::{reg, Address, Config, Error, Mma8452q, Range, TangentAxis, G0};
 use flexlink_controller::driver::motor::{DriveConfig, HBridge, MotorOutput};
 use flexlink_controller::driver::rig::{Clock, Fault, Rig, RigError, SafetyConfig, State};
 use flexlink_controller::smc::{Intelligent, SmcParams};
@@ -32,30 +30,16 @@ fn init_traffic(range_bits: u8) -> Vec<I2cTx> {
 
 /// 12-bit left-justified sample bytes for counts (x, y, z).
 fn sample_bytes(c: [i16; 3]) -> Vec<u8> {
-    c.iter()
-        .flat_map(|v| ((v << 4) as u16).to_be_bytes())
-        .collect()
+    c.iter().flat_map(|v| ((v << 4) as u16).to_be_bytes()).collect()
 }
 
 #[test]
 fn probe_configure_and_read_with_exact_traffic() {
     let mut tx = init_traffic(0b01);
-    tx.push(I2cTx::write_read(
-        ADDR,
-        vec![reg::OUT_X_MSB],
-        sample_bytes([512, -1, -2048]),
-    ));
-    tx.push(I2cTx::write_read(
-        ADDR,
-        vec![reg::OUT_X_MSB],
-        sample_bytes([-256, 7, 2047]),
-    ));
+    tx.push(I2cTx::write_read(ADDR, vec![reg::OUT_X_MSB], sample_bytes([512, -1, -2048])));
+    tx.push(I2cTx::write_read(ADDR, vec![reg::OUT_X_MSB], sample_bytes([-256, 7, 2047])));
     let mut acc = Mma8452q::new(I2cMock::new(&tx), Address::Sa0High);
-    acc.init(Config {
-        range: Range::G4,
-        tangent: TangentAxis::NegY,
-    })
-    .unwrap();
+    acc.init(Config { range: Range::G4, tangent: TangentAxis::NegY }).unwrap();
     assert_eq!(acc.read_counts().unwrap(), [512, -1, -2048]);
     // -Y axis at 4 g (512 counts/g): 7 counts -> -7/512 g.
     let a = acc.read_tangential_mps2().unwrap();
@@ -65,10 +49,8 @@ fn probe_configure_and_read_with_exact_traffic() {
 
 #[test]
 fn wrong_device_and_bus_error_are_their_own_errors() {
-    let mut wrong = Mma8452q::new(
-        I2cMock::new(&[I2cTx::write_read(ADDR, vec![reg::WHO_AM_I], vec![0x1A])]),
-        Address::Sa0High,
-    );
+    let mut wrong =
+        Mma8452q::new(I2cMock::new(&[I2cTx::write_read(ADDR, vec![reg::WHO_AM_I], vec![0x1A])]), Address::Sa0High);
     assert_eq!(wrong.init(Config::default()), Err(Error::WrongDevice(0x1A)));
     wrong.destroy().done();
     let tx = [
@@ -76,10 +58,7 @@ fn wrong_device_and_bus_error_are_their_own_errors() {
         I2cTx::write(0x1C, vec![reg::CTRL_REG1, 0x00]).with_error(ErrorKind::Other),
     ];
     let mut bus = Mma8452q::new(I2cMock::new(&tx), Address::Sa0Low);
-    assert_eq!(
-        bus.init(Config::default()),
-        Err(Error::Comm(ErrorKind::Other))
-    );
+    assert_eq!(bus.init(Config::default()), Err(Error::Comm(ErrorKind::Other)));
     bus.destroy().done();
 }
 
@@ -102,30 +81,12 @@ impl QuadratureCounter for Replay {
 #[test]
 fn counter_wrap_around_direction_and_scaling() {
     // Start at 65530, forward through the wrap to 10 (+16), back through it to 65000 (-546).
-    let mut e = Encoder::new(
-        Replay {
-            values: vec![65530, 10, 65000],
-            i: 0,
-        },
-        EncoderConfig::default(),
-    )
-    .unwrap();
+    let mut e = Encoder::new(Replay { values: vec![65530, 10, 65000], i: 0 }, EncoderConfig::default()).unwrap();
     assert_eq!(e.counts().unwrap(), 16);
     assert_eq!(e.counts().unwrap(), 16 - 546);
     // Scaling: 1024 counts of a 4096-count encoder behind a 2:1 gear = 1/8 hub turn; inverted.
-    let cfg = EncoderConfig {
-        counts_per_rev: 4096,
-        gear_ratio: 2.0,
-        invert: true,
-    };
-    let mut e = Encoder::new(
-        Replay {
-            values: vec![0, 1024],
-            i: 0,
-        },
-        cfg,
-    )
-    .unwrap();
+    let cfg = EncoderConfig { counts_per_rev: 4096, gear_ratio: 2.0, invert: true };
+    let mut e = Encoder::new(Replay { values: vec![0, 1024], i: 0 }, cfg).unwrap();
     let a = e.angle_rad().unwrap();
     assert!((a + std::f32::consts::TAU / 8.0).abs() < 1e-6, "{a}");
 }
@@ -149,12 +110,7 @@ fn pwm_duty_direction_and_dead_band_for_a_sweep() {
         }
         pwm_tx.push(PwmTx::set_duty_cycle(duty));
     }
-    let mut m = HBridge::new(
-        PwmMock::new(&pwm_tx),
-        PinMock::new(&pin_tx),
-        DriveConfig::default(),
-    )
-    .unwrap();
+    let mut m = HBridge::new(PwmMock::new(&pwm_tx), PinMock::new(&pin_tx), DriveConfig::default()).unwrap();
     for (v, _, _) in sweep {
         m.set_volts(v).unwrap();
     }
@@ -165,10 +121,7 @@ fn pwm_duty_direction_and_dead_band_for_a_sweep() {
     let inv = HBridge::new(
         PwmMock::new(&[PwmTx::max_duty_cycle(1000), PwmTx::set_duty_cycle(0)]),
         PinMock::new(&[]),
-        DriveConfig {
-            invert: true,
-            ..DriveConfig::default()
-        },
+        DriveConfig { invert: true, ..DriveConfig::default() },
     )
     .unwrap();
     assert_eq!(inv.duty_for(6.0), (500, false));
@@ -205,42 +158,17 @@ impl MotorOutput for Recorder {
     }
 }
 
-fn rig_with(
-    samples: usize,
-    angles: Vec<u32>,
-) -> (
-    Rig<I2cMock, Replay, Recorder, TestClock>,
-    TestClock,
-    Recorder,
-) {
+fn rig_with(samples: usize, angles: Vec<u32>) -> (Rig<I2cMock, Replay, Recorder, TestClock>, TestClock, Recorder) {
     let mut tx = init_traffic(0b00);
     for k in 0..samples {
-        tx.push(I2cTx::write_read(
-            ADDR,
-            vec![reg::OUT_X_MSB],
-            sample_bytes([(k as i16 * 37) % 300 - 150, 0, 1024]),
-        ));
+        tx.push(I2cTx::write_read(ADDR, vec![reg::OUT_X_MSB], sample_bytes([(k as i16 * 37) % 300 - 150, 0, 1024])));
     }
     let mut acc = Mma8452q::new(I2cMock::new(&tx), Address::Sa0High);
     acc.init(Config::default()).unwrap();
-    let enc = Encoder::new(
-        Replay {
-            values: angles,
-            i: 0,
-        },
-        EncoderConfig::default(),
-    )
-    .unwrap();
+    let enc = Encoder::new(Replay { values: angles, i: 0 }, EncoderConfig::default()).unwrap();
     let clock = TestClock::default();
     let motor = Recorder::default();
-    let rig = Rig::new(
-        acc,
-        enc,
-        motor.clone(),
-        clock.clone(),
-        SafetyConfig::default(),
-    )
-    .unwrap();
+    let rig = Rig::new(acc, enc, motor.clone(), clock.clone(), SafetyConfig::default()).unwrap();
     (rig, clock, motor)
 }
 
@@ -255,11 +183,7 @@ fn starts_disarmed_and_clamps_when_armed() {
     assert_eq!(rig.state(), State::Disarmed);
     rig.read().unwrap();
     rig.apply(2.0).unwrap();
-    assert_eq!(
-        rig.last_applied_v(),
-        0.0,
-        "disarmed: nothing reaches the motor"
-    );
+    assert_eq!(rig.last_applied_v(), 0.0, "disarmed: nothing reaches the motor");
     assert_eq!(rig.arm(), State::Armed);
     clock.set(1000);
     rig.read().unwrap();
@@ -284,10 +208,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
         other => panic!("{other:?}"),
     }
     assert!(matches!(rig.state(), State::Faulted(Fault::AngleLimit(_))));
-    assert!(
-        matches!(rig.apply(1.0), Err(RigError::Fault(Fault::AngleLimit(_)))),
-        "latched"
-    );
+    assert!(matches!(rig.apply(1.0), Err(RigError::Fault(Fault::AngleLimit(_)))), "latched");
     assert_eq!(*motor.0.borrow().last().unwrap(), 0.0);
     assert_eq!(
         rig.arm(),
@@ -303,10 +224,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
     rig.arm();
     rig.read().unwrap();
     clock.set(6000);
-    assert!(matches!(
-        rig.apply(1.0),
-        Err(RigError::Fault(Fault::LateSample(6000)))
-    ));
+    assert!(matches!(rig.apply(1.0), Err(RigError::Fault(Fault::LateSample(6000)))));
     assert_eq!(*motor.0.borrow().last().unwrap(), 0.0);
     finish(rig);
 
@@ -318,10 +236,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
     clock.set(4000);
     rig.poll().unwrap();
     clock.set(10_000);
-    assert!(matches!(
-        rig.poll(),
-        Err(RigError::Fault(Fault::MissingSamples(10_000)))
-    ));
+    assert!(matches!(rig.poll(), Err(RigError::Fault(Fault::MissingSamples(10_000)))));
     assert_eq!(*motor.0.borrow().last().unwrap(), 0.0);
     finish(rig);
 
@@ -330,10 +245,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
         let (mut rig, _clock, motor) = rig_with(1, vec![0, 0]);
         rig.arm();
         rig.read().unwrap();
-        assert!(matches!(
-            rig.apply(bad),
-            Err(RigError::Fault(Fault::NonFiniteCommand))
-        ));
+        assert!(matches!(rig.apply(bad), Err(RigError::Fault(Fault::NonFiniteCommand))));
         assert!(motor.0.borrow().iter().all(|v| v.is_finite()));
         assert_eq!(*motor.0.borrow().last().unwrap(), 0.0);
         finish(rig);
@@ -342,10 +254,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
     // Armed with no sample yet: applying is refused.
     let (mut rig, _clock, _motor) = rig_with(0, vec![0]);
     rig.arm();
-    assert!(matches!(
-        rig.apply(1.0),
-        Err(RigError::Fault(Fault::MissingSamples(0)))
-    ));
+    assert!(matches!(rig.apply(1.0), Err(RigError::Fault(Fault::MissingSamples(0)))));
     finish(rig);
 }
 
@@ -355,9 +264,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
 #[test]
 fn control_step_on_the_mock_rig_equals_the_controller_fed_directly() {
     let n = 50;
-    let angles: Vec<u32> = (0..=n)
-        .map(|k| ((k as i64 * 7 - 100).rem_euclid(65536)) as u32)
-        .collect();
+    let angles: Vec<u32> = (0..=n).map(|k| ((k as i64 * 7 - 100).rem_euclid(65536)) as u32).collect();
     let (mut rig, clock, motor) = rig_with(n, angles);
     rig.arm();
     let mut looped = Intelligent::<f32, 7>::intelligent(SmcParams::default()).unwrap();

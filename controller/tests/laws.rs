@@ -18,12 +18,7 @@ fn est(theta: f64, dtheta: f64, ddtheta: f64, phi: f64, dphi: f64, ddphi: f64) -
     }
 }
 
-const R: Reference<f64> = Reference {
-    pos_rad: 0.05,
-    vel_radps: 0.1,
-    acc_radps2: -0.2,
-    jerk_radps3: 1.0,
-};
+const R: Reference<f64> = Reference { pos_rad: 0.05, vel_radps: 0.1, acc_radps2: -0.2, jerk_radps3: 1.0 };
 
 fn close(a: f64, b: f64) {
     assert!((a - b).abs() < 1e-12 * b.abs().max(1.0), "{a} vs {b}");
@@ -73,27 +68,9 @@ fn intelligent_law_inside_the_boundary_layer() {
     close(t.switching, 0.408);
     close(t.s_r_dot, 0.763);
     let vp: f64 = 0.25;
-    let mu = [
-        -1.2 * vp,
-        -vp / 1.5,
-        -vp / 3.0,
-        0.0,
-        vp / 3.0,
-        vp / 1.5,
-        1.2 * vp,
-    ];
-    let sg = [
-        vp / 2.0,
-        vp / 2.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 2.0,
-        vp / 2.0,
-    ];
-    let psi: Vec<f64> = (0..7)
-        .map(|i| (-0.5 * ((0.0051 - mu[i]) / sg[i]).powi(2)).exp())
-        .collect();
+    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
+    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
+    let psi: Vec<f64> = (0..7).map(|i| (-0.5 * ((0.0051 - mu[i]) / sg[i]).powi(2)).exp()).collect();
     let d: f64 = psi.iter().map(|p| 1.8 * 0.0051 * p * 1e-3 * p).sum();
     close(t.d_hat, d);
     close(u, -(d + 0.763 + 0.408) / 12.5);
@@ -111,11 +88,7 @@ fn switching_term_at_the_layer_edges() {
     })
     .unwrap();
     // With alpha = 0 and lambda_a = 1: s = 2 e' + e; choose e' = 0, e = +-0.25.
-    for (theta, want) in [
-        (0.05 + 0.25, 20.0),
-        (0.05 - 0.25, -20.0),
-        (0.05 + 0.125, 10.0),
-    ] {
+    for (theta, want) in [(0.05 + 0.25, 20.0), (0.05 - 0.25, -20.0), (0.05 + 0.125, 10.0)] {
         let (_, t) = c.law(&est(theta, 0.1, 0.0, 0.0, 0.0, 0.0), &R);
         close(t.switching, want);
     }
@@ -124,10 +97,7 @@ fn switching_term_at_the_layer_edges() {
 /// The other error sign flips e, s and s_r' (and so the command) exactly.
 #[test]
 fn desired_minus_actual_flips_the_law() {
-    let p = SmcParams {
-        error_sign: ErrorSign::DesiredMinusActual,
-        ..SmcParams::default()
-    };
+    let p = SmcParams { error_sign: ErrorSign::DesiredMinusActual, ..SmcParams::default() };
     let mut a = AdaptiveSmc::<f64>::adaptive(p).unwrap();
     let mut b = AdaptiveSmc::<f64>::adaptive(SmcParams::default()).unwrap();
     let x = est(0.1, 0.2, 0.3, 0.01, 0.02, 0.5);
@@ -145,24 +115,8 @@ fn network_update_matches_eq_12_exactly() {
     let vp = 0.25;
     let (c, w) = GaussianNetwork::<f64, 7>::layout(NeuronLayout::Published, vp).unwrap();
     let mut net = GaussianNetwork::new(1.8, c, w);
-    let mu = [
-        -1.2 * vp,
-        -vp / 1.5,
-        -vp / 3.0,
-        0.0,
-        vp / 3.0,
-        vp / 1.5,
-        1.2 * vp,
-    ];
-    let sg = [
-        vp / 2.0,
-        vp / 2.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 2.0,
-        vp / 2.0,
-    ];
+    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
+    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
     let mut weights = [0.0f64; 7];
     for k in 0..200 {
         let s = 0.4 * (k as f64 * 0.07).sin();
@@ -174,10 +128,7 @@ fn network_update_matches_eq_12_exactly() {
             d += weights[i] * psi;
         }
         let got = net.update(s, dt);
-        assert!(
-            (got - d).abs() <= 1e-12 * d.abs().max(1e-12),
-            "step {k}: {got} vs {d}"
-        );
+        assert!((got - d).abs() <= 1e-12 * d.abs().max(1e-12), "step {k}: {got} vs {d}");
     }
     for i in 0..7 {
         assert!((net.weights[i] - weights[i]).abs() <= 1e-12 * weights[i].abs().max(1e-12));
@@ -211,74 +162,29 @@ fn published_layout_needs_seven_neurons_and_params_are_checked() {
     use flexlink_controller::ParamError;
     assert_eq!(
         Intelligent::<f32, 5>::intelligent(SmcParams::default()).err(),
-        Some(ParamError::NeuronCount {
-            expected: 7,
-            got: 5
-        })
+        Some(ParamError::NeuronCount { expected: 7, got: 5 })
     );
     let uniform = SmcParams {
-        neurons: NeuronLayout::Uniform {
-            span_varphi: 1.2,
-            width_varphi: 0.4,
-        },
+        neurons: NeuronLayout::Uniform { span_varphi: 1.2, width_varphi: 0.4 },
         neuron_count: 5,
         ..SmcParams::default()
     };
     assert!(Intelligent::<f32, 5>::intelligent(uniform).is_ok());
-    let five = SmcParams {
-        neuron_count: 5,
-        ..SmcParams::default()
-    };
-    assert_eq!(
-        Intelligent::<f32, 5>::intelligent(five).err(),
-        Some(ParamError::PublishedLayoutNeedsSeven { got: 5 })
-    );
+    let five = SmcParams { neuron_count: 5, ..SmcParams::default() };
+    assert_eq!(Intelligent::<f32, 5>::intelligent(five).err(), Some(ParamError::PublishedLayoutNeedsSeven { got: 5 }));
     for (p, e) in [
+        (SmcParams { nu: -1.0, ..SmcParams::default() }, ParamError::Negative("nu")),
+        (SmcParams { varphi: 0.0, ..SmcParams::default() }, ParamError::NotPositive("varphi")),
+        (SmcParams { kappa: f64::NAN, ..SmcParams::default() }, ParamError::NotFinite("kappa")),
+        (SmcParams { ms_hat: 0.0, ..SmcParams::default() }, ParamError::Zero("ms_hat")),
         (
             SmcParams {
-                nu: -1.0,
-                ..SmcParams::default()
-            },
-            ParamError::Negative("nu"),
-        ),
-        (
-            SmcParams {
-                varphi: 0.0,
-                ..SmcParams::default()
-            },
-            ParamError::NotPositive("varphi"),
-        ),
-        (
-            SmcParams {
-                kappa: f64::NAN,
-                ..SmcParams::default()
-            },
-            ParamError::NotFinite("kappa"),
-        ),
-        (
-            SmcParams {
-                ms_hat: 0.0,
-                ..SmcParams::default()
-            },
-            ParamError::Zero("ms_hat"),
-        ),
-        (
-            SmcParams {
-                neurons: NeuronLayout::Uniform {
-                    span_varphi: 1.0,
-                    width_varphi: 0.0,
-                },
+                neurons: NeuronLayout::Uniform { span_varphi: 1.0, width_varphi: 0.0 },
                 ..SmcParams::default()
             },
             ParamError::NotPositive("width_varphi"),
         ),
-        (
-            SmcParams {
-                u_limit: Some(-1.0),
-                ..SmcParams::default()
-            },
-            ParamError::NotPositive("u_limit"),
-        ),
+        (SmcParams { u_limit: Some(-1.0), ..SmcParams::default() }, ParamError::NotPositive("u_limit")),
     ] {
         assert_eq!(p.validate(), Err(e));
     }
@@ -316,14 +222,7 @@ fn as_run_configuration_gives_the_hand_written_law() {
     let inputs: Vec<(Estimates<f64>, Reference<f64>)> = (0..300)
         .map(|k| {
             let t = k as f64 * 1e-3;
-            let mut x = est(
-                0.3 * (2.1 * t).sin(),
-                0.6 * (2.1 * t).cos(),
-                -1.3 * (2.1 * t).sin(),
-                0.0,
-                0.0,
-                0.0,
-            );
+            let mut x = est(0.3 * (2.1 * t).sin(), 0.6 * (2.1 * t).cos(), -1.3 * (2.1 * t).sin(), 0.0, 0.0, 0.0);
             x.tip_accel_mps2 = 2.0 * (40.0 * t).sin();
             x.dt_secs = 1e-3 * (1.0 + 0.2 * ((k % 3) as f64 - 1.0));
             (x, Trajectory::PAPER.sample::<f64>(t))
@@ -332,24 +231,8 @@ fn as_run_configuration_gives_the_hand_written_law() {
     let mut adaptive = AdaptiveSmc::<f64>::adaptive(as_run(109.0, None)).unwrap();
     let mut intelligent = Intelligent::<f64, 7>::intelligent(as_run(94.0, Some(15.06))).unwrap();
     let vp: f64 = 0.25;
-    let mu = [
-        -1.2 * vp,
-        -vp / 1.5,
-        -vp / 3.0,
-        0.0,
-        vp / 3.0,
-        vp / 1.5,
-        1.2 * vp,
-    ];
-    let sg = [
-        vp / 2.0,
-        vp / 2.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 4.0,
-        vp / 2.0,
-        vp / 2.0,
-    ];
+    let mu = [-1.2 * vp, -vp / 1.5, -vp / 3.0, 0.0, vp / 3.0, vp / 1.5, 1.2 * vp];
+    let sg = [vp / 2.0, vp / 2.0, vp / 4.0, vp / 4.0, vp / 4.0, vp / 2.0, vp / 2.0];
     let (mut d_adaptive, mut w) = (0.0f64, [0.0f64; 7]);
     for (k, (x, r)) in inputs.iter().enumerate() {
         let e = r.pos_rad - x.theta_rad;
@@ -361,9 +244,7 @@ fn as_run_configuration_gives_the_hand_written_law() {
         let sat = (s / 0.25).clamp(-1.0, 1.0);
         let u_adaptive = -(d_adaptive + sr_dot) / 12.5 - 1.6 * sat;
         d_adaptive += 109.0 * s * x.dt_secs;
-        let psi: Vec<f64> = (0..7)
-            .map(|i| (-0.5 * ((s - mu[i]) / sg[i]).powi(2)).exp())
-            .collect();
+        let psi: Vec<f64> = (0..7).map(|i| (-0.5 * ((s - mu[i]) / sg[i]).powi(2)).exp()).collect();
         let mut d = 0.0;
         for i in 0..7 {
             w[i] += 94.0 * s * psi[i] * x.dt_secs;

@@ -45,18 +45,12 @@ fn bounded_inputs_give_bounded_finite_output() {
         for mut c in all_controllers() {
             for (m, r) in &inputs {
                 let cmd = c.step(m, r);
-                assert!(
-                    cmd.u.is_finite() && cmd.terms.s.is_finite(),
-                    "seed {seed}: {cmd:?}"
-                );
+                assert!(cmd.u.is_finite() && cmd.terms.s.is_finite(), "seed {seed}: {cmd:?}");
                 assert!(cmd.u.abs() < 1e6, "seed {seed}: {}", cmd.u);
             }
         }
-        let mut limited = Intelligent::<f64, 7>::intelligent(SmcParams {
-            u_limit: Some(3.0),
-            ..SmcParams::default()
-        })
-        .unwrap();
+        let mut limited =
+            Intelligent::<f64, 7>::intelligent(SmcParams { u_limit: Some(3.0), ..SmcParams::default() }).unwrap();
         for (m, r) in &inputs {
             let cmd = limited.step(m, r);
             assert!(cmd.u.abs() <= 3.0);
@@ -73,11 +67,7 @@ fn mirrored_inputs_give_the_mirrored_response() {
         let inputs = random_inputs(100 + seed, 1000);
         for (mut a, mut b) in all_controllers().into_iter().zip(all_controllers()) {
             for (m, r) in &inputs {
-                let mm = Measurement {
-                    hub_angle_rad: -m.hub_angle_rad,
-                    tip_accel_mps2: -m.tip_accel_mps2,
-                    ..*m
-                };
+                let mm = Measurement { hub_angle_rad: -m.hub_angle_rad, tip_accel_mps2: -m.tip_accel_mps2, ..*m };
                 let mr = Reference {
                     pos_rad: -r.pos_rad,
                     vel_radps: -r.vel_radps,
@@ -85,10 +75,7 @@ fn mirrored_inputs_give_the_mirrored_response() {
                     jerk_radps3: -r.jerk_radps3,
                 };
                 let (ua, ub) = (a.step(m, r).u, b.step(&mm, &mr).u);
-                assert!(
-                    (ua + ub).abs() <= 1e-9 * ua.abs().max(1.0),
-                    "seed {seed}: {ua} vs {ub}"
-                );
+                assert!((ua + ub).abs() <= 1e-9 * ua.abs().max(1.0), "seed {seed}: {ua} vs {ub}");
             }
         }
     }
@@ -106,30 +93,12 @@ fn non_finite_input_is_refused_and_never_reaches_the_output() {
         for (k, (m, r)) in inputs.iter().enumerate() {
             if k % 37 == 5 {
                 for v in bad {
-                    let cmd = c.step(
-                        &Measurement {
-                            hub_angle_rad: v,
-                            ..*m
-                        },
-                        r,
-                    );
+                    let cmd = c.step(&Measurement { hub_angle_rad: v, ..*m }, r);
                     assert_eq!(cmd.status, Status::Rejected(Reject::NonFiniteMeasurement));
                     assert_eq!(cmd.u, last_u);
-                    let cmd = c.step(
-                        &Measurement {
-                            tip_accel_mps2: v,
-                            ..*m
-                        },
-                        r,
-                    );
+                    let cmd = c.step(&Measurement { tip_accel_mps2: v, ..*m }, r);
                     assert_eq!(cmd.status, Status::Rejected(Reject::NonFiniteMeasurement));
-                    let cmd = c.step(
-                        m,
-                        &Reference {
-                            jerk_radps3: v,
-                            ..*r
-                        },
-                    );
+                    let cmd = c.step(m, &Reference { jerk_radps3: v, ..*r });
                     assert_eq!(cmd.status, Status::Rejected(Reject::NonFiniteReference));
                     assert!(cmd.u.is_finite());
                 }
@@ -150,24 +119,14 @@ fn non_finite_input_is_refused_and_never_reaches_the_output() {
     let mut dirty = Intelligent::<f64, 7>::intelligent(SmcParams::default()).unwrap();
     for (k, (m, r)) in inputs.iter().enumerate() {
         if k % 3 == 0 {
-            dirty.step(
-                &Measurement {
-                    tip_accel_mps2: f64::NAN,
-                    ..*m
-                },
-                r,
-            );
+            dirty.step(&Measurement { tip_accel_mps2: f64::NAN, ..*m }, r);
         }
         assert_eq!(clean.step(m, r), dirty.step(m, r));
     }
 }
 
 /// Closed loop on the ideal plant of the paper's Lyapunov argument.
-fn ideal_loop<F: Real, C: Controller<F>>(
-    c: &mut C,
-    ms_true: f64,
-    duration: f64,
-) -> (Vec<(f64, f64)>, f64, Vec<f64>) {
+fn ideal_loop<F: Real, C: Controller<F>>(c: &mut C, ms_true: f64, duration: f64) -> (Vec<(f64, f64)>, f64, Vec<f64>) {
     let p = SmcParams::default();
     let mut plant = IdealPlant::with_ms(ms_true, p.alpha_a);
     let dt = 1e-3;
@@ -187,11 +146,7 @@ fn ideal_loop<F: Real, C: Controller<F>>(
         let cmd = c.step(&m, &r);
         // s from the true state (alpha_u terms vanish for a rigid link).
         let rf = Trajectory::PAPER.sample::<f64>(t);
-        let (e, ed, edd) = (
-            plant.x[0] - rf.pos_rad,
-            plant.x[1] - rf.vel_radps,
-            plant.accel() - rf.acc_radps2,
-        );
+        let (e, ed, edd) = (plant.x[0] - rf.pos_rad, plant.x[1] - rf.vel_radps, plant.accel() - rf.acc_radps2);
         let s_true = p.alpha_a * edd + 2.0 * p.lambda_a * ed + p.lambda_a * p.lambda_a * e;
         out.push((t, s_true));
         itae += t * e.abs() * dt;
@@ -207,30 +162,15 @@ fn ideal_loop<F: Real, C: Controller<F>>(
 /// the argument needs the known Ms, and so does this test.)
 #[test]
 fn s_reaches_the_boundary_layer_and_stays_on_an_ideal_plant() {
-    let p = SmcParams {
-        alpha_u: 0.0,
-        lambda_u: 0.0,
-        ..SmcParams::default()
-    };
+    let p = SmcParams { alpha_u: 0.0, lambda_u: 0.0, ..SmcParams::default() };
     for ms in [12.5] {
         let mut c = Intelligent::<f64, 7>::intelligent(p).unwrap();
         let (s, _, _) = ideal_loop(&mut c, ms, 10.0);
-        let reach = s
-            .iter()
-            .position(|(_, s)| s.abs() <= p.varphi)
-            .expect("s never reached the layer");
+        let reach = s.iter().position(|(_, s)| s.abs() <= p.varphi).expect("s never reached the layer");
         let after = &s[reach..];
         let worst = after.iter().fold(0.0f64, |m, (_, s)| m.max(s.abs()));
-        assert!(
-            worst <= 1.05 * p.varphi,
-            "Ms = {ms}: |s| left the layer after t = {:.3} s: max {worst}",
-            s[reach].0
-        );
-        assert!(
-            s[reach].0 < 1.0,
-            "Ms = {ms}: reached only at {}",
-            s[reach].0
-        );
+        assert!(worst <= 1.05 * p.varphi, "Ms = {ms}: |s| left the layer after t = {:.3} s: max {worst}", s[reach].0);
+        assert!(s[reach].0 < 1.0, "Ms = {ms}: reached only at {}", s[reach].0);
     }
 }
 
@@ -241,21 +181,14 @@ fn s_reaches_the_boundary_layer_and_stays_on_an_ideal_plant() {
 /// chatter, not its statistics.)
 #[test]
 fn f32_and_f64_closed_loops_agree() {
-    let p = SmcParams {
-        alpha_u: 0.0,
-        lambda_u: 0.0,
-        ..SmcParams::default()
-    };
+    let p = SmcParams { alpha_u: 0.0, lambda_u: 0.0, ..SmcParams::default() };
     let mut c64 = Intelligent::<f64, 7>::intelligent(p).unwrap();
     let mut c32 = Intelligent::<f32, 7>::intelligent(p).unwrap();
     let (_, itae64, u64s) = ideal_loop(&mut c64, 12.5, 10.0);
     let (_, itae32, u32s) = ideal_loop(&mut c32, 12.5, 10.0);
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    assert!(
-        (itae32 / itae64 - 1.0).abs() < 1e-2,
-        "ITAE f32 {itae32} vs f64 {itae64}"
-    );
+    assert!((itae32 / itae64 - 1.0).abs() < 1e-2, "ITAE f32 {itae32} vs f64 {itae64}");
     assert!((rms(&u32s) / rms(&u64s) - 1.0).abs() < 1e-2);
     assert!((peak(&u32s) / peak(&u64s) - 1.0).abs() < 2e-2);
 }

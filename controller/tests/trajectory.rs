@@ -7,18 +7,8 @@ use flexlink_controller::{Reference, Trajectory};
 fn derivatives_are_consistent() {
     let trajs = [
         Trajectory::PAPER,
-        Trajectory::MinJerk {
-            from_rad: 0.0,
-            to_rad: 1.0,
-            start_secs: 0.5,
-            duration_secs: 2.0,
-        },
-        Trajectory::Chirp {
-            amplitude_rad: 0.2,
-            f0_hz: 0.2,
-            f1_hz: 3.0,
-            duration_secs: 8.0,
-        },
+        Trajectory::MinJerk { from_rad: 0.0, to_rad: 1.0, start_secs: 0.5, duration_secs: 2.0 },
+        Trajectory::Chirp { amplitude_rad: 0.2, f0_hz: 0.2, f1_hz: 3.0, duration_secs: 8.0 },
     ];
     let h = 1e-5;
     for tr in trajs {
@@ -32,10 +22,7 @@ fn derivatives_are_consistent() {
                 ((b.vel_radps - a.vel_radps) / (2.0 * h), c.acc_radps2),
                 ((b.acc_radps2 - a.acc_radps2) / (2.0 * h), c.jerk_radps3),
             ] {
-                assert!(
-                    (num - ana).abs() < 1e-4 * scale,
-                    "{tr:?} at t = {t}: {num} vs {ana}"
-                );
+                assert!((num - ana).abs() < 1e-4 * scale, "{tr:?} at t = {t}: {num} vs {ana}");
             }
         }
     }

@@ -25,11 +25,7 @@ pub struct EncoderConfig {
 
 impl Default for EncoderConfig {
     fn default() -> Self {
-        Self {
-            counts_per_rev: 4096,
-            gear_ratio: 1.0,
-            invert: false,
-        }
+        Self { counts_per_rev: 4096, gear_ratio: 1.0, invert: false }
     }
 }
 
@@ -46,12 +42,7 @@ impl<C: QuadratureCounter> Encoder<C> {
     /// Takes the counter and reads its starting value.
     pub fn new(mut counter: C, config: EncoderConfig) -> Result<Self, C::Error> {
         let last = counter.raw_count()?;
-        Ok(Self {
-            counter,
-            config,
-            last,
-            total: 0,
-        })
+        Ok(Self { counter, config, last, total: 0 })
     }
 
     /// Gives the counter back.
@@ -71,18 +62,13 @@ impl<C: QuadratureCounter> Encoder<C> {
         }
         self.last = raw;
         self.total += d as i64;
-        Ok(if self.config.invert {
-            -self.total
-        } else {
-            self.total
-        })
+        Ok(if self.config.invert { -self.total } else { self.total })
     }
 
     /// The hub angle (rad).
     pub fn angle_rad(&mut self) -> Result<f32, C::Error> {
         let c = self.counts()?;
-        let per_rad = self.config.counts_per_rev as f64 * self.config.gear_ratio as f64
-            / core::f64::consts::TAU;
+        let per_rad = self.config.counts_per_rev as f64 * self.config.gear_ratio as f64 / core::f64::consts::TAU;
         Ok((c as f64 / per_rad) as f32)
     }
 }

@@ -98,10 +98,7 @@ pub struct Config {
 
 impl Default for Config {
     fn default() -> Self {
-        Self {
-            range: Range::G2,
-            tangent: TangentAxis::X,
-        }
+        Self { range: Range::G2, tangent: TangentAxis::X }
     }
 }
 
@@ -128,11 +125,7 @@ pub struct Mma8452q<I2C> {
 impl<I2C: I2c> Mma8452q<I2C> {
     /// Takes the bus; talks to nothing yet.
     pub fn new(i2c: I2C, address: Address) -> Self {
-        Self {
-            i2c,
-            address: address.addr(),
-            config: Config::default(),
-        }
+        Self { i2c, address: address.addr(), config: Config::default() }
     }
 
     /// Gives the bus back.
@@ -142,16 +135,12 @@ impl<I2C: I2c> Mma8452q<I2C> {
 
     fn read_reg(&mut self, reg: u8) -> Result<u8, Error<I2C::Error>> {
         let mut b = [0u8];
-        self.i2c
-            .write_read(self.address, &[reg], &mut b)
-            .map_err(Error::Comm)?;
+        self.i2c.write_read(self.address, &[reg], &mut b).map_err(Error::Comm)?;
         Ok(b[0])
     }
 
     fn write_reg(&mut self, reg: u8, value: u8) -> Result<(), Error<I2C::Error>> {
-        self.i2c
-            .write(self.address, &[reg, value])
-            .map_err(Error::Comm)
+        self.i2c.write(self.address, &[reg, value]).map_err(Error::Comm)
     }
 
     /// Probes `WHO_AM_I`, then: standby, range, high-resolution oversampling, 800 Hz, active.
@@ -174,9 +163,7 @@ impl<I2C: I2c> Mma8452q<I2C> {
     /// The three axes as signed 12-bit counts (left-justified in MSB:LSB).
     pub fn read_counts(&mut self) -> Result<[i16; 3], Error<I2C::Error>> {
         let mut b = [0u8; 6];
-        self.i2c
-            .write_read(self.address, &[reg::OUT_X_MSB], &mut b)
-            .map_err(Error::Comm)?;
+        self.i2c.write_read(self.address, &[reg::OUT_X_MSB], &mut b).map_err(Error::Comm)?;
         let axis = |i: usize| (i16::from_be_bytes([b[2 * i], b[2 * i + 1]])) >> 4;
         Ok([axis(0), axis(1), axis(2)])
     }

@@ -25,11 +25,7 @@ pub struct DriveConfig {
 
 impl Default for DriveConfig {
     fn default() -> Self {
-        Self {
-            supply_v: 12.0,
-            dead_band_v: 0.05,
-            invert: false,
-        }
+        Self { supply_v: 12.0, dead_band_v: 0.05, invert: false }
     }
 }
 
@@ -53,19 +49,10 @@ pub struct HBridge<P, D> {
 
 impl<P: SetDutyCycle, D: OutputPin> HBridge<P, D> {
     /// Takes the PWM channel and the direction pin; sets the output to zero.
-    pub fn new(
-        mut pwm: P,
-        dir: D,
-        config: DriveConfig,
-    ) -> Result<Self, HBridgeError<P::Error, D::Error>> {
+    pub fn new(mut pwm: P, dir: D, config: DriveConfig) -> Result<Self, HBridgeError<P::Error, D::Error>> {
         let max_duty = pwm.max_duty_cycle();
         pwm.set_duty_cycle(0).map_err(HBridgeError::Pwm)?;
-        Ok(Self {
-            pwm,
-            dir,
-            max_duty,
-            config,
-        })
+        Ok(Self { pwm, dir, max_duty, config })
     }
 
     /// The duty and direction for a voltage: `(duty, forward)`.
@@ -129,10 +116,6 @@ impl<A: VoltageDac> MotorOutput for DacDrive<A> {
     fn set_volts(&mut self, volts: f32) -> Result<(), Self::Error> {
         let v = if self.config.invert { -volts } else { volts };
         let v = v.clamp(-self.config.supply_v, self.config.supply_v);
-        self.dac.set_output_v(if v.abs() < self.config.dead_band_v {
-            0.0
-        } else {
-            v
-        })
+        self.dac.set_output_v(if v.abs() < self.config.dead_band_v { 0.0 } else { v })
     }
 }

@@ -30,12 +30,7 @@ pub struct SafetyConfig {
 
 impl Default for SafetyConfig {
     fn default() -> Self {
-        Self {
-            u_max: 3.0,
-            angle_limit_rad: 1.6,
-            period_us: 1000,
-            watchdog_periods: 5,
-        }
+        Self { u_max: 3.0, angle_limit_rad: 1.6, period_us: 1000, watchdog_periods: 5 }
     }
 }
 
@@ -90,11 +85,8 @@ pub struct Rig<I2C, C, M, K> {
     last_applied_v: f32,
 }
 
-type Err<I2C, C, M> = RigError<
-    <I2C as embedded_hal::i2c::ErrorType>::Error,
-    <C as QuadratureCounter>::Error,
-    <M as MotorOutput>::Error,
->;
+type Err<I2C, C, M> =
+    RigError<<I2C as embedded_hal::i2c::ErrorType>::Error, <C as QuadratureCounter>::Error, <M as MotorOutput>::Error>;
 
 impl<I2C: I2c, C: QuadratureCounter, M: MotorOutput, K: Clock> Rig<I2C, C, M, K> {
     /// Assembles a rig (the accelerometer already initialised); the motor is set to zero and the rig
@@ -215,11 +207,7 @@ impl<I2C: I2c, C: QuadratureCounter, M: MotorOutput, K: Clock> Device<f32> for R
             return Err(self.trip(Fault::AngleLimit(angle)));
         }
         self.last_sample_us = Some(t);
-        Ok(Measurement {
-            timestamp_us: t,
-            hub_angle_rad: angle,
-            tip_accel_mps2: accel,
-        })
+        Ok(Measurement { timestamp_us: t, hub_angle_rad: angle, tip_accel_mps2: accel })
     }
 
     fn apply(&mut self, u: f32) -> Result<(), Self::Error> {
@@ -237,9 +225,7 @@ impl<I2C: I2c, C: QuadratureCounter, M: MotorOutput, K: Clock> Device<f32> for R
         let now = self.clock.now_us();
         let limit = self.safety.period_us * self.safety.watchdog_periods as u64;
         match self.last_sample_us {
-            Some(t) if now.saturating_sub(t) > limit => {
-                return Err(self.trip(Fault::LateSample(now - t)))
-            }
+            Some(t) if now.saturating_sub(t) > limit => return Err(self.trip(Fault::LateSample(now - t))),
             None => return Err(self.trip(Fault::MissingSamples(0))),
             _ => {}
         }

@@ -33,12 +33,7 @@ impl IdealPlant {
     /// A plant whose true Ms equals `ms` for `alpha_a`.
     pub fn with_ms(ms: f64, alpha_a: f64) -> Self {
         let (j, gamma) = (0.01, 100.0);
-        Self {
-            j,
-            gamma,
-            b: ms * j / (alpha_a * gamma),
-            x: [0.0; 3],
-        }
+        Self { j, gamma, b: ms * j / (alpha_a * gamma), x: [0.0; 3] }
     }
     fn f(&self, x: [f64; 3], u: f64) -> [f64; 3] {
         [x[1], x[2] / self.j, -self.gamma * (x[2] - self.b * u)]
@@ -48,9 +43,7 @@ impl IdealPlant {
         let h = dt / n as f64;
         for _ in 0..n {
             let k1 = self.f(self.x, u);
-            let add = |x: [f64; 3], k: [f64; 3], s: f64| {
-                [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]]
-            };
+            let add = |x: [f64; 3], k: [f64; 3], s: f64| [x[0] + s * k[0], x[1] + s * k[1], x[2] + s * k[2]];
             let k2 = self.f(add(self.x, k1, h / 2.0), u);
             let k3 = self.f(add(self.x, k2, h / 2.0), u);
             let k4 = self.f(add(self.x, k3, h), u);
