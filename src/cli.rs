@@ -165,6 +165,16 @@ pub struct SweepArgs {
     /// Also write one MCAP per point into the folder.
     #[arg(long)]
     pub mcap: bool,
+    /// Monte Carlo: vary a number of the scenario uniformly by +-PCT percent, e.g.
+    /// actuator.friction.coulomb_nm=1 (repeatable; needs --runs).
+    #[arg(long = "jitter")]
+    pub jitters: Vec<String>,
+    /// Monte Carlo runs per grid point.
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
+    /// Seed of the Monte Carlo draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// Run only the points whose index is I mod N, e.g. 0/4 (for batch schedulers).
     #[arg(long)]
     pub shard: Option<String>,
@@ -195,6 +205,9 @@ pub struct PlotArgs {
     /// Output SVG (default: the input's name with .svg).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// For sweep tables: a histogram of this metric over the rows instead (Monte Carlo).
+    #[arg(long)]
+    pub histogram: Option<String>,
     /// For sweep tables: the metrics to plot against N.
     #[arg(long, value_delimiter = ',', default_value = "itae,tip_accel_rms_mps2,max_abs_u")]
     pub metrics: Vec<String>,
@@ -457,7 +470,7 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
 }
 
 fn sweep(a: &SweepArgs) -> Result<()> {
-    use crate::sweep::{run_sweep, to_csv, to_markdown, Axis};
+    use crate::sweep::{to_csv, to_markdown, Axis};
     let mut axes = Vec::new();
     if !a.elements.is_empty() {
         if a.elements.contains(&0) {
@@ -495,15 +508,30 @@ fn sweep(a: &SweepArgs) -> Result<()> {
             bail!("{} exists; pass --force to overwrite it", p.display());
         }
     }
-    let total = crate::sweep::grid(&axes).into_iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).count();
+    let jitters: Vec<crate::sweep::Jitter> =
+        a.jitters.iter().map(|j| crate::sweep::Jitter::parse(j)).collect::<Result<_>>()?;
+    if a.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    if !jitters.is_empty() && a.runs < 2 {
+        bail!("--jitter needs --runs N (N >= 2)");
+    }
+    let base_text =
+        std::fs::read_to_string(&a.scenario).with_context(|| format!("reading {}", a.scenario.display()))?;
+    let points = if jitters.is_empty() {
+        crate::sweep::grid(&axes)
+    } else {
+        crate::sweep::monte_carlo(&base_text, crate::sweep::grid(&axes), &jitters, a.runs, a.seed)?
+    };
+    let total = points.iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).count();
     let bar = indicatif::ProgressBar::new(total as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let rows =
-        run_sweep(&a.scenario, &axes, shard, jobs, if a.mcap { Some(dir.as_path()) } else { None }, &|| bar.inc(1))?;
+    let mcap_dir = if a.mcap { Some(dir.as_path()) } else { None };
+    let rows = crate::sweep::run_points(&a.scenario, points, shard, jobs, mcap_dir, &|| bar.inc(1))?;
     bar.finish_and_clear();
     write_atomically(&csv_path, to_csv(&rows).as_bytes(), true)?;
     write_atomically(&md_path, to_markdown(&rows).as_bytes(), true)?;
@@ -512,6 +540,13 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     } else {
         print!("{}", to_markdown(&rows));
         eprintln!("wrote {} and {}", csv_path.display(), md_path.display());
+    }
+    if !jitters.is_empty() {
+        let dist = crate::sweep::distributions_markdown(&rows);
+        write_atomically(&dir.join(format!("distribution{suffix}.md")), dist.as_bytes(), true)?;
+        if !a.json {
+            println!("\nMonte Carlo, {} runs:\n{dist}", rows.len());
+        }
     }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     if failed > 0 {
@@ -541,7 +576,10 @@ fn plot(a: &PlotArgs) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.input.with_extension("svg"));
     let text_head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
     let is_sweep = text_head.starts_with(b"index,");
-    let fig = if is_sweep {
+    let fig = if let (true, Some(m)) = (is_sweep, &a.histogram) {
+        crate::plot::histogram_figure(&String::from_utf8_lossy(&text_head), m, 20)
+            .with_context(|| format!("{}", a.input.display()))?
+    } else if is_sweep {
         let metrics: Vec<&str> = a.metrics.iter().map(String::as_str).collect();
         crate::plot::sweep_figure(&String::from_utf8_lossy(&text_head), &metrics)
             .with_context(|| format!("{}", a.input.display()))?

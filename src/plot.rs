@@ -390,6 +390,42 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
     Ok(Figure { panels })
 }
 
+/// A histogram (as a step curve) of one metric column over a sweep table's rows.
+pub fn histogram_figure(csv: &str, metric: &str, bins: usize) -> Result<Figure> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().context("empty table")?.split(',').collect();
+    let c = header.iter().position(|h| *h == metric).with_context(|| format!("no column `{metric}`"))?;
+    let v: Vec<f64> = lines
+        .filter_map(|l| l.split(',').nth(c).and_then(|x| x.parse::<f64>().ok()))
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.is_empty() {
+        bail!("no values of `{metric}`");
+    }
+    let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+    let mut counts = vec![0usize; bins];
+    for x in &v {
+        counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
+    }
+    let (mut xs, mut ys) = (vec![lo], vec![0.0]);
+    for (i, n) in counts.iter().enumerate() {
+        let (a, b) = (lo + i as f64 * width, lo + (i + 1) as f64 * width);
+        xs.extend([a, b]);
+        ys.extend([*n as f64, *n as f64]);
+    }
+    xs.push(lo + bins as f64 * width);
+    ys.push(0.0);
+    let panel = Panel {
+        title: format!("{metric} over {} runs", v.len()),
+        x_label: metric.to_string(),
+        y_label: "runs".into(),
+        log: false,
+        traces: vec![Trace { name: metric.to_string(), x: xs, y: ys }],
+    };
+    Ok(Figure { panels: vec![panel] })
+}
+
 /// Two runs compared: ITAE of each and the RMS difference of the hub angle over their common time
 /// (B interpolated at A's samples).
 #[derive(Clone, Debug, PartialEq)]

@@ -108,3 +108,39 @@ fn elements_need_a_beam_model() {
         rows[0].error
     );
 }
+
+/// Monte Carlo draws: within +-PCT of the base, the same for the same seed and run, different for
+/// another seed; quartiles by linear interpolation; a key the scenario does not set is refused.
+#[test]
+fn monte_carlo_draws_and_distributions() {
+    use flexlink::sweep::{distribution, monte_carlo, Jitter, Row};
+    let base = "[controller]\nkind = \"pid\"\nkp = 6.0\nkd = 0.4\n";
+    let j = vec![Jitter::parse("controller.kp=2").unwrap(), Jitter::parse("controller.kd=10").unwrap()];
+    let a = monte_carlo(base, grid(&[]), &j, 50, 7).unwrap();
+    let b = monte_carlo(base, grid(&[]), &j, 50, 7).unwrap();
+    let c = monte_carlo(base, grid(&[]), &j, 50, 8).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert_eq!(a.len(), 50);
+    for p in &a {
+        let kp: f64 = p.overrides[0].1.parse().unwrap();
+        let kd: f64 = p.overrides[1].1.parse().unwrap();
+        assert!((kp / 6.0 - 1.0).abs() <= 0.02 && (kd / 0.4 - 1.0).abs() <= 0.10, "{kp} {kd}");
+    }
+    let err = monte_carlo(base, grid(&[]), &[Jitter::parse("controller.ki=5").unwrap()], 4, 1).unwrap_err().to_string();
+    assert!(err.contains("controller.ki") && err.contains("sets no number"), "{err}");
+    // Quartiles of 1..=5: 1, 2, 3, 4, 5.
+    let rows: Vec<Row> = (1..=5)
+        .map(|k| Row {
+            index: k,
+            overrides: vec![],
+            elements: Some(1),
+            summary: Some(flexlink::metrics::Summary { itae: k as f64, ..Default::default() }),
+            modes_hz: vec![],
+            beam_hz: vec![],
+            error: None,
+        })
+        .collect();
+    let d = distribution(&rows, "itae").unwrap();
+    assert_eq!((d.min, d.q1, d.median, d.q3, d.max), (1.0, 2.0, 3.0, 4.0, 5.0));
+}
