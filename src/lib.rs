@@ -16,6 +16,7 @@
 
 pub mod actuator;
 pub mod beam;
+pub mod calibrate;
 pub mod chain;
 pub mod cli;
 pub mod geometry;

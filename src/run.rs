@@ -230,7 +230,11 @@ pub fn run_with<F: Real>(
     let end_ns = secs_to_ns(sc.duration_secs);
     let odr_ns = secs_to_ns(1.0 / accel.odr_hz).max(1);
     let mut t_ns: u64 = 0;
-    let mut next_control: u64 = 0;
+    // Replayed sample times (a logged experiment's), or the scenario's clock.
+    let replay: Option<Vec<u64>> =
+        loaded.sample_times_secs.as_ref().map(|v| v.iter().map(|&t| secs_to_ns(t.max(0.0))).collect());
+    let mut replay_k = 0usize;
+    let mut next_control: u64 = replay.as_ref().map_or(0, |r| r.first().copied().unwrap_or(u64::MAX));
     let mut next_accel: u64 = 0;
     // The encoder's own clock when it updates slower than the loop (u64::MAX: never an event).
     let enc_ns = if enc.update_hz > 0.0 { secs_to_ns(1.0 / enc.update_hz).max(1) } else { 0 };
@@ -324,7 +328,13 @@ pub fn run_with<F: Real>(
             for r in recorders.iter_mut() {
                 r.record(&sample).map_err(RunError::Record)?;
             }
-            next_control += secs_to_ns(sc.timing.next_period(&mut rng)).max(1);
+            next_control = match &replay {
+                None => next_control + secs_to_ns(sc.timing.next_period(&mut rng)).max(1),
+                Some(r) => {
+                    replay_k += 1;
+                    r.get(replay_k).copied().filter(|&t| t > t_ns).unwrap_or(u64::MAX)
+                }
+            };
             let frac = t / sc.duration_secs;
             if frac - last_progress >= 0.01 {
                 last_progress = frac;

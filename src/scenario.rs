@@ -202,6 +202,9 @@ pub struct Loaded {
     pub model: LinkModel,
     /// The model's URDF text (the file's, or generated from beam properties).
     pub urdf_text: String,
+    /// Control sample times (s) to replay instead of the `[timing]` clock (a logged experiment's),
+    /// set by `calibrate`; `None` in scenario files.
+    pub sample_times_secs: Option<Vec<f64>>,
 }
 
 fn invalid(file: &str, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
@@ -381,5 +384,5 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
     scenario.validate(&file)?;
     let (mut model, urdf_text) = resolve_model(&scenario.model, &file, dir)?;
     model.bodies[0].mass.inertia_kgm2[2][2] += scenario.actuator.reflected_inertia_kgm2();
-    Ok(Loaded { scenario, file: path.to_path_buf(), text: text.to_string(), model, urdf_text })
+    Ok(Loaded { scenario, file: path.to_path_buf(), text: text.to_string(), model, urdf_text, sample_times_secs: None })
 }
