@@ -1,9 +1,10 @@
 //! Time per `step` of the controllers, estimators included (f32, as on the device).
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use flexlink_controller::pid::{HubPid, PidParams};
 use flexlink_controller::smc::{AdaptiveSmc, Intelligent, SmcParams};
 use flexlink_controller::{Controller, Measurement, Trajectory};
+use std::hint::black_box;
 
 /// Inputs precomputed, so only `step` is timed: 10 s of samples at 1 kHz, cycled; timestamps keep
 /// increasing across cycles.

@@ -163,15 +163,14 @@ fn ideal_loop<F: Real, C: Controller<F>>(c: &mut C, ms_true: f64, duration: f64)
 #[test]
 fn s_reaches_the_boundary_layer_and_stays_on_an_ideal_plant() {
     let p = SmcParams { alpha_u: 0.0, lambda_u: 0.0, ..SmcParams::default() };
-    for ms in [12.5] {
-        let mut c = Intelligent::<f64, 7>::intelligent(p).unwrap();
-        let (s, _, _) = ideal_loop(&mut c, ms, 10.0);
-        let reach = s.iter().position(|(_, s)| s.abs() <= p.varphi).expect("s never reached the layer");
-        let after = &s[reach..];
-        let worst = after.iter().fold(0.0f64, |m, (_, s)| m.max(s.abs()));
-        assert!(worst <= 1.05 * p.varphi, "Ms = {ms}: |s| left the layer after t = {:.3} s: max {worst}", s[reach].0);
-        assert!(s[reach].0 < 1.0, "Ms = {ms}: reached only at {}", s[reach].0);
-    }
+    let ms = 12.5;
+    let mut c = Intelligent::<f64, 7>::intelligent(p).unwrap();
+    let (s, _, _) = ideal_loop(&mut c, ms, 10.0);
+    let reach = s.iter().position(|(_, s)| s.abs() <= p.varphi).expect("s never reached the layer");
+    let after = &s[reach..];
+    let worst = after.iter().fold(0.0f64, |m, (_, s)| m.max(s.abs()));
+    assert!(worst <= 1.05 * p.varphi, "Ms = {ms}: |s| left the layer after t = {:.3} s: max {worst}", s[reach].0);
+    assert!(s[reach].0 < 1.0, "Ms = {ms}: reached only at {}", s[reach].0);
 }
 
 /// The controller runs in f32 on the device: the f32 and f64 closed loops must agree well enough that
