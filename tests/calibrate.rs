@@ -50,7 +50,6 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
         FitParam::parse("sensors.accel.offset_g=0.0..0.05").unwrap(),
     ];
     let c = calibrate(&[target], &fit, 1500, 300.0, &|_, _| {}).unwrap();
-    eprintln!("{c:?}");
     let (r, coulomb) = (c.params[0].1, c.params[1].1);
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
     assert!((coulomb / 0.03 - 1.0).abs() < 0.05, "Coulomb = {coulomb}");
