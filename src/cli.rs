@@ -477,7 +477,7 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&s)?);
     } else {
         println!(
-            "{file}: {:?} controller, {} elements, {} s, seed {}",
+            "{file}: {} controller, {} elements, {} s, seed {}",
             controller_name(&sc.controller),
             loaded.model.elements(),
             sc.duration_secs,
