@@ -279,19 +279,9 @@ pub struct ModesArgs {
 /// Writes `text` to `path` through a temporary file in the same folder and a rename, so a failure
 /// never leaves a half-written file; refuses to replace an existing file unless `force`.
 pub fn write_atomically(path: &Path, text: &[u8], force: bool) -> Result<()> {
-    if path.exists() && !force {
-        bail!("{} exists; pass --force to overwrite it", path.display());
-    }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().context("output path has no file name")?.to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-    Ok(())
+    let staged = crate::record::Staged::new(path, force)?;
+    std::fs::write(staged.path(), text).with_context(|| format!("writing {}", staged.path().display()))?;
+    staged.commit()
 }
 
 fn model_beam(a: &BeamArgs) -> Result<()> {
