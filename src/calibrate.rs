@@ -2,7 +2,7 @@
 //!
 //! Each target is a scenario (the rig and the controller as logged) and a log (10-column format or
 //! a run MCAP). An evaluation applies the candidate parameters to every scenario, replays the log's
-//! own sample times, and measures the RMS difference of the hub angle the controller saw against
+//! own sample times, and measures the RMS difference of the hub angle the controller used against
 //! the logged one; the cost is the mean over targets. Parameters are searched in `[0, 1]^n`
 //! (each mapped linearly onto its bounds, outside them a quadratic penalty) by argmin's
 //! Nelder-Mead, within an evaluation and a wall-time budget.
@@ -113,7 +113,7 @@ struct Traces(Vec<f64>, Vec<f64>);
 
 impl Recorder for Traces {
     fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
-        self.0.push(s.sensors.hub_angle_rad);
+        self.0.push(s.command.terms.estimates.theta_rad);
         self.1.push(s.command.u);
         Ok(())
     }

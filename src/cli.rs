@@ -473,7 +473,8 @@ fn run_scenario(a: &RunArgs) -> Result<()> {
             sc.duration_secs,
             sc.seed
         );
-        println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}", s.itae, s.iae, s.ise);
+        println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise);
+        println!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured);
         println!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad);
         println!(
             "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",

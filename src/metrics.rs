@@ -2,7 +2,9 @@
 //!
 //! Every metric is computed from the loop's samples (one per control step) by the trapezoid rule
 //! over the sample times. The tracking error is `e = theta_d - theta` with the *true* hub angle
-//! (ground truth, not the encoder).
+//! (ground truth, not the encoder); `itae_measured` uses instead the hub angle the controller used
+//! (the encoder after the controller's input filter), which is what a logged experiment's ITAE is
+//! computed from.
 
 use serde::Serialize;
 
@@ -11,6 +13,8 @@ use serde::Serialize;
 pub struct Summary {
     /// `integral t |e| dt` (rad s^2).
     pub itae: f64,
+    /// ITAE of `theta_d` minus the hub angle the controller used (rad s^2): what a log gives.
+    pub itae_measured: f64,
     /// `integral |e| dt` (rad s).
     pub iae: f64,
     /// `integral e^2 dt` (rad^2 s).
@@ -42,6 +46,7 @@ pub struct Summary {
 #[derive(Clone, Debug, Default)]
 pub struct Metrics {
     last: Option<(f64, f64)>,
+    last_measured: Option<(f64, f64)>,
     s: Summary,
     defl2: f64,
     acc2: f64,
@@ -77,6 +82,15 @@ impl Metrics {
         self.s.samples += 1;
         self.s.final_error_rad = e;
         self.s.sim_secs = t - self.t0;
+    }
+
+    /// Adds one sample of the error the controller saw: time (s), `theta_d` minus the hub angle it
+    /// used (rad).
+    pub fn push_measured(&mut self, t: f64, e: f64) {
+        if let Some((tp, ep)) = self.last_measured {
+            self.s.itae_measured += 0.5 * (t - tp) * (tp * ep.abs() + t * e.abs());
+        }
+        self.last_measured = Some((t, e));
     }
 
     /// The summary so far, with the wall time filled in.

@@ -150,7 +150,7 @@ pub struct RunLog {
     pub t: Vec<f64>,
     /// Desired hub angle (rad).
     pub theta_d: Vec<f64>,
-    /// Measured hub angle (rad).
+    /// Measured hub angle, as the controller used it (rad).
     pub theta: Vec<f64>,
     /// Desired and estimated velocity (rad/s).
     pub vel_d: Vec<f64>,
@@ -214,11 +214,10 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
                 truth[2].push(f(&v, "hub_acceleration_radps2"));
                 truth[3].push(f(&v, "tip_accel_tangential_mps2"));
             }
-            "/sensors" => {
-                log.theta.push(f(&v, "hub_angle_rad"));
-                log.tip_accel.push(f(&v, "tip_accel_mps2"));
-            }
             "/control" => {
+                // The angle and acceleration the controller used, as the 10-column log has them.
+                log.theta.push(f(&v, "est_theta_rad"));
+                log.tip_accel.push(f(&v, "est_tip_accel_mps2"));
                 log.u.push(f(&v, "u"));
                 log.vel_est.push(f(&v, "est_theta_dot_radps"));
                 log.acc_est.push(f(&v, "est_theta_ddot_radps2"));
@@ -228,7 +227,7 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
     }
     let n = log.t.len();
     if n == 0 || [log.theta.len(), log.u.len(), truth[0].len()].iter().any(|&l| l != n) {
-        bail!("not a complete flexlink run MCAP (topics /reference, /state, /sensors, /control)");
+        bail!("not a complete flexlink run MCAP (topics /reference, /state, /control)");
     }
     log.truth = Some(truth);
     Ok(log)

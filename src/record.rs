@@ -132,6 +132,7 @@ struct ControlMsg<'a> {
     est_theta_rad: f64,
     est_theta_dot_radps: f64,
     est_theta_ddot_radps2: f64,
+    est_tip_accel_mps2: f64,
     est_phi_rad: f64,
     est_phi_dot_radps: f64,
     est_phi_ddot_radps2: f64,
@@ -323,6 +324,7 @@ impl McapRecorder {
                         ("est_theta_rad", "number"),
                         ("est_theta_dot_radps", "number"),
                         ("est_theta_ddot_radps2", "number"),
+                        ("est_tip_accel_mps2", "number"),
                         ("est_phi_rad", "number"),
                         ("est_phi_dot_radps", "number"),
                         ("est_phi_ddot_radps2", "number"),
@@ -534,6 +536,7 @@ impl Recorder for McapRecorder {
                 est_theta_rad: e.theta_rad,
                 est_theta_dot_radps: e.theta_dot_radps,
                 est_theta_ddot_radps2: e.theta_ddot_radps2,
+                est_tip_accel_mps2: e.tip_accel_mps2,
                 est_phi_rad: e.phi_rad,
                 est_phi_dot_radps: e.phi_dot_radps,
                 est_phi_ddot_radps2: e.phi_ddot_radps2,
@@ -555,7 +558,10 @@ impl Recorder for McapRecorder {
 
 /// The paper's 10-column log: time, desired and actual hub angle, error (`desired - actual`),
 /// desired and estimated velocity, desired and estimated acceleration, tip acceleration, control.
-/// "Actual" and "tip acceleration" are what the controller saw (encoder, accelerometer).
+/// "Actual" and "tip acceleration" are what the controller used: the encoder angle and the
+/// accelerometer reading after the controller's input filters (`hub_filter_secs`,
+/// `accel_filter_secs`; with no filter, the sensor outputs themselves), as the paper's logs have
+/// them.
 pub struct CsvRecorder {
     out: BufWriter<File>,
     staged: Option<Staged>,
@@ -587,7 +593,7 @@ impl Recorder for CsvRecorder {
     fn record(&mut self, s: &LoopSample) -> Result<()> {
         let r = &s.reference;
         let e = &s.command.terms.estimates;
-        let th = s.sensors.hub_angle_rad;
+        let th = e.theta_rad;
         writeln!(
             self.out,
             "{:.6},{},{},{},{},{},{},{},{},{}",
@@ -599,7 +605,7 @@ impl Recorder for CsvRecorder {
             e.theta_dot_radps,
             r.acc_radps2,
             e.theta_ddot_radps2,
-            s.sensors.tip_accel_mps2,
+            e.tip_accel_mps2,
             s.command.u
         )?;
         Ok(())

@@ -315,6 +315,7 @@ pub fn run_with<F: Real>(
             let reference = sc.reference.sample::<f64>(t);
             let e = reference.pos_rad - q[0];
             metrics.push(t, e, u, truth.tip.deflection_m, truth.tip.tangential_mps2);
+            metrics.push_measured(t, reference.pos_rad - cmd.terms.estimates.theta_rad.to_f64());
             metrics.push_modal(&modes.modal_energy_j(&lumped.mass, &truth.q, &truth.qd));
             let sample = LoopSample {
                 t_secs: t,

@@ -127,14 +127,11 @@ pub struct Distribution {
 }
 
 /// The distribution of a metric over the successful rows (linear interpolation between order
-/// statistics); `None` when there are none.
+/// statistics); `None` when there are none or `metric_name` is not a metric column.
 pub fn distribution(rows: &[Row], metric_name: &str) -> Option<Distribution> {
-    let mut v: Vec<f64> = rows
-        .iter()
-        .filter_map(|r| r.summary.as_ref())
-        .map(|s| metric(s, metric_name))
-        .filter(|x| x.is_finite())
-        .collect();
+    let (_, metric) = METRIC_COLUMNS.iter().find(|(name, _)| *name == metric_name)?;
+    let mut v: Vec<f64> =
+        rows.iter().filter_map(|r| r.summary.as_ref()).map(metric).filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return None;
     }
@@ -150,12 +147,23 @@ pub fn distribution(rows: &[Row], metric_name: &str) -> Option<Distribution> {
 /// The distributions of every metric, as Markdown.
 pub fn distributions_markdown(rows: &[Row]) -> String {
     let mut out = String::from("| metric | min | q1 | median | q3 | max |\n|---|---|---|---|---|---|\n");
-    for m in METRICS {
+    for (m, _) in METRIC_COLUMNS {
         if let Some(d) = distribution(rows, m) {
-            out += &format!("| {m} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |\n", d.min, d.q1, d.median, d.q3, d.max);
+            let cells = [d.min, d.q1, d.median, d.q3, d.max].map(short).join(" | ");
+            out += &format!("| {m} | {cells} |\n");
         }
     }
     out
+}
+
+/// A number for a Markdown table: four decimals, or four significant digits when it is small
+/// (modal energies in J).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.abs() < 0.01 {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
 }
 
 /// One point of the grid.
@@ -337,28 +345,25 @@ pub fn run_points(
     Ok(rows)
 }
 
-const METRICS: [&str; 7] =
-    ["itae", "iae", "ise", "max_abs_u", "tip_deflection_rms_m", "tip_accel_rms_mps2", "final_error_rad"];
-
-fn metric(s: &Summary, k: &str) -> f64 {
-    match k {
-        "itae" => s.itae,
-        "iae" => s.iae,
-        "ise" => s.ise,
-        "max_abs_u" => s.max_abs_u,
-        "tip_deflection_rms_m" => s.tip_deflection_rms_m,
-        "tip_accel_rms_mps2" => s.tip_accel_rms_mps2,
-        "first_mode_energy_j" => s.first_mode_energy_j,
-        "higher_mode_energy_j" => s.higher_mode_energy_j,
-        _ => s.final_error_rad,
-    }
-}
+/// The metric columns of a sweep table, in order, each with its field of [`Summary`].
+const METRIC_COLUMNS: [(&str, fn(&Summary) -> f64); 10] = [
+    ("itae", |s| s.itae),
+    ("itae_measured", |s| s.itae_measured),
+    ("iae", |s| s.iae),
+    ("ise", |s| s.ise),
+    ("max_abs_u", |s| s.max_abs_u),
+    ("tip_deflection_rms_m", |s| s.tip_deflection_rms_m),
+    ("tip_accel_rms_mps2", |s| s.tip_accel_rms_mps2),
+    ("final_error_rad", |s| s.final_error_rad),
+    ("first_mode_energy_j", |s| s.first_mode_energy_j),
+    ("higher_mode_energy_j", |s| s.higher_mode_energy_j),
+];
 
 fn header(axes: &[String]) -> Vec<String> {
     let mut h = vec!["index".to_string()];
     h.extend(axes.iter().cloned());
     h.push("elements".into());
-    h.extend(METRICS.iter().map(|s| s.to_string()));
+    h.extend(METRIC_COLUMNS.iter().map(|(name, _)| name.to_string()));
     h.extend(["f1_hz", "f2_hz", "f3_hz", "beam_f1_hz", "beam_f2_hz", "beam_f3_hz", "error"].map(String::from));
     h
 }
@@ -371,8 +376,8 @@ fn cells(r: &Row) -> Vec<String> {
     let mut c = vec![r.index.to_string()];
     c.extend(r.overrides.iter().map(|(_, v)| v.clone()));
     c.push(r.elements.map_or(String::new(), |n| n.to_string()));
-    for k in METRICS {
-        c.push(r.summary.as_ref().map_or(String::new(), |s| format!("{}", metric(s, k))));
+    for (_, metric) in METRIC_COLUMNS {
+        c.push(r.summary.as_ref().map_or(String::new(), |s| format!("{}", metric(s))));
     }
     for list in [&r.modes_hz, &r.beam_hz] {
         for i in 0..3 {
@@ -408,7 +413,7 @@ pub fn to_markdown(rows: &[Row]) -> String {
         let c: Vec<String> = cells(r)
             .into_iter()
             .map(|c| match c.parse::<f64>() {
-                Ok(v) if c.contains('.') || c.contains('e') => format!("{v:.4}"),
+                Ok(v) if c.contains('.') || c.contains('e') => short(v),
                 _ => c.replace('|', "\\|"),
             })
             .collect();

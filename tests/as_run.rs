@@ -1,11 +1,13 @@
 //! The paper's experiment as it ran: the as-run law on the rig the published logs' analysis
 //! identified (scenarios/paper-as-run-*.toml, every value from those facts, nothing fitted here).
 //!
-//! Measured at seed 1: ITAE intelligent 4.00, adaptive 5.41 (paper, hardware: 3.44 and 8.20; the
-//! facts' two-DOF fit: 3.59 and 8.45). The intelligent figure is within 16% of the log, the adaptive
-//! one 34% below it, so this test does not claim the logged numbers. It pins what the paper
-//! describes and what the run shows: the intelligent controller wins, its error settles after about
-//! 3 s, the adaptive one keeps error peaks of about 0.3 rad.
+//! A log's ITAE is computed from the hub angle its controller used, which on the paper's rig passed
+//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1: intelligent 2.57,
+//! adaptive 7.16 (paper, hardware: 3.44 and 8.20, ratio 0.42; the facts' two-DOF fit 3.59 and
+//! 8.45); from the true hub angle 4.00 and 5.41. The intelligent figure is 25% below its log, the
+//! adaptive one 13% below, so this test claims the ordering, the ratio within 0.3-0.6, and each
+//! within 30% of its log. It also pins what the paper describes: the intelligent controller's
+//! error settles after about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
 
 use flexlink::run::{run, LoopSample, Recorder};
 use flexlink::scenario::load;
@@ -35,6 +37,11 @@ fn as_run_scenarios_show_the_papers_ordering() {
     }
     let ((si, pi), (sa, pa)) = (out[0], out[1]);
     assert!(si.itae < 0.85 * sa.itae, "intelligent {} vs adaptive {}", si.itae, sa.itae);
+    let ratio = si.itae_measured / sa.itae_measured;
+    assert!((0.3..=0.6).contains(&ratio), "ITAE ratio {ratio} (paper 3.44 / 8.20 = 0.42)");
+    for (s, logged) in [(si, 3.44), (sa, 8.20)] {
+        assert!((s.itae_measured / logged - 1.0).abs() < 0.3, "ITAE {} vs logged {logged}", s.itae_measured);
+    }
     assert!(pi < 0.2, "intelligent error peaks after 5 s: {pi}");
     assert!(pa > 0.25, "adaptive error peaks after 5 s: {pa}");
     assert!(si.max_abs_u <= 2.8 + 1e-6, "the intelligent run's command is clipped at 2.8");

@@ -333,3 +333,30 @@ kd = 0.0
     let err = run(&scenario(text), &mut [], &mut |_| {}).expect_err("must diverge").to_string();
     assert!(err.contains("diverged at t = ") && err.contains("smaller physics.dt_max_secs"), "{err}");
 }
+
+/// The ITAE a log gives (`itae_measured`) is taken from the hub angle the controller used. With
+/// ideal sensors, no input filter and an f64 controller that angle is the true one, so the two ITAEs
+/// are equal to rounding. Behind a 65 ms first-order filter (the paper's rig, fact 2 of the as-run
+/// issue) the used angle lags the true one by the filter's phase, and each logged sample's angle is
+/// the filter's output: the filter's recurrence over the sensor readings, recomputed here.
+#[test]
+fn measured_itae_and_the_log_use_the_angle_the_controller_used() {
+    let plain = summary(&scenario(&format!("controller_precision = \"f64\"\n{PD}\n[sensors]\nideal = true\n")));
+    assert!((plain.itae_measured / plain.itae - 1.0).abs() < 1e-9, "{} vs {}", plain.itae_measured, plain.itae);
+
+    let l =
+        scenario(&format!("controller_precision = \"f64\"\n{PD}\n[controller.estimator]\nhub_filter_secs = 0.065\n"));
+    let mut s = Samples::default();
+    let filtered = run(&l, &mut [&mut s], &mut |_| {}).unwrap().summary;
+    assert!((filtered.itae_measured / filtered.itae - 1.0).abs() > 0.01, "{filtered:?}");
+    // The exact discretisation for a reading held over dt: y += (1 - exp(-dt / tau)) (x - y),
+    // started at the first reading.
+    let mut y = s.0[0].sensors.hub_angle_rad;
+    for w in s.0.windows(2) {
+        // The controller's sample time: whole microseconds between timestamps.
+        let dt = (w[1].sensors.timestamp_us - w[0].sensors.timestamp_us) as f64 * 1e-6;
+        y += (1.0 - (-dt / 0.065f64).exp()) * (w[1].sensors.hub_angle_rad - y);
+        let used = w[1].command.terms.estimates.theta_rad;
+        assert!((used - y).abs() < 1e-9, "t {}: used {used} vs filter {y}", w[1].t_secs);
+    }
+}

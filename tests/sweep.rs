@@ -39,6 +39,10 @@ fn a_sweep_table_equals_its_single_runs() {
     ];
     let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
     assert_eq!(rows.len(), 6);
+    let table = to_csv(&rows);
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let lines: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     for r in &rows {
         let kp = &r.overrides[1].1;
         if kp == "-1" {
@@ -51,6 +55,20 @@ fn a_sweep_table_equals_its_single_runs() {
         single.wall_secs = 0.0;
         single.realtime_factor = 0.0;
         assert_eq!(r.summary.unwrap(), single, "point {}", r.index);
+        // The written table carries every reported metric, at full precision.
+        let cell = |name: &str| -> f64 {
+            let col = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+            lines[r.index][col].parse().unwrap()
+        };
+        for (name, value) in [
+            ("itae", single.itae),
+            ("itae_measured", single.itae_measured),
+            ("tip_accel_rms_mps2", single.tip_accel_rms_mps2),
+            ("first_mode_energy_j", single.first_mode_energy_j),
+            ("higher_mode_energy_j", single.higher_mode_energy_j),
+        ] {
+            assert_eq!(cell(name), value, "point {} column {name}", r.index);
+        }
     }
     std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
