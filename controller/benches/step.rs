@@ -6,14 +6,29 @@ use flexlink_controller::smc::{AdaptiveSmc, Intelligent, SmcParams};
 use flexlink_controller::{Controller, Measurement, Trajectory};
 use std::hint::black_box;
 
+/// The inputs a controller is timed on.
+#[derive(Clone, Copy)]
+enum Inputs {
+    /// A hub angle unrelated to the reference (0.7 sin 3t) and a 40 rad/s tip ringing: `s` swings
+    /// far outside the boundary layer, so most neurons sit far from it.
+    Wide,
+    /// The hub tracking the reference to within 0.02 rad, a small tip ringing: `s` stays near the
+    /// boundary layer and every neuron is active (every `exp` takes its full path).
+    Tracking,
+}
+
 /// Inputs precomputed, so only `step` is timed: 10 s of samples at 1 kHz, cycled; timestamps keep
 /// increasing across cycles.
-fn bench<C: Controller<f32>>(c: &mut Criterion, name: &str, mut ctl: C) {
+fn bench<C: Controller<f32>>(c: &mut Criterion, name: &str, inputs: Inputs, mut ctl: C) {
     let inputs: Vec<_> = (0..10_000u64)
         .map(|k| {
             let t = k as f64 * 1e-3;
-            let m = (0.7 * (3.0 * t).sin() as f32, (2.0 * (40.0 * t).sin()) as f32);
-            (m, Trajectory::PAPER.sample::<f32>(t))
+            let r = Trajectory::PAPER.sample::<f64>(t);
+            let m = match inputs {
+                Inputs::Wide => (0.7 * (3.0 * t).sin(), 2.0 * (40.0 * t).sin()),
+                Inputs::Tracking => (r.pos_rad + 0.02 * (7.0 * t).sin(), 0.2 * (40.0 * t).sin()),
+            };
+            ((m.0 as f32, m.1 as f32), Trajectory::PAPER.sample::<f32>(t))
         })
         .collect();
     let mut k = 0u64;
@@ -34,9 +49,11 @@ fn steps(c: &mut Criterion) {
         std::mem::size_of::<AdaptiveSmc<f32>>(),
         std::mem::size_of::<HubPid<f32>>()
     );
-    bench(c, "intelligent_f32_7_step", Intelligent::<f32, 7>::intelligent(SmcParams::default()).unwrap());
-    bench(c, "adaptive_f32_step", AdaptiveSmc::<f32>::adaptive(SmcParams::default()).unwrap());
-    bench(c, "pid_f32_step", HubPid::<f32>::new(PidParams::default()).unwrap());
+    let intelligent = || Intelligent::<f32, 7>::intelligent(SmcParams::default()).unwrap();
+    bench(c, "intelligent_f32_7_step", Inputs::Wide, intelligent());
+    bench(c, "intelligent_f32_7_step_tracking", Inputs::Tracking, intelligent());
+    bench(c, "adaptive_f32_step", Inputs::Wide, AdaptiveSmc::<f32>::adaptive(SmcParams::default()).unwrap());
+    bench(c, "pid_f32_step", Inputs::Wide, HubPid::<f32>::new(PidParams::default()).unwrap());
 }
 
 criterion_group! {

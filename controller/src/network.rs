@@ -119,12 +119,12 @@ impl<F: Real, const N: usize> GaussianNetwork<F, N> {
         }
     }
 
-    /// `psi(s)`.
+    /// `psi(s)`; activations that would be subnormal (below about 1e-38 in `f32`) are 0.
     pub fn activate(&self, s: F) -> [F; N] {
         let mut psi = [F::ZERO; N];
-        for i in 0..N {
-            let z = (s - self.centers[i]) * self.inv_widths[i];
-            psi[i] = (-(z * z)).exp();
+        for ((p, c), k) in psi.iter_mut().zip(&self.centers).zip(&self.inv_widths) {
+            let z = (s - *c) * *k;
+            *p = (z * z).exp_neg();
         }
         psi
     }

@@ -24,6 +24,9 @@ pub trait Real:
     const ZERO: Self;
     /// 1.
     const ONE: Self;
+    /// `e^-x` for `x` above this is within 1% of the smallest normal number or below it
+    /// (`ln 2^126 = 87.34` for `f32`, `ln 2^1022 = 708.40` for `f64`, rounded down).
+    const EXP_NEG_NORMAL_LIMIT: Self;
     /// From an `f64` constant (rounded for `f32`).
     fn c(x: f64) -> Self;
     /// To `f64`.
@@ -32,6 +35,18 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// `e^x`.
     fn exp(self) -> Self;
+    /// `e^-x` for `x >= 0`, flushed to 0 where it would be subnormal (`x > EXP_NEG_NORMAL_LIMIT`:
+    /// below about 1.2e-38 in `f32`, 2.2e-308 in `f64`). A Gaussian far from its centre then costs a compare
+    /// instead of libm's underflow path, which divides into a subnormal (a microcode assist on
+    /// x86, about 40 ns) to raise the underflow flag.
+    #[inline]
+    fn exp_neg(self) -> Self {
+        if self > Self::EXP_NEG_NORMAL_LIMIT {
+            Self::ZERO
+        } else {
+            (-self).exp()
+        }
+    }
     /// `x^y`.
     fn powf(self, y: Self) -> Self;
     /// Cube root.
@@ -77,10 +92,11 @@ pub trait Real:
 }
 
 macro_rules! real_impl {
-    ($t:ty, $sqrt:path, $exp:path, $pow:path, $cbrt:path, $abs:path, $cos:path, $sin:path) => {
+    ($t:ty, $limit:expr, $sqrt:path, $exp:path, $pow:path, $cbrt:path, $abs:path, $cos:path, $sin:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
+            const EXP_NEG_NORMAL_LIMIT: Self = $limit;
             #[inline]
             fn c(x: f64) -> Self {
                 x as $t
@@ -125,8 +141,8 @@ macro_rules! real_impl {
     };
 }
 
-real_impl!(f32, libm::sqrtf, libm::expf, libm::powf, libm::cbrtf, libm::fabsf, libm::cosf, libm::sinf);
-real_impl!(f64, libm::sqrt, libm::exp, libm::pow, libm::cbrt, libm::fabs, libm::cos, libm::sin);
+real_impl!(f32, 87.33, libm::sqrtf, libm::expf, libm::powf, libm::cbrtf, libm::fabsf, libm::cosf, libm::sinf);
+real_impl!(f64, 708.39, libm::sqrt, libm::exp, libm::pow, libm::cbrt, libm::fabs, libm::cos, libm::sin);
 
 /// `sat(x) = clamp(x, -1, 1)`, the boundary-layer saturation of the sliding-mode law.
 #[inline]
@@ -141,5 +157,32 @@ pub fn signed_pow<F: Real>(x: F, p: F) -> F {
         F::ZERO
     } else {
         x.abs().powf(p) * x.sign()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Real;
+
+    /// `exp_neg` is libm's `e^-x` up to the limit, where the result is still normal, and 0 beyond,
+    /// where libm's result is within 1% of the smallest normal number or below it.
+    #[test]
+    fn exp_neg_flushes_only_what_is_about_subnormal() {
+        for x in [0.0f32, 0.5, 10.0, 50.0, 87.0, 87.33] {
+            assert_eq!(x.exp_neg(), libm::expf(-x));
+            assert!(x.exp_neg().is_normal(), "{x}");
+        }
+        for x in [87.331f32, 87.34, 90.0, 103.9, 200.0, f32::INFINITY] {
+            assert_eq!(x.exp_neg(), 0.0);
+            assert!(libm::expf(-x) < f32::MIN_POSITIVE * 1.01, "{x}");
+        }
+        for x in [0.0f64, 100.0, 708.39] {
+            assert_eq!(x.exp_neg(), libm::exp(-x));
+            assert!(x.exp_neg().is_normal(), "{x}");
+        }
+        for x in [708.391f64, 708.4, 745.0, f64::INFINITY] {
+            assert_eq!(x.exp_neg(), 0.0);
+            assert!(libm::exp(-x) < f64::MIN_POSITIVE * 1.01, "{x}");
+        }
     }
 }

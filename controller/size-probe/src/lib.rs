@@ -1,8 +1,14 @@
 //! Code-size probe for a Cortex-M4F: the intelligent controller's `step`, estimators included, as
 //! a C-callable function in a `no_std` static library.
 //!
-//! `CARGO_PROFILE_RELEASE_LTO=true cargo build -p flexlink-size-probe --release --target thumbv7em-none-eabihf`
-//! then `llvm-size` on `target/thumbv7em-none-eabihf/release/libflexlink_size_probe.a`.
+//! ```sh
+//! CARGO_PROFILE_RELEASE_LTO=true cargo build -p flexlink-size-probe --release --target thumbv7em-none-eabihf
+//! $(rustc --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin/rust-lld -flavor gnu --gc-sections \
+//!     -e flexlink_step -o probe.elf target/thumbv7em-none-eabihf/release/libflexlink_size_probe.a
+//! llvm-size -A probe.elf
+//! ```
+//!
+//! Linking with `flexlink_step` as the entry keeps only what one step reaches.
 #![cfg_attr(target_os = "none", no_std)]
 
 use flexlink_controller::smc::{Intelligent, SmcParams};
