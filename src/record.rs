@@ -218,8 +218,88 @@ struct SceneUpdate<'a> {
     entities: Vec<Entity<'a>>,
 }
 
-/// Writes a run as MCAP.
+/// Writes a run as MCAP on a thread of its own: `record` hands the sample over (a clone, a channel
+/// send) and the worker serialises, compresses and writes it, in order, so the bytes are those a
+/// writer on the loop's thread would give and the run does not wait for zstd. A worker's error comes
+/// back from the next `record` or from `finish`; a recorder dropped unfinished leaves no file.
 pub struct McapRecorder {
+    tx: Option<std::sync::mpsc::SyncSender<Vec<LoopSample>>>,
+    worker: Option<std::thread::JoinHandle<Result<McapWriter>>>,
+    batch: Vec<LoopSample>,
+}
+
+/// Samples handed to the worker at a time: one wake-up per batch, not per sample.
+const MCAP_BATCH: usize = 128;
+
+impl McapRecorder {
+    /// Opens `path` (through a temporary file), writes the header, schemas, channels, metadata and
+    /// attachments, and starts the writer thread.
+    pub fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
+        let mut writer = McapWriter::create(path, force, model, info, scene_hz)?;
+        // At most four batches (about 0.4 s of a 1.2 kHz loop) in flight.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<LoopSample>>(4);
+        let worker = std::thread::Builder::new().name("mcap-writer".into()).spawn(move || {
+            for batch in rx {
+                for s in &batch {
+                    writer.record(s)?;
+                }
+            }
+            Ok(writer)
+        })?;
+        Ok(Self { tx: Some(tx), worker: Some(worker), batch: Vec::with_capacity(MCAP_BATCH) })
+    }
+
+    /// Hands the pending batch to the worker; false if it has stopped.
+    fn send_batch(&mut self) -> bool {
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(MCAP_BATCH));
+        self.tx.as_ref().is_some_and(|tx| tx.send(batch).is_ok())
+    }
+
+    /// The worker's error, once it has stopped.
+    fn stopped(&mut self) -> anyhow::Error {
+        match self.join() {
+            Err(e) => e,
+            Ok(_) => anyhow::anyhow!("the MCAP writer stopped"),
+        }
+    }
+
+    /// Waits for the worker and hands back its writer, or its error.
+    fn join(&mut self) -> Result<McapWriter> {
+        self.tx = None;
+        match self.worker.take() {
+            Some(w) => w.join().map_err(|_| anyhow::anyhow!("the MCAP writer thread panicked"))?,
+            None => bail!("the MCAP writer has already stopped"),
+        }
+    }
+
+    /// Writes the last samples and the summary section and moves the file into place.
+    pub fn finish(mut self) -> Result<()> {
+        if !self.batch.is_empty() && !self.send_batch() {
+            return Err(self.stopped());
+        }
+        self.join()?.finish()
+    }
+}
+
+impl Recorder for McapRecorder {
+    fn record(&mut self, s: &LoopSample) -> Result<()> {
+        self.batch.push(s.clone());
+        if self.batch.len() >= MCAP_BATCH && !self.send_batch() {
+            return Err(self.stopped());
+        }
+        Ok(())
+    }
+}
+
+impl Drop for McapRecorder {
+    /// Unfinished: the worker drains and exits, and its staged file is removed before this returns.
+    fn drop(&mut self) {
+        let _ = self.join();
+    }
+}
+
+/// The MCAP writer itself, on the worker's thread.
+struct McapWriter {
     writer: mcap::Writer<BufWriter<File>>,
     staged: Option<Staged>,
     channels: BTreeMap<&'static str, u16>,
@@ -242,10 +322,10 @@ pub struct RunInfo<'a> {
     pub seed: u64,
 }
 
-impl McapRecorder {
+impl McapWriter {
     /// Opens `path` (through a temporary file) and writes the header, schemas, channels, metadata
     /// and attachments.
-    pub fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
+    fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
         let staged = Staged::new(path, force)?;
         let file = File::create(staged.path()).with_context(|| format!("creating {}", staged.path().display()))?;
         let mut writer = mcap::WriteOptions::new()
@@ -467,8 +547,8 @@ impl McapRecorder {
     }
 
     /// Writes the summary section and moves the file into place.
-    pub fn finish(self) -> Result<()> {
-        let McapRecorder { mut writer, staged, .. } = self;
+    fn finish(self) -> Result<()> {
+        let McapWriter { mut writer, staged, .. } = self;
         writer.finish()?;
         let mut inner = writer.into_inner();
         inner.flush()?;
@@ -480,7 +560,7 @@ impl McapRecorder {
     }
 }
 
-impl Recorder for McapRecorder {
+impl McapWriter {
     fn record(&mut self, s: &LoopSample) -> Result<()> {
         let ns = (s.t_secs * 1e9).round() as u64;
         let r = &s.reference;

@@ -72,3 +72,44 @@ fn model_beam_never_overwrites_or_half_writes() {
     assert!(leftovers.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A run that fails part-way (here it diverges after a few steps) exits non-zero with the reason,
+/// and leaves neither its MCAP and CSV nor their partial files; a file already under the name
+/// survives (with `--force` the old one is replaced only by a complete run).
+#[test]
+fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
+    let dir = std::env::temp_dir().join(format!("flexlink-cli-fail-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("diverges.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "duration_secs = 2.0\n[model]\nurdf = {:?}\n[actuator]\nsaturation_u = 1e9\ndead_band_u = 0.0\ndac_bits = 0\n\
+             drive = {{ kind = \"first-order\", gamma_per_s = 1e4, gain_nm_per_u = 1e4 }}\n\
+             [controller]\nkind = \"pid\"\nkp = 1e6\nkd = 0.0\n",
+            model(4)
+        ),
+    )
+    .unwrap();
+    let (mcap, csv) = (dir.join("run.mcap"), dir.join("run.csv"));
+    std::fs::write(&mcap, "earlier run").unwrap();
+    let out = flexlink()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&mcap)
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("diverged") && !err.contains("panicked"), "{err}");
+    assert_eq!(std::fs::read_to_string(&mcap).unwrap(), "earlier run");
+    assert!(!csv.exists());
+    let names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "partial files left: {names:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
