@@ -7,6 +7,8 @@
 //! `M_jk += m r_j . r_k + I_c`. This is the kinetic energy of the chain linearised about the straight
 //! configuration (exact for small relative angles and slow hub rates: no centrifugal terms).
 
+use std::collections::HashMap;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::model::LinkModel;
@@ -169,31 +171,62 @@ pub struct Discrete {
     pub minv: DMatrix<f64>,
 }
 
-/// The lumped model as a simulation backend: exact for piecewise-constant torque.
+/// The lumped model as a simulation backend: exact for piecewise-constant torque, over a fixed step
+/// or over steps of any length (each length discretised once and kept; the run loop meets only a
+/// few: the physics step and the remainders before sensor and control events).
 #[derive(Clone, Debug)]
 pub struct LumpedSim {
     model: LumpedModel,
-    disc: Discrete,
+    minv: DMatrix<f64>,
+    dt_secs: f64,
+    discrete: HashMap<u64, Discrete>,
     x: DVector<f64>,
     next: DVector<f64>,
-    dt_secs: f64,
+    qdd_mean: Vec<f64>,
     time_secs: f64,
 }
 
+/// Step lengths kept before the cache starts over (a bound for loops with jittered periods).
+const MAX_CACHED_STEPS: usize = 4096;
+
 impl LumpedSim {
-    /// Starts at rest at `q = 0`.
+    /// Starts at rest at `q = 0`, with `dt_secs` the step of [`LumpedSim::step`].
     pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
-        let disc = model.discretize(dt_secs);
+        let d = model.discretize(dt_secs);
+        let minv = d.minv.clone();
         let n = model.dofs();
-        Self { model, disc, x: DVector::zeros(2 * n), next: DVector::zeros(2 * n), dt_secs, time_secs: 0.0 }
+        Self {
+            model,
+            minv,
+            dt_secs,
+            discrete: HashMap::from([(dt_secs.to_bits(), d)]),
+            x: DVector::zeros(2 * n),
+            next: DVector::zeros(2 * n),
+            qdd_mean: vec![0.0; n],
+            time_secs: 0.0,
+        }
     }
 
-    /// Advances one step with the hub torque held (N m).
+    /// Advances one step of the fixed length with the hub torque held (N m).
     pub fn step(&mut self, hub_torque_nm: f64) {
-        self.next.gemv(1.0, &self.disc.phi, &self.x, 0.0);
-        self.next.axpy(hub_torque_nm, &self.disc.gamma, 1.0);
+        self.step_dt(hub_torque_nm, self.dt_secs);
+    }
+
+    /// Advances `dt_secs` with the hub torque held (N m).
+    pub fn step_dt(&mut self, hub_torque_nm: f64, dt_secs: f64) {
+        if self.discrete.len() >= MAX_CACHED_STEPS && !self.discrete.contains_key(&dt_secs.to_bits()) {
+            self.discrete.clear();
+        }
+        let model = &self.model;
+        let d = self.discrete.entry(dt_secs.to_bits()).or_insert_with(|| model.discretize(dt_secs));
+        self.next.gemv(1.0, &d.phi, &self.x, 0.0);
+        self.next.axpy(hub_torque_nm, &d.gamma, 1.0);
+        let n = self.model.dofs();
+        for i in 0..n {
+            self.qdd_mean[i] = (self.next[n + i] - self.x[n + i]) / dt_secs;
+        }
         std::mem::swap(&mut self.x, &mut self.next);
-        self.time_secs += self.dt_secs;
+        self.time_secs += dt_secs;
     }
 
     /// Generalised coordinates.
@@ -206,7 +239,7 @@ impl LumpedSim {
         &self.x.as_slice()[self.model.dofs()..]
     }
 
-    /// Generalised accelerations under hub torque `tau`: `M^-1 (b tau - D q' - K q)`.
+    /// Generalised accelerations now, under hub torque `tau`: `M^-1 (b tau - D q' - K q)`.
     pub fn qdd(&self, hub_torque_nm: f64) -> Vec<f64> {
         let n = self.model.dofs();
         let mut f = DVector::zeros(n);
@@ -214,7 +247,13 @@ impl LumpedSim {
         for i in 0..n {
             f[i] -= self.model.damping[i] * self.x[n + i] + self.model.stiffness[i] * self.x[i];
         }
-        (&self.disc.minv * f).iter().copied().collect()
+        (&self.minv * f).iter().copied().collect()
+    }
+
+    /// Mean generalised accelerations over the last step (velocity change over its length), as
+    /// the rapier chain reports them.
+    pub fn qdd_mean(&self) -> &[f64] {
+        &self.qdd_mean
     }
 
     /// Simulation time (s).
@@ -389,5 +428,33 @@ mod tests {
         let qd = sim.qd();
         let h = sim.model().mass[(0, 0)] * qd[0] + sim.model().mass[(0, 1)] * qd[1];
         assert!((h - 0.01 * 0.5).abs() < 1e-12, "{h}");
+    }
+
+    #[test]
+    fn steps_of_any_length_compose_exactly() {
+        // Phi(h1 + h2) = Phi(h2) Phi(h1) for a held torque: 1 ms in one step, in 0.3 + 0.7 ms, and
+        // in ten 0.1 ms steps land on the same state to rounding; the mean acceleration of a step
+        // is its velocity change over its length.
+        let model =
+            TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::FreeFirstMode).lumped();
+        let mut one = LumpedSim::new(model.clone(), 1e-3);
+        let mut two = LumpedSim::new(model.clone(), 1e-3);
+        let mut ten = LumpedSim::new(model, 1e-4);
+        for _ in 0..200 {
+            one.step(0.02);
+            two.step_dt(0.02, 3e-4);
+            let before = two.qd()[1];
+            two.step_dt(0.02, 7e-4);
+            assert!((two.qdd_mean()[1] - (two.qd()[1] - before) / 7e-4).abs() < 1e-9);
+            for _ in 0..10 {
+                ten.step(0.02);
+            }
+        }
+        for (a, b) in [(&one, &two), (&one, &ten)] {
+            for (x, y) in a.q().iter().chain(a.qd()).zip(b.q().iter().chain(b.qd())) {
+                assert!((x - y).abs() < 1e-10 * (1.0 + x.abs()), "{x} vs {y}");
+            }
+        }
+        assert!((one.time_secs() - 0.2).abs() < 1e-12 && (ten.time_secs() - 0.2).abs() < 1e-9);
     }
 }

@@ -217,7 +217,7 @@ pub fn run_with<F: Real>(
     let dt_max = sc.physics.dt_max_secs;
     let mut plant = match sc.physics.backend {
         Backend::Rapier => Plant::rapier(model, sc.chain_params(dt_max))?,
-        Backend::Lumped => Plant::lumped(model),
+        Backend::Lumped => Plant::lumped(model, dt_max),
     };
     let planar = PlanarChain::new(model);
     let modes = lumped.modes(false);

@@ -360,3 +360,37 @@ fn measured_itae_and_the_log_use_the_angle_the_controller_used() {
         assert!((used - y).abs() < 1e-9, "t {}: used {used} vs filter {y}", w[1].t_secs);
     }
 }
+
+/// The two backends agree where the lumped model holds: a slow move (0.5 rad min-jerk in 1 s, the
+/// link bending by a few mm) under hub PD, same actuator, sensors and seed. The rapier chain is
+/// nonlinear and its spring integration adds numerical damping (about 0.25% of critical on mode 1
+/// at the 0.5 ms step, beside the model's 1%), so they differ, slightly. Measured: hub angles 3.9e-5
+/// rad RMS apart (0.008% of the move), tip deflections 1.8e-5 m RMS apart (0.8% of their 2.3 mm
+/// RMS), ITAE 0.05% apart. Bounds: 0.1% of the move, 3% of the deflection, 0.5% of ITAE.
+#[test]
+fn rapier_and_lumped_backends_agree_on_a_small_move() {
+    let text = |backend: &str| {
+        format!(
+            "duration_secs = 2.0\n[model]\nurdf = \"models/steel-strip-n4.urdf\"\n[physics]\nbackend = \"{backend}\"\n\
+             [controller]\nkind = \"pid\"\n[reference]\nkind = \"min-jerk\"\nfrom_rad = 0.0\nto_rad = 0.5\n\
+             start_secs = 0.1\nduration_secs = 1.0\n"
+        )
+    };
+    let mut traces = Vec::new();
+    for backend in ["rapier", "lumped"] {
+        let mut s = Samples::default();
+        let summary = run(&scenario(&text(backend)), &mut [&mut s], &mut |_| {}).unwrap().summary;
+        traces.push((summary, s.0));
+    }
+    let ((sr, tr), (sl, tl)) = (&traces[0], &traces[1]);
+    let rms =
+        (tr.iter().zip(tl).map(|(a, b)| (a.truth.q[0] - b.truth.q[0]).powi(2)).sum::<f64>() / tr.len() as f64).sqrt();
+    let tip =
+        (tr.iter().zip(tl).map(|(a, b)| (a.truth.tip.deflection_m - b.truth.tip.deflection_m).powi(2)).sum::<f64>()
+            / tr.len() as f64)
+            .sqrt();
+    assert!((tr.last().unwrap().truth.q[0] - 0.5).abs() < 0.05, "the hub made the move");
+    assert!(rms < 1e-3 * 0.5, "hub angles {rms} rad RMS apart");
+    assert!(tip < 0.03 * sl.tip_deflection_rms_m, "tip deflections {tip} m RMS apart");
+    assert!((sr.itae / sl.itae - 1.0).abs() < 5e-3, "ITAE {} vs {}", sr.itae, sl.itae);
+}
