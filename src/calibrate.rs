@@ -20,6 +20,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
 
 use crate::plot::{read_run, RunLog};
 use crate::run::{LoopSample, Recorder};
@@ -184,15 +185,17 @@ impl Problem<'_> {
             .sum::<f64>()
             * 1e3;
         let o = self.overrides(x);
-        let mut total = 0.0;
-        for t in self.targets {
-            total += match simulate(t, &o) {
+        // Targets in parallel; summed in their order, so the cost does not depend on the threads.
+        let errors: Vec<f64> = self
+            .targets
+            .par_iter()
+            .map(|t| match simulate(t, &o) {
                 Ok((a, u)) => trace_error(t, &a, &u),
                 // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
                 Err(_) => 1e3,
-            };
-        }
-        let c = total / self.targets.len() as f64 + penalty;
+            })
+            .collect();
+        let c = errors.iter().sum::<f64>() / self.targets.len() as f64 + penalty;
         (self.tick)(n, c);
         c
     }
@@ -240,11 +243,15 @@ pub fn calibrate(
         r
     };
     let seeding = Problem { targets, fit, evals: AtomicUsize::new(0), started, budget_secs, tick };
+    // The points are independent: evaluated in parallel, the best taken in order (the first of
+    // equals), so the result does not depend on the threads.
+    let points: Vec<Vec<f64>> = std::iter::once(start.clone())
+        .chain((1..=(10 * n) as u32).map(|k| (0..n).map(|d| halton(k, primes[d % primes.len()])).collect()))
+        .collect();
+    let costs: Vec<f64> = points.par_iter().map(|x| seeding.eval(x)).collect();
     let mut best = start.clone();
-    let mut best_cost = seeding.eval(&start);
-    for k in 1..=(10 * n) as u32 {
-        let x: Vec<f64> = (0..n).map(|d| halton(k, primes[d % primes.len()])).collect();
-        let c = seeding.eval(&x);
+    let mut best_cost = f64::INFINITY;
+    for (x, c) in points.into_iter().zip(costs) {
         if c < best_cost {
             best_cost = c;
             best = x;
@@ -272,22 +279,35 @@ pub fn calibrate(
     let problem = Problem { targets, fit, evals: AtomicUsize::new(0), started, budget_secs: f64::INFINITY, tick };
     // Hessian in normalised coordinates by central differences (step 0.05 of the range).
     let h = 0.05;
-    let at = |x: &[f64]| problem.eval(x);
-    let c0 = at(&best);
-    let mut hess = nalgebra::DMatrix::zeros(n, n);
     let shifted = |i: usize, di: f64, j: usize, dj: f64| {
         let mut x = best.clone();
         x[i] += di;
         x[j] += dj;
         x
     };
+    // Every point of the stencil, evaluated in parallel: the centre, then per i the two axial
+    // points and per j < i the four diagonal ones.
+    let mut stencil = vec![best.clone()];
     for i in 0..n {
-        let (p, m) = (at(&shifted(i, h, i, 0.0)), at(&shifted(i, -h, i, 0.0)));
+        stencil.push(shifted(i, h, i, 0.0));
+        stencil.push(shifted(i, -h, i, 0.0));
+        for j in 0..i {
+            for (di, dj) in [(h, h), (h, -h), (-h, h), (-h, -h)] {
+                stencil.push(shifted(i, di, j, dj));
+            }
+        }
+    }
+    let values: Vec<f64> = stencil.par_iter().map(|x| problem.eval(x)).collect();
+    let c0 = values[0];
+    let mut next = values[1..].iter().copied();
+    let mut take = || next.next().unwrap_or(f64::NAN);
+    let mut hess = nalgebra::DMatrix::zeros(n, n);
+    for i in 0..n {
+        let (p, m) = (take(), take());
         hess[(i, i)] = (p - 2.0 * c0 + m) / (h * h);
         for j in 0..i {
-            let v = (at(&shifted(i, h, j, h)) - at(&shifted(i, h, j, -h)) - at(&shifted(i, -h, j, h))
-                + at(&shifted(i, -h, j, -h)))
-                / (4.0 * h * h);
+            let (pp, pm, mp, mm) = (take(), take(), take(), take());
+            let v = (pp - pm - mp + mm) / (4.0 * h * h);
             hess[(i, j)] = v;
             hess[(j, i)] = v;
         }
@@ -313,16 +333,14 @@ pub fn calibrate(
     }
     let identifiable: Vec<bool> = relative_uncertainty.iter().map(|u| *u <= 0.1).collect();
     let overrides = problem.overrides(&best);
-    let mut fits = Vec::with_capacity(targets.len());
-    for t in targets {
-        let (a, u) = simulate(t, &overrides)?;
-        let sim = RunLog { theta: a.clone(), u, ..t.log.clone() };
-        fits.push(TargetFit {
-            hub_angle_rms_rad: rms_diff(&a, &t.log.theta),
-            itae_sim: sim.itae(),
-            itae_log: t.log.itae(),
-        });
-    }
+    let fits = targets
+        .par_iter()
+        .map(|t| {
+            let (a, u) = simulate(t, &overrides)?;
+            let sim = RunLog { theta: a.clone(), u, ..t.log.clone() };
+            Ok(TargetFit { hub_angle_rms_rad: rms_diff(&a, &t.log.theta), itae_sim: sim.itae(), itae_log: t.log.itae() })
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(Calibration {
         params: fit.iter().zip(&best).map(|(p, &x)| (p.key.clone(), p.value(x))).collect(),
         identifiable,
