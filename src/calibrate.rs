@@ -338,7 +338,11 @@ pub fn calibrate(
         .map(|t| {
             let (a, u) = simulate(t, &overrides)?;
             let sim = RunLog { theta: a.clone(), u, ..t.log.clone() };
-            Ok(TargetFit { hub_angle_rms_rad: rms_diff(&a, &t.log.theta), itae_sim: sim.itae(), itae_log: t.log.itae() })
+            Ok(TargetFit {
+                hub_angle_rms_rad: rms_diff(&a, &t.log.theta),
+                itae_sim: sim.itae(),
+                itae_log: t.log.itae(),
+            })
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Calibration {

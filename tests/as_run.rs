@@ -2,9 +2,9 @@
 //! identified (scenarios/paper-as-run-*.toml, every value from those facts, nothing fitted here).
 //!
 //! A log's ITAE is computed from the hub angle its controller used, which on the paper's rig passed
-//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1: intelligent 2.57,
+//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1: intelligent 2.58,
 //! adaptive 7.16 (paper, hardware: 3.44 and 8.20, ratio 0.42; the facts' two-DOF fit 3.59 and
-//! 8.45); from the true hub angle 4.00 and 5.41. The intelligent figure is 25% below its log, the
+//! 8.45); from the true hub angle 3.99 and 5.41. The intelligent figure is 25% below its log, the
 //! adaptive one 13% below, so this test claims the ordering, the ratio within 0.3-0.6, and each
 //! within 30% of its log. It also pins what the paper describes: the intelligent controller's
 //! error settles after about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
@@ -12,11 +12,14 @@
 use flexlink::run::{run, LoopSample, Recorder};
 use flexlink::scenario::load;
 
-struct Errors(Vec<(f64, f64)>);
+/// The true tracking error over time, and the command's range.
+struct Errors(Vec<(f64, f64)>, f64, f64);
 
 impl Recorder for Errors {
     fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
         self.0.push((s.t_secs, s.reference.pos_rad - s.truth.q[0]));
+        self.1 = self.1.min(s.command.u);
+        self.2 = self.2.max(s.command.u);
         Ok(())
     }
 }
@@ -31,11 +34,11 @@ fn as_run_scenarios_show_the_papers_ordering() {
     let mut out = Vec::new();
     for k in ["intelligent", "adaptive"] {
         let l = load(&root.join(format!("scenarios/paper-as-run-{k}.toml"))).unwrap();
-        let mut e = Errors(Vec::new());
+        let mut e = Errors(Vec::new(), 0.0, 0.0);
         let s = run(&l, &mut [&mut e], &mut |_| {}).unwrap().summary;
-        out.push((s, peak_after(&e.0, 5.0)));
+        out.push((s, peak_after(&e.0, 5.0), (e.1, e.2)));
     }
-    let ((si, pi), (sa, pa)) = (out[0], out[1]);
+    let ((si, pi, (ui_min, ui_max)), (sa, pa, _)) = (out[0], out[1]);
     assert!(si.itae < 0.85 * sa.itae, "intelligent {} vs adaptive {}", si.itae, sa.itae);
     let ratio = si.itae_measured / sa.itae_measured;
     assert!((0.3..=0.6).contains(&ratio), "ITAE ratio {ratio} (paper 3.44 / 8.20 = 0.42)");
@@ -44,5 +47,6 @@ fn as_run_scenarios_show_the_papers_ordering() {
     }
     assert!(pi < 0.2, "intelligent error peaks after 5 s: {pi}");
     assert!(pa > 0.25, "adaptive error peaks after 5 s: {pa}");
-    assert!(si.max_abs_u <= 2.8 + 1e-6, "the intelligent run's command is clipped at 2.8");
+    // Clipped at +2.8 as logged, and only there: the command goes below -2.8.
+    assert!(ui_max <= 2.8 + 1e-6 && ui_min < -2.8, "intelligent command range {ui_min} .. {ui_max}");
 }

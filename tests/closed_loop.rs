@@ -284,6 +284,8 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         ("jitter_too_large.toml", "`timing.jitter_secs`: must be smaller than timing.period_secs"),
         ("bad_layout.toml", "`model.layout`: \"zigzag\""),
         ("not_toml.toml", "TOML parse error"),
+        ("bad_command_limit.toml", "unknown field `uper`, expected `lower` or `upper`"),
+        ("empty_command_limit.toml", "`controller.u_limit`: needs `lower < upper`"),
     ];
     let dir = root().join("tests/bad_scenarios");
     let mut seen = std::collections::BTreeSet::new();

@@ -116,15 +116,101 @@ impl<F: Real> Command<F> {
     }
 }
 
+/// A clip of the command: `u_limit = 2.8` (both sides) or `u_limit = { upper = 2.8 }` (one side,
+/// or two different ones).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(untagged))]
+pub enum CommandLimit {
+    /// `-limit <= u <= limit`.
+    Symmetric(f64),
+    /// `lower <= u <= upper`; a side left out is not clipped.
+    Bounds(Bounds),
+}
+
+/// A number or a `{ lower, upper }` table, with an error that says which was expected.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for CommandLimit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = CommandLimit;
+            fn expecting(&self, f: &mut core::fmt::Formatter) -> core::fmt::Result {
+                f.write_str("a command limit: a number (a clip at +-limit) or a table { lower, upper }")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<CommandLimit, E> {
+                Ok(CommandLimit::Symmetric(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<CommandLimit, E> {
+                Ok(CommandLimit::Symmetric(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<CommandLimit, E> {
+                Ok(CommandLimit::Symmetric(v as f64))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<CommandLimit, A::Error> {
+                let b = <Bounds as serde::Deserialize>::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(CommandLimit::Bounds(b))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// The two sides of a [`CommandLimit::Bounds`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Bounds {
+    /// Lowest command; `None` = no clip below. (default: `None`)
+    pub lower: Option<f64>,
+    /// Highest command; `None` = no clip above. (default: `None`)
+    pub upper: Option<f64>,
+}
+
+impl CommandLimit {
+    /// `(lower, upper)`, infinite where a side is open.
+    pub fn bounds(&self) -> (f64, f64) {
+        match *self {
+            CommandLimit::Symmetric(l) => (-l, l),
+            CommandLimit::Bounds(b) => (b.lower.unwrap_or(f64::NEG_INFINITY), b.upper.unwrap_or(f64::INFINITY)),
+        }
+    }
+
+    /// A symmetric limit must be finite and > 0; bounds must be finite where given, at least one
+    /// given, and `lower < upper`.
+    pub fn validate(&self, name: &'static str) -> Result<(), ParamError> {
+        match *self {
+            CommandLimit::Symmetric(l) if !(l.is_finite() && l > 0.0) => Err(ParamError::NotPositive(name)),
+            CommandLimit::Symmetric(_) => Ok(()),
+            CommandLimit::Bounds(b) => {
+                if b.lower.into_iter().chain(b.upper).any(|v| !v.is_finite()) {
+                    return Err(ParamError::NotFinite(name));
+                }
+                match (b.lower, b.upper) {
+                    (None, None) => Err(ParamError::EmptyBounds(name)),
+                    (Some(lo), Some(hi)) if lo >= hi => Err(ParamError::EmptyBounds(name)),
+                    _ => Ok(()),
+                }
+            }
+        }
+    }
+}
+
 /// Applies the optional limit; a non-finite law output becomes a zero command with [`Status::Fault`].
-pub(crate) fn finish<F: Real>(u: F, limit: Option<f64>, terms: Terms<F>) -> Command<F> {
+pub(crate) fn finish<F: Real>(u: F, limit: Option<CommandLimit>, terms: Terms<F>) -> Command<F> {
     if !u.is_finite() {
         return Command { u: F::ZERO, u_unlimited: F::ZERO, saturated: false, status: Status::Fault, terms };
     }
     let (applied, saturated) = match limit {
         Some(l) => {
-            let l = F::c(l);
-            let c = u.clamp_to(-l, l);
+            let (lo, hi) = l.bounds();
+            let c = if u.to_f64() < lo {
+                F::c(lo)
+            } else if u.to_f64() > hi {
+                F::c(hi)
+            } else {
+                u
+            };
             (c, c != u)
         }
         None => (u, false),
@@ -156,6 +242,8 @@ pub enum ParamError {
     Negative(&'static str),
     /// Must not be 0.
     Zero(&'static str),
+    /// Bounds that admit nothing: neither side given, or `lower >= upper`.
+    EmptyBounds(&'static str),
     /// `neuron_count` differs from the controller's N.
     NeuronCount {
         /// `neuron_count` in the parameters.
@@ -174,9 +262,11 @@ impl ParamError {
     /// The parameter concerned, when there is one.
     pub fn field(&self) -> Option<&'static str> {
         match self {
-            ParamError::NotFinite(n) | ParamError::NotPositive(n) | ParamError::Negative(n) | ParamError::Zero(n) => {
-                Some(n)
-            }
+            ParamError::NotFinite(n)
+            | ParamError::NotPositive(n)
+            | ParamError::Negative(n)
+            | ParamError::Zero(n)
+            | ParamError::EmptyBounds(n) => Some(n),
             ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => Some("neuron_count"),
         }
     }
@@ -188,6 +278,7 @@ impl ParamError {
             ParamError::NotPositive(_) => "must be finite and > 0",
             ParamError::Negative(_) => "must be finite and >= 0",
             ParamError::Zero(_) => "must not be 0",
+            ParamError::EmptyBounds(_) => "needs `lower < upper`, or one of them",
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
             ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
         }
@@ -201,6 +292,7 @@ impl core::fmt::Display for ParamError {
             ParamError::NotPositive(n) => write!(f, "`{n}` must be finite and > 0"),
             ParamError::Negative(n) => write!(f, "`{n}` must be finite and >= 0"),
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
+            ParamError::EmptyBounds(n) => write!(f, "`{n}` needs `lower < upper`, or one of them"),
             ParamError::NeuronCount { expected, got } => {
                 write!(f, "`neuron_count` is {expected} but the controller has {got} neurons")
             }

@@ -5,7 +5,7 @@ use crate::estimators::EstimatorParams;
 use crate::frontend::Frontend;
 use crate::real::Real;
 use crate::smc::ErrorSign;
-use crate::{finish, Command, Controller, Measurement, ParamError, Reference, Terms};
+use crate::{finish, Command, CommandLimit, Controller, Measurement, ParamError, Reference, Terms};
 
 /// Parameters of the hub PID. `Default` is a stiff-ish PD for the default device.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,8 +22,8 @@ pub struct PidParams {
     pub integral_limit: f64,
     /// Error sign convention. (default: `actual-minus-desired`)
     pub error_sign: ErrorSign,
-    /// Clip of the command to `+-limit`. (default: `None`)
-    pub u_limit: Option<f64>,
+    /// Clip of the command: `+-limit`, or one-sided / asymmetric bounds. (default: `None`)
+    pub u_limit: Option<CommandLimit>,
     /// Estimators. (default: [`EstimatorParams::default`])
     pub estimator: EstimatorParams,
 }
@@ -54,9 +54,7 @@ impl PidParams {
             }
         }
         if let Some(l) = self.u_limit {
-            if !(l.is_finite() && l > 0.0) {
-                return Err(ParamError::NotPositive("u_limit"));
-            }
+            l.validate("u_limit")?;
         }
         self.estimator.validate()
     }

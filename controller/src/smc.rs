@@ -15,7 +15,7 @@ use crate::estimators::EstimatorParams;
 use crate::frontend::{Estimates, Frontend};
 use crate::network::{Adaptive, DisturbanceEstimate, GaussianNetwork, NeuronLayout};
 use crate::real::{sat, Real};
-use crate::{finish, Command, Controller, Measurement, ParamError, Reference, Status, Terms};
+use crate::{finish, Command, CommandLimit, Controller, Measurement, ParamError, Reference, Status, Terms};
 
 /// Sign convention of the tracking error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -133,8 +133,9 @@ pub struct SmcParams {
     pub neuron_count: usize,
     /// Clip of `d_hat` to `+-limit`; `None` = no clip. (default: `None`)
     pub d_hat_limit: Option<f64>,
-    /// Clip of the command to `+-limit`; `None` = no clip. (default: `None`)
-    pub u_limit: Option<f64>,
+    /// Clip of the command: `+-limit`, or one-sided / asymmetric bounds; `None` = no clip.
+    /// (default: `None`)
+    pub u_limit: Option<CommandLimit>,
     /// The surface. (default: `paper`, eq. 6)
     pub surface: Surface,
     /// Estimators. (default: [`EstimatorParams::default`])
@@ -197,12 +198,13 @@ impl SmcParams {
         if self.varphi <= 0.0 {
             return Err(E::NotPositive("varphi"));
         }
-        for (name, l) in [("d_hat_limit", self.d_hat_limit), ("u_limit", self.u_limit)] {
-            if let Some(l) = l {
-                if !(l.is_finite() && l > 0.0) {
-                    return Err(E::NotPositive(name));
-                }
+        if let Some(l) = self.d_hat_limit {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(E::NotPositive("d_hat_limit"));
             }
+        }
+        if let Some(l) = self.u_limit {
+            l.validate("u_limit")?;
         }
         if let NeuronLayout::Uniform { span_varphi, width_varphi } = self.neurons {
             if !span_varphi.is_finite() || span_varphi < 0.0 {

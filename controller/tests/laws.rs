@@ -3,7 +3,7 @@
 use flexlink_controller::network::{Adaptive, DisturbanceEstimate, GaussianNetwork, NeuronLayout};
 use flexlink_controller::real::sat;
 use flexlink_controller::smc::{AdaptiveSmc, ErrorSign, Intelligent, SmcParams};
-use flexlink_controller::{Estimates, Reference, Trajectory};
+use flexlink_controller::{Bounds, CommandLimit, Controller, Estimates, Reference, Trajectory};
 
 fn est(theta: f64, dtheta: f64, ddtheta: f64, phi: f64, dphi: f64, ddphi: f64) -> Estimates<f64> {
     Estimates {
@@ -184,9 +184,54 @@ fn published_layout_needs_seven_neurons_and_params_are_checked() {
             },
             ParamError::NotPositive("width_varphi"),
         ),
-        (SmcParams { u_limit: Some(-1.0), ..SmcParams::default() }, ParamError::NotPositive("u_limit")),
+        (
+            SmcParams { u_limit: Some(CommandLimit::Symmetric(-1.0)), ..SmcParams::default() },
+            ParamError::NotPositive("u_limit"),
+        ),
+        (bounded(None, None), ParamError::EmptyBounds("u_limit")),
+        (bounded(Some(1.0), Some(-1.0)), ParamError::EmptyBounds("u_limit")),
+        (bounded(Some(f64::NAN), Some(1.0)), ParamError::NotFinite("u_limit")),
     ] {
         assert_eq!(p.validate(), Err(e));
+    }
+}
+
+fn bounded(lower: Option<f64>, upper: Option<f64>) -> SmcParams {
+    SmcParams { u_limit: Some(CommandLimit::Bounds(Bounds { lower, upper })), ..SmcParams::default() }
+}
+
+/// A one-sided limit clips one side only: with `upper = 2.8` and no lower side, a law output of
+/// +5 is applied as 2.8 (saturated), -5 as -5; with `lower = -1` as well, -5 becomes -1. A
+/// symmetric limit of 2.8 clips both. The law output itself (`u_unlimited`) is reported unchanged.
+#[test]
+fn command_limits_clip_the_sides_they_name() {
+    // A hub at +-1 rad from a reference at 0, Ms_hat = 1: the switching term alone is
+    // kappa sat(s/varphi) = +-20, far beyond +-5 either way, so the clip decides.
+    let run = |limit: CommandLimit, hub_rad: f64| {
+        let p = SmcParams { u_limit: Some(limit), ms_hat: 1.0, ..SmcParams::default() };
+        let mut c = AdaptiveSmc::<f64>::adaptive(p).unwrap();
+        let r = Reference { pos_rad: 0.0, vel_radps: 0.0, acc_radps2: 0.0, jerk_radps3: 0.0 };
+        let m =
+            |t_us| flexlink_controller::Measurement { timestamp_us: t_us, hub_angle_rad: hub_rad, tip_accel_mps2: 0.0 };
+        c.step(&m(0), &r);
+        c.step(&m(1000), &r)
+    };
+    let upper = CommandLimit::Bounds(Bounds { lower: None, upper: Some(2.8) });
+    let both = CommandLimit::Bounds(Bounds { lower: Some(-1.0), upper: Some(2.8) });
+    for (hub, limit, want) in [
+        (1.0, upper, None),
+        (-1.0, upper, Some(2.8)),
+        (1.0, both, Some(-1.0)),
+        (-1.0, both, Some(2.8)),
+        (1.0, CommandLimit::Symmetric(2.8), Some(-2.8)),
+        (-1.0, CommandLimit::Symmetric(2.8), Some(2.8)),
+    ] {
+        let cmd = run(limit, hub);
+        assert!(cmd.u_unlimited.abs() > 5.0, "the law output {} must exceed the limits", cmd.u_unlimited);
+        match want {
+            Some(w) => assert!(cmd.u == w && cmd.saturated, "hub {hub} {limit:?}: {cmd:?}"),
+            None => assert!(cmd.u == cmd.u_unlimited && !cmd.saturated, "hub {hub} {limit:?}: {cmd:?}"),
+        }
     }
 }
 

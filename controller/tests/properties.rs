@@ -49,8 +49,11 @@ fn bounded_inputs_give_bounded_finite_output() {
                 assert!(cmd.u.abs() < 1e6, "seed {seed}: {}", cmd.u);
             }
         }
-        let mut limited =
-            Intelligent::<f64, 7>::intelligent(SmcParams { u_limit: Some(3.0), ..SmcParams::default() }).unwrap();
+        let mut limited = Intelligent::<f64, 7>::intelligent(SmcParams {
+            u_limit: Some(flexlink_controller::CommandLimit::Symmetric(3.0)),
+            ..SmcParams::default()
+        })
+        .unwrap();
         for (m, r) in &inputs {
             let cmd = limited.step(m, r);
             assert!(cmd.u.abs() <= 3.0);
