@@ -100,6 +100,13 @@ pub struct Calibration {
     /// How far each parameter can move (relative to its value), the others re-fitted, before the
     /// cost rises by 10%: `sqrt(2 dJ (H^-1)_ii)`. Above 0.1 the parameter is not identifiable.
     pub relative_uncertainty: Vec<f64>,
+    /// The combination of the felt parameters the logs determine least: a unit vector over the
+    /// parameters in relative changes (0 for those not felt), from the Hessian's smallest
+    /// eigenvalue. Parameters that trade off against each other show up here together.
+    pub weakest_combination: Vec<f64>,
+    /// How far the parameters can move along that combination (relative, the norm of the move)
+    /// before the cost rises by 10%; infinite if the Hessian is not positive there.
+    pub weakest_uncertainty: f64,
     /// Final cost (mean hub-angle RMS over targets, rad).
     pub cost: f64,
     /// Per target.
@@ -321,7 +328,7 @@ pub fn calibrate(
     let dmax = (0..n).map(|i| hess[(i, i)].abs()).fold(0.0f64, f64::max);
     let felt: Vec<usize> = (0..n).filter(|&i| hess[(i, i)] > 1e-9 * dmax.max(f64::MIN_POSITIVE)).collect();
     let sub = nalgebra::DMatrix::from_fn(felt.len(), felt.len(), |a, b| hess[(felt[a], felt[b])]);
-    let sub_inv = sub.try_inverse();
+    let sub_inv = sub.clone().try_inverse();
     let mut relative_uncertainty = vec![f64::INFINITY; n];
     if let Some(h) = &sub_inv {
         for (a, &i) in felt.iter().enumerate() {
@@ -332,6 +339,27 @@ pub fn calibrate(
         }
     }
     let identifiable: Vec<bool> = relative_uncertainty.iter().map(|u| *u <= 0.1).collect();
+    // The same Hessian in relative changes (dx_i = d(value_i) / value_i): H_rel = S H S with
+    // S = diag(value_i / range_i); its smallest eigenvalue's vector is the least-determined move.
+    let scale: Vec<f64> =
+        felt.iter().map(|&i| fit[i].value(best[i]).abs().max(1e-12) / (fit[i].hi - fit[i].lo)).collect();
+    let rel = nalgebra::DMatrix::from_fn(felt.len(), felt.len(), |a, b| sub[(a, b)] * scale[a] * scale[b]);
+    let mut weakest_combination = vec![0.0; n];
+    let mut weakest_uncertainty = f64::INFINITY;
+    if !felt.is_empty() {
+        let eig = rel.symmetric_eigen();
+        let k = (0..felt.len()).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
+        let v = eig.eigenvectors.column(k);
+        // Sign: largest component positive, so the report reads the same every time.
+        let big = (0..v.len()).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(0);
+        let sign = if v[big] < 0.0 { -1.0 } else { 1.0 };
+        for (a, &i) in felt.iter().enumerate() {
+            weakest_combination[i] = sign * v[a];
+        }
+        if eig.eigenvalues[k] > 0.0 {
+            weakest_uncertainty = (2.0 * dj / eig.eigenvalues[k]).sqrt();
+        }
+    }
     let overrides = problem.overrides(&best);
     let fits = targets
         .par_iter()
@@ -350,6 +378,8 @@ pub fn calibrate(
         identifiable,
         curvature: (0..n).map(|i| hess[(i, i)]).collect(),
         relative_uncertainty,
+        weakest_combination,
+        weakest_uncertainty,
         cost: c0,
         targets: fits,
         evaluations: search_evals + problem.evals.load(Ordering::Relaxed),

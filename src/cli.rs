@@ -670,6 +670,21 @@ fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
             let note = if *ok { format!("+-{:.1}%", 100.0 * u) } else { "NOT identifiable from these logs".into() };
             println!("  {k} = {v:.6}   {note}");
         }
+        let parts: Vec<String> = c
+            .params
+            .iter()
+            .zip(&c.weakest_combination)
+            .filter(|(_, w)| w.abs() >= 0.2)
+            .map(|((k, _), w)| format!("{w:+.2} {k}"))
+            .collect();
+        if parts.len() > 1 {
+            let how = if c.weakest_uncertainty.is_finite() {
+                format!("+-{:.1}% along it", 100.0 * c.weakest_uncertainty)
+            } else {
+                "no curvature along it".into()
+            };
+            println!("  least determined together (relative changes): {} ({how})", parts.join(", "));
+        }
         for (t, f) in a.targets.iter().zip(&c.targets) {
             println!(
                 "  {t}: hub angle RMS {:.4} rad, ITAE sim {:.3} vs log {:.3}",

@@ -60,5 +60,12 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
         c.identifiable, c.relative_uncertainty
     );
     assert!(c.targets[0].hub_angle_rms_rad < 2e-3, "{:?}", c.targets);
+    // The least-determined combination is a unit vector over the parameters the cost feels; the
+    // offset, which it does not feel (zero curvature), takes no part in it.
+    let norm = c.weakest_combination.iter().map(|w| w * w).sum::<f64>().sqrt();
+    assert!((norm - 1.0).abs() < 1e-9, "{:?}", c.weakest_combination);
+    if c.curvature[2] == 0.0 {
+        assert_eq!(c.weakest_combination[2], 0.0);
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
