@@ -129,9 +129,9 @@ impl BeamSpec {
             Layout::Midpoint => {
                 let joints: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * d).collect();
                 let mut segs = Vec::with_capacity(n);
-                for i in 0..n {
-                    let x1 = if i + 1 == n { p.length_m } else { joints[i] + d };
-                    segs.push(seg(joints[i], x1));
+                for (i, &x0) in joints.iter().enumerate() {
+                    let x1 = if i + 1 == n { p.length_m } else { x0 + d };
+                    segs.push(seg(x0, x1));
                 }
                 (Some(seg(0.0, 0.5 * d)), segs, joints)
             }

@@ -10,7 +10,7 @@ pub enum Plant {
     /// The rapier multibody chain.
     Rapier(Box<RapierChain>),
     /// The exact linear model.
-    Lumped(LumpedSim),
+    Lumped(Box<LumpedSim>),
 }
 
 impl Plant {
@@ -21,7 +21,7 @@ impl Plant {
 
     /// The lumped model of `model`, its usual step `dt_secs`.
     pub fn lumped(model: &LinkModel, dt_secs: f64) -> Self {
-        Plant::Lumped(LumpedSim::new(LumpedModel::from_model(model), dt_secs))
+        Plant::Lumped(Box::new(LumpedSim::new(LumpedModel::from_model(model), dt_secs)))
     }
 
     /// Advances `dt_secs` with the hub torque held.

@@ -345,8 +345,11 @@ pub fn run_points(
     Ok(rows)
 }
 
-/// The metric columns of a sweep table, in order, each with its field of [`Summary`].
-const METRIC_COLUMNS: [(&str, fn(&Summary) -> f64); 10] = [
+/// A metric column: its name and its field of [`Summary`].
+type MetricColumn = (&'static str, fn(&Summary) -> f64);
+
+/// The metric columns of a sweep table, in order.
+const METRIC_COLUMNS: [MetricColumn; 10] = [
     ("itae", |s| s.itae),
     ("itae_measured", |s| s.itae_measured),
     ("iae", |s| s.iae),

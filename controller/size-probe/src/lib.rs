@@ -23,7 +23,11 @@ static mut STATE: Option<Intelligent<f32, 7>> = None;
 pub extern "C" fn flexlink_step(timestamp_us: u64, hub_angle_rad: f32, tip_accel_mps2: f32) -> f32 {
     // SAFETY: single-threaded probe; never called concurrently.
     let state = unsafe { &mut *core::ptr::addr_of_mut!(STATE) };
-    let c = state.get_or_insert_with(|| Intelligent::intelligent(SmcParams::default()).unwrap_or_else(|_| loop {}));
+    let c = state.get_or_insert_with(|| {
+        Intelligent::intelligent(SmcParams::default()).unwrap_or_else(|_| loop {
+            core::hint::spin_loop()
+        })
+    });
     let r = Trajectory::PAPER.sample::<f32>(timestamp_us as f64 * 1e-6);
     c.step(&Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2 }, &r).u
 }

@@ -59,7 +59,9 @@ impl<P: SetDutyCycle, D: OutputPin> HBridge<P, D> {
     pub fn duty_for(&self, volts: f32) -> (u16, bool) {
         let v = if self.config.invert { -volts } else { volts };
         let mag = v.abs().min(self.config.supply_v);
-        if !(mag >= self.config.dead_band_v) || mag == 0.0 {
+        // False for NaN too: a non-finite command never drives the motor.
+        let outside_dead_band = mag >= self.config.dead_band_v && mag > 0.0;
+        if !outside_dead_band {
             return (0, true);
         }
         let duty = libm::roundf(mag / self.config.supply_v * self.max_duty as f32) as u16;
