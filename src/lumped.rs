@@ -228,7 +228,7 @@ impl LumpedSim {
     /// Starts at rest at `q = 0`, with `dt_secs` the step of [`LumpedSim::step`].
     pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
         let (aug, minv) = model.augmented();
-        let d = Discrete::from_exp(&(&aug * dt_secs).exp(), minv.clone());
+        let d = model.discretize(dt_secs);
         let n = model.dofs();
         // The largest power of two g with ||A||_1 g <= 1/4.
         let norm = (0..aug.ncols()).map(|c| aug.column(c).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
@@ -262,18 +262,24 @@ impl LumpedSim {
         let n = self.model.dofs();
         self.before.copy_from(&self.x);
         let key = dt_secs.to_bits();
-        if !self.discrete.contains_key(&key) && self.discrete.len() < DIRECT_STEP_LENGTHS {
-            let d = Discrete::from_exp(&(&self.aug * dt_secs).exp(), self.minv.clone());
+        if let Some(d) = self.discrete.get(&key) {
+            d.apply(&mut self.x, &mut self.next, hub_torque_nm);
+        } else if self.discrete.len() < DIRECT_STEP_LENGTHS {
+            let d = self.exact_step(dt_secs);
+            d.apply(&mut self.x, &mut self.next, hub_torque_nm);
             self.discrete.insert(key, d);
-        }
-        match self.discrete.get(&key) {
-            Some(d) => d.apply(&mut self.x, &mut self.next, hub_torque_nm),
-            None => self.compose(hub_torque_nm, dt_secs),
+        } else {
+            self.compose(hub_torque_nm, dt_secs);
         }
         for i in 0..n {
             self.qdd_mean[i] = (self.x[n + i] - self.before[n + i]) / dt_secs;
         }
         self.time_secs += dt_secs;
+    }
+
+    /// The transition over `h` from one matrix exponential.
+    fn exact_step(&self, h: f64) -> Discrete {
+        Discrete::from_exp(&(&self.aug * h).exp(), self.minv.clone())
     }
 
     /// `h = m g + r`: the kept transitions over `2^k g` for the bits of `m`, then the series for `r`.
@@ -287,8 +293,8 @@ impl LumpedSim {
         while bits > 0 {
             if bits & 1 == 1 {
                 while self.powers.len() <= k {
-                    let len = g * 2f64.powi(self.powers.len() as i32);
-                    self.powers.push(Discrete::from_exp(&(&self.aug * len).exp(), self.minv.clone()));
+                    let d = self.exact_step(g * 2f64.powi(self.powers.len() as i32));
+                    self.powers.push(d);
                 }
                 self.powers[k].apply(&mut self.x, &mut self.next, tau);
             }

@@ -42,6 +42,11 @@ pub struct Summary {
     pub realtime_factor: f64,
 }
 
+/// `integral t |e| dt` over one interval, by the trapezoid rule.
+fn itae_step(tp: f64, ep: f64, t: f64, e: f64) -> f64 {
+    0.5 * (t - tp) * (tp * ep.abs() + t * e.abs())
+}
+
 /// Accumulates [`Summary`] from samples.
 #[derive(Clone, Debug, Default)]
 pub struct Metrics {
@@ -69,7 +74,7 @@ impl Metrics {
     pub fn push(&mut self, t: f64, e: f64, u: f64, deflection_m: f64, accel_mps2: f64) {
         if let Some((tp, ep)) = self.last {
             let h = t - tp;
-            self.s.itae += 0.5 * h * (tp * ep.abs() + t * e.abs());
+            self.s.itae += itae_step(tp, ep, t, e);
             self.s.iae += 0.5 * h * (ep.abs() + e.abs());
             self.s.ise += 0.5 * h * (ep * ep + e * e);
         } else {
@@ -88,7 +93,7 @@ impl Metrics {
     /// used (rad).
     pub fn push_measured(&mut self, t: f64, e: f64) {
         if let Some((tp, ep)) = self.last_measured {
-            self.s.itae_measured += 0.5 * (t - tp) * (tp * ep.abs() + t * e.abs());
+            self.s.itae_measured += itae_step(tp, ep, t, e);
         }
         self.last_measured = Some((t, e));
     }
