@@ -289,6 +289,15 @@ impl Scenario {
             return Err(invalid(file, "timing.jitter_secs", "must be smaller than timing.period_secs"));
         }
         nonneg("timing.latency_secs", t.latency_secs)?;
+        nonneg("timing.stall_every_secs", t.stall_every_secs)?;
+        nonneg("timing.stall_max_secs", t.stall_max_secs)?;
+        if t.stall_every_secs > 0.0 && t.stall_every_secs < t.period_secs {
+            return Err(invalid(
+                file,
+                "timing.stall_every_secs",
+                "must be 0 (no stalls) or at least timing.period_secs",
+            ));
+        }
         if t.period_secs < 1e-5 {
             return Err(invalid(file, "timing.period_secs", "shorter than 10 us"));
         }

@@ -128,21 +128,37 @@ pub struct TimingParams {
     pub jitter_secs: f64,
     /// Delay from taking a sample to applying its command (s). (default: `0`)
     pub latency_secs: f64,
+    /// Mean time between loop stalls (s): each period stalls with probability
+    /// `period / stall_every_secs`; 0 = never. (default: `0`)
+    pub stall_every_secs: f64,
+    /// A stall adds a delay drawn uniformly from `[0, stall_max_secs]` to its period, the command
+    /// held meanwhile (s). (default: `0`)
+    pub stall_max_secs: f64,
 }
 
 impl Default for TimingParams {
     fn default() -> Self {
-        Self { period_secs: 1.0 / 1200.0, jitter_secs: 0.0, latency_secs: 0.0 }
+        Self {
+            period_secs: 1.0 / 1200.0,
+            jitter_secs: 0.0,
+            latency_secs: 0.0,
+            stall_every_secs: 0.0,
+            stall_max_secs: 0.0,
+        }
     }
 }
 
 impl TimingParams {
-    /// The next period.
+    /// The next period. Draws from `rng` only for what is switched on (jitter, stalls), so a
+    /// scenario without them keeps its random stream.
     pub fn next_period(&self, rng: &mut ChaCha8Rng) -> f64 {
+        let mut p = self.period_secs;
         if self.jitter_secs > 0.0 {
-            self.period_secs + self.jitter_secs * rng.random_range(-1.0..1.0)
-        } else {
-            self.period_secs
+            p += self.jitter_secs * rng.random_range(-1.0..1.0);
         }
+        if self.stall_every_secs > 0.0 && rng.random::<f64>() < self.period_secs / self.stall_every_secs {
+            p += self.stall_max_secs * rng.random::<f64>();
+        }
+        p
     }
 }

@@ -286,6 +286,7 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         ("not_toml.toml", "TOML parse error"),
         ("bad_command_limit.toml", "unknown field `uper`, expected `lower` or `upper`"),
         ("empty_command_limit.toml", "`controller.u_limit`: needs `lower < upper`"),
+        ("stall_too_often.toml", "`timing.stall_every_secs`: must be 0 (no stalls) or at least"),
     ];
     let dir = root().join("tests/bad_scenarios");
     let mut seen = std::collections::BTreeSet::new();
@@ -395,4 +396,36 @@ fn rapier_and_lumped_backends_agree_on_a_small_move() {
     assert!(rms < 1e-3 * 0.5, "hub angles {rms} rad RMS apart");
     assert!(tip < 0.03 * sl.tip_deflection_rms_m, "tip deflections {tip} m RMS apart");
     assert!((sr.itae / sl.itae - 1.0).abs() < 5e-3, "ITAE {} vs {}", sr.itae, sl.itae);
+}
+
+/// Loop stalls (the paper's loop stalled for up to 12 ms, as-run issue fact 2): with a stall every
+/// 50 ms on average of up to 12 ms, a period stalls with probability (1/1200) / 0.05 = 1/60, its
+/// extra delay uniform on [0, 12 ms] (mean 6 ms, none beyond 12 ms); over 4 s that is about 70 of
+/// some 4200 periods (binomial, 1 sigma about 8), checked within 4 sigma. Without stalls nothing is drawn: the run is unchanged.
+#[test]
+fn loop_stalls_follow_their_configuration() {
+    let l = scenario(&format!("{PD}\n[timing]\nstall_every_secs = 0.05\nstall_max_secs = 0.012\n"));
+    let mut rec = Samples::default();
+    run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+    let period_us = 1e6 / 1200.0;
+    let extra: Vec<f64> = rec
+        .0
+        .windows(2)
+        .map(|w| (w[1].sensors.timestamp_us - w[0].sensors.timestamp_us) as f64 - period_us)
+        .filter(|d| *d > 1.5)
+        .collect();
+    // One draw per period taken.
+    let expected = (rec.0.len() - 1) as f64 / 60.0;
+    assert!(
+        (extra.len() as f64 - expected).abs() < 4.0 * expected.sqrt(),
+        "{} stalls, expected {expected:.0}",
+        extra.len()
+    );
+    assert!(extra.iter().all(|d| *d <= 12_000.0 + 1.5), "a stall beyond 12 ms");
+    let mean = extra.iter().sum::<f64>() / extra.len() as f64;
+    // Mean of a uniform on [0, 12 ms]: 6 ms, standard error 12/sqrt(12 n).
+    assert!((mean - 6000.0).abs() < 4.0 * 12_000.0 / (12.0 * extra.len() as f64).sqrt(), "mean stall {mean} us");
+    let plain = summary(&scenario(PD));
+    let zero = summary(&scenario(&format!("{PD}\n[timing]\nstall_every_secs = 0.0\nstall_max_secs = 0.012\n")));
+    assert_eq!(plain.itae, zero.itae);
 }
