@@ -157,8 +157,7 @@ impl LumpedModel {
     /// The exact zero-order-hold discretisation at step `dt_secs`: `x[k+1] = Phi x[k] + Gamma tau[k]`
     /// with `x = [q, q']`, computed from one matrix exponential of the augmented system.
     pub fn discretize(&self, dt_secs: f64) -> Discrete {
-        let (aug, minv) = self.augmented();
-        Discrete::from_exp(&(aug * dt_secs).exp(), minv)
+        Discrete::from_exp(&(self.augmented().0 * dt_secs).exp())
     }
 }
 
@@ -169,19 +168,13 @@ pub struct Discrete {
     pub phi: DMatrix<f64>,
     /// Input (hub torque, held over the step) to state.
     pub gamma: DVector<f64>,
-    /// `M^-1`, to report accelerations.
-    pub minv: DMatrix<f64>,
 }
 
 impl Discrete {
     /// From `exp(A h)` of the augmented system.
-    fn from_exp(e: &DMatrix<f64>, minv: DMatrix<f64>) -> Self {
+    fn from_exp(e: &DMatrix<f64>) -> Self {
         let m = e.nrows() - 1;
-        Discrete {
-            phi: e.view((0, 0), (m, m)).into_owned(),
-            gamma: e.view((0, m), (m, 1)).column(0).into_owned(),
-            minv,
-        }
+        Discrete { phi: e.view((0, 0), (m, m)).into_owned(), gamma: e.view((0, m), (m, 1)).column(0).into_owned() }
     }
 
     /// `x <- Phi x + Gamma tau`, through `scratch`.
@@ -228,7 +221,7 @@ impl LumpedSim {
     /// Starts at rest at `q = 0`, with `dt_secs` the step of [`LumpedSim::step`].
     pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
         let (aug, minv) = model.augmented();
-        let d = model.discretize(dt_secs);
+        let d = Discrete::from_exp(&(&aug * dt_secs).exp());
         let n = model.dofs();
         // The largest power of two g with ||A||_1 g <= 1/4.
         let norm = (0..aug.ncols()).map(|c| aug.column(c).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
@@ -279,7 +272,7 @@ impl LumpedSim {
 
     /// The transition over `h` from one matrix exponential.
     fn exact_step(&self, h: f64) -> Discrete {
-        Discrete::from_exp(&(&self.aug * h).exp(), self.minv.clone())
+        Discrete::from_exp(&(&self.aug * h).exp())
     }
 
     /// `h = m g + r`: the kept transitions over `2^k g` for the bits of `m`, then the series for `r`.
@@ -559,31 +552,23 @@ mod tests {
         // composed steps must agree to within three times that; measured 2.9e-11 against 2.1e-11.
         let model = LumpedModel::from_model(&crate::beam::BeamSpec::default_device(8).build().unwrap());
         let mut sim = LumpedSim::new(model.clone(), 5e-4);
+        // x: one exact step per step; y: the baseline, every step as two exact halves.
         let mut x = DVector::<f64>::zeros(2 * model.dofs());
-        let mut worst = 0.0f64;
+        let mut y = x.clone();
+        let (mut worst, mut base) = (0.0f64, 0.0f64);
         for k in 0..300 {
             let h = 1e-5 + 5.9e-4 * ((k as f64 * 0.618034) % 1.0);
             let tau = 0.02 * (k as f64 * 0.1).sin();
             sim.step_dt(tau, h);
             let d = model.discretize(h);
             x = &d.phi * &x + &d.gamma * tau;
-            let got: Vec<f64> = sim.q().iter().chain(sim.qd()).copied().collect();
-            let scale = x.amax();
-            worst = worst.max(got.iter().zip(x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale);
-        }
-        // The baseline: every step as two exact halves.
-        let mut y = DVector::<f64>::zeros(2 * model.dofs());
-        let mut x2 = DVector::<f64>::zeros(2 * model.dofs());
-        let mut base = 0.0f64;
-        for k in 0..300 {
-            let h = 1e-5 + 5.9e-4 * ((k as f64 * 0.618034) % 1.0);
-            let tau = 0.02 * (k as f64 * 0.1).sin();
-            let d = model.discretize(h);
-            x2 = &d.phi * &x2 + &d.gamma * tau;
             let hh = model.discretize(h / 2.0);
             y = &hh.phi * &y + &hh.gamma * tau;
             y = &hh.phi * &y + &hh.gamma * tau;
-            base = base.max((&y - &x2).amax() / x2.amax());
+            let got: Vec<f64> = sim.q().iter().chain(sim.qd()).copied().collect();
+            let scale = x.amax();
+            worst = worst.max(got.iter().zip(x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale);
+            base = base.max((&y - &x).amax() / scale);
         }
         assert!(base > 0.0 && base < 1e-10, "halves vs one step: {base:e}");
         assert!(worst < 3.0 * base, "composed vs one exact step: {worst:e} (halves: {base:e})");

@@ -204,13 +204,7 @@ pub(crate) fn finish<F: Real>(u: F, limit: Option<CommandLimit>, terms: Terms<F>
     let (applied, saturated) = match limit {
         Some(l) => {
             let (lo, hi) = l.bounds();
-            let c = if u.to_f64() < lo {
-                F::c(lo)
-            } else if u.to_f64() > hi {
-                F::c(hi)
-            } else {
-                u
-            };
+            let c = u.clamp_to(F::c(lo), F::c(hi));
             (c, c != u)
         }
         None => (u, false),
