@@ -2,9 +2,9 @@
 //! step (dt = 1 ms: real-time factor = 1 ms / time per step).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use flexlink::beam::BeamSpec;
-use flexlink::chain::{ChainParams, RapierChain};
-use flexlink::lumped::{LumpedModel, LumpedSim};
+use flexlink::plant::beam::BeamSpec;
+use flexlink::plant::chain::{ChainParams, RapierChain};
+use flexlink::plant::lumped::{LumpedModel, LumpedSim};
 
 fn steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("physics_step");

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use flexlink::record::{McapRecorder, RunInfo};
-use flexlink::run::run;
-use flexlink::scenario::{load, Backend};
+use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::scenario::{load, Backend};
+use flexlink::io::mcap::{McapRecorder, RunInfo};
 
 fn runs(c: &mut Criterion) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));

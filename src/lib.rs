@@ -1,10 +1,18 @@
 //! flexlink: a simulator for single-link flexible manipulators.
 //!
-//! The link is one [`model::LinkModel`], produced by the URDF loader ([`urdf`]) or the beam generator
-//! ([`beam`]), and read by every backend: the rapier multibody chain ([`chain`]), the linearised lumped
-//! model and its exact discretisation ([`lumped`]), and the exact planar kinematics
-//! ([`kinematics`]). [`beam::EulerBernoulli`] is the continuum reference, [`modes`] measures natural
-//! frequencies from the engine itself.
+//! The crate is laid out as the loop it simulates, each folder importing only from those before it:
+//!
+//! | folder | owns |
+//! |---|---|
+//! | [`plant`] | the one link model ([`plant::model::LinkModel`]), URDF and beam files, the rapier chain and the lumped backend, kinematics, modes, the Euler-Bernoulli reference |
+//! | [`closed_loop`] | the scenario schema and its overrides, sensor and actuator models, the run loop and its clock, the metric definitions |
+//! | [`io`] | MCAP and CSV recorders, the reader of logged runs, figures, the temp-file-and-rename writes |
+//! | [`studies`] | sweeps and their tables, Monte Carlo, calibration, comparison of runs |
+//! | [`cli`] | the `flexlink` command line, one file per command |
+//!
+//! [`spectral`] (spectral peak fits and power spectra) serves the plant's mode measurement and the
+//! figures alike. The controller itself lives in the `flexlink-controller` crate, which knows nothing
+//! of any of this.
 //!
 //! # Limitations
 //! - Planar motion only: every joint turns about one common axis, gravity is off (a horizontal link).
@@ -14,26 +22,12 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod actuator;
-pub mod beam;
-pub mod calibrate;
-pub mod chain;
 pub mod cli;
-pub mod geometry;
-pub mod kinematics;
-pub mod lumped;
-pub mod metrics;
-pub mod model;
-pub mod modes;
+pub mod closed_loop;
+pub mod io;
 pub mod plant;
-pub mod plot;
-pub mod record;
-pub mod run;
-pub mod scenario;
-pub mod sensors;
 pub mod spectral;
-pub mod sweep;
-pub mod urdf;
+pub mod studies;
 
 pub use rapier3d_f64;
 

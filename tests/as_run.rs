@@ -9,8 +9,9 @@
 //! within 30% of its log. It also pins what the paper describes: the intelligent controller's
 //! error settles after about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
 
-use flexlink::run::{run, LoopSample, Recorder};
-use flexlink::scenario::load;
+use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::sample::{LoopSample, Recorder};
+use flexlink::closed_loop::scenario::load;
 
 /// The true tracking error over time, and the command's range.
 struct Errors(Vec<(f64, f64)>, f64, f64);

@@ -1,10 +1,10 @@
 //! Calibration recovers known plant parameters from logs that flexlink itself wrote (noise on),
 //! and says which ones the logs cannot pin down.
 
-use flexlink::calibrate::{calibrate, FitParam, Target};
-use flexlink::record::CsvRecorder;
-use flexlink::run::run;
-use flexlink::scenario::from_text;
+use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::scenario::from_text;
+use flexlink::io::csv::CsvRecorder;
+use flexlink::studies::calibrate::{calibrate, FitParam, Target};
 
 const RIG: &str = r#"
 duration_secs = 4.0

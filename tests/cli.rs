@@ -63,7 +63,7 @@ fn model_beam_never_overwrites_or_half_writes() {
     // With --force it writes a loadable model.
     let out = flexlink().args(["model", "beam", "--elements", "2", "--force", "--out"]).arg(&path).output().unwrap();
     assert!(out.status.success());
-    assert_eq!(flexlink::urdf::load_urdf(&path).unwrap().elements(), 2);
+    assert_eq!(flexlink::plant::urdf::load_urdf(&path).unwrap().elements(), 2);
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())

@@ -3,14 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-use flexlink::actuator::{Actuator, ActuatorParams};
-use flexlink::chain::ChainParams;
-use flexlink::lumped::LumpedModel;
-use flexlink::metrics::Summary;
+use flexlink::closed_loop::actuator::{Actuator, ActuatorParams};
+use flexlink::closed_loop::metrics::Summary;
+use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::sample::{LoopSample, Recorder};
+use flexlink::closed_loop::scenario::{from_text, load, Loaded};
+use flexlink::closed_loop::sensors::{AccelParams, TimingParams};
+use flexlink::plant::chain::ChainParams;
+use flexlink::plant::lumped::LumpedModel;
 use flexlink::plant::Plant;
-use flexlink::run::{run, LoopSample, Recorder};
-use flexlink::scenario::{from_text, load, Loaded};
-use flexlink::sensors::{AccelParams, TimingParams};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -91,7 +92,7 @@ fn accelerometer_noise_offset_and_quantisation() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let n = 200_000;
     let g: Vec<f64> =
-        (0..n).map(|_| p.counts_to_mps2(p.sample_counts(0.0, &mut rng)) / flexlink::sensors::G0).collect();
+        (0..n).map(|_| p.counts_to_mps2(p.sample_counts(0.0, &mut rng)) / flexlink::closed_loop::sensors::G0).collect();
     let mean = g.iter().sum::<f64>() / n as f64;
     let rms = (g.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
     assert!((mean - 0.02).abs() < 2e-5, "mean {mean}");
@@ -146,7 +147,7 @@ fn hold_encoder_step_and_jitter_in_a_run() {
 /// gives 0.064 N m, above it: the hub moves.
 #[test]
 fn stiction_holds_below_break_away_and_releases_above() {
-    let model = flexlink::beam::BeamSpec::default_device(4).build().unwrap();
+    let model = flexlink::plant::beam::BeamSpec::default_device(4).build().unwrap();
     let mobility = LumpedModel::from_model(&model).mass.try_inverse().unwrap()[(0, 0)];
     for (volts, moves) in [(0.3, false), (0.6, true)] {
         let params = ActuatorParams { dac_bits: 0, ..ActuatorParams::default() };
@@ -181,13 +182,13 @@ fn messages(path: &Path) -> (mcap::Summary, Vec<(String, u64, serde_json::Value)
 
 fn run_to_mcap(text: &str, path: &Path) -> Summary {
     let l = scenario(text);
-    let info = flexlink::record::RunInfo {
+    let info = flexlink::io::mcap::RunInfo {
         scenario_file: "test.toml",
         scenario_text: text,
         urdf_text: &l.urdf_text,
         seed: l.scenario.seed,
     };
-    let mut rec = flexlink::record::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
+    let mut rec = flexlink::io::mcap::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
     let s = run(&l, &mut [&mut rec], &mut |_| {}).unwrap().summary;
     rec.finish().unwrap();
     s
@@ -206,7 +207,7 @@ fn mcap_reads_back_and_is_reproducible() {
     let s = run_to_mcap(&text, &a);
     let (summary, msgs) = messages(&a);
     let topics: std::collections::BTreeSet<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
-    for t in flexlink::record::TOPICS {
+    for t in flexlink::io::mcap::TOPICS {
         assert!(topics.contains(t), "missing {t}");
     }
     for c in summary.channels.values() {

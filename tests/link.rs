@@ -1,11 +1,12 @@
 //! The flexible link against its closed forms (physics.md sections 1-4). Each test states the
 //! expected value and why.
 
-use flexlink::beam::{BeamSpec, Damping, EulerBernoulli, HubCondition, Layout};
-use flexlink::chain::{ChainParams, RapierChain};
-use flexlink::lumped::{LumpedModel, LumpedSim, StiffnessRule, TwoDof};
-use flexlink::model::{BeamProperties, LinkModel};
-use flexlink::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
+use flexlink::plant::beam::{BeamSpec, Damping, Layout};
+use flexlink::plant::chain::{ChainParams, RapierChain};
+use flexlink::plant::continuum::{EulerBernoulli, HubCondition};
+use flexlink::plant::lumped::{LumpedModel, LumpedSim, StiffnessRule, TwoDof};
+use flexlink::plant::model::{BeamProperties, LinkModel};
+use flexlink::plant::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
 
 fn spec(n: usize, layout: Layout) -> BeamSpec {
     BeamSpec { layout, ..BeamSpec::default_device(n) }
@@ -211,7 +212,7 @@ fn numerical_damping_is_beta_omega_h_over_two() {
 /// Centrifugal potential of a chain spinning at `omega` with the hub held: `V = -omega^2/2 sum m |c|^2`;
 /// its Hessian in the elastic angles at the straight configuration is the geometric stiffness.
 fn geometric_stiffness(model: &LinkModel, omega: f64) -> nalgebra::DMatrix<f64> {
-    let chain = flexlink::kinematics::PlanarChain::new(model);
+    let chain = flexlink::plant::kinematics::PlanarChain::new(model);
     let n = model.elements();
     let v = |q: &[f64]| -> f64 {
         let c = chain.com_positions_m(q);

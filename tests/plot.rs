@@ -2,10 +2,13 @@
 
 use std::path::PathBuf;
 
-use flexlink::plot::{compare, read_log, read_run, run_figure, sweep_figure, write_svg};
-use flexlink::record::{CsvRecorder, McapRecorder, RunInfo};
-use flexlink::run::run;
-use flexlink::scenario::from_text;
+use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::scenario::from_text;
+use flexlink::io::csv::CsvRecorder;
+use flexlink::io::mcap::{McapRecorder, RunInfo};
+use flexlink::io::plot::{run_figure, sweep_figure, write_svg};
+use flexlink::io::runlog::{read_log, read_run};
+use flexlink::studies::compare::compare;
 
 const PD: &str = r#"
 duration_secs = 1.0

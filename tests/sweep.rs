@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use flexlink::sweep::{apply, grid, merge, run_sweep, to_csv, Axis};
+use flexlink::closed_loop::overrides::apply;
+use flexlink::studies::sweep::{grid, run_sweep, Axis};
+use flexlink::studies::table::{merge, to_csv};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -50,8 +52,8 @@ fn a_sweep_table_equals_its_single_runs() {
             continue;
         }
         let text = apply(BASE, &r.overrides).unwrap();
-        let loaded = flexlink::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
-        let mut single = flexlink::run::run(&loaded, &mut [], &mut |_| {}).unwrap().summary;
+        let loaded = flexlink::closed_loop::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
+        let mut single = flexlink::closed_loop::run::run(&loaded, &mut [], &mut |_| {}).unwrap().summary;
         single.wall_secs = 0.0;
         single.realtime_factor = 0.0;
         assert_eq!(r.summary.unwrap(), single, "point {}", r.index);
@@ -83,7 +85,7 @@ fn sweep_frequency_error_converges_at_second_order() {
         Axis::parse("duration_secs=0.01").unwrap(),
     ];
     let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
-    let err = |r: &flexlink::sweep::Row| -> Vec<f64> {
+    let err = |r: &flexlink::studies::sweep::Row| -> Vec<f64> {
         r.modes_hz.iter().zip(&r.beam_hz).map(|(a, b)| a / b - 1.0).collect()
     };
     let (e8, e16) = (err(&rows[0]), err(&rows[1]));
@@ -131,7 +133,8 @@ fn elements_need_a_beam_model() {
 /// another seed; quartiles by linear interpolation; a key the scenario does not set is refused.
 #[test]
 fn monte_carlo_draws_and_distributions() {
-    use flexlink::sweep::{distribution, monte_carlo, Jitter, Row};
+    use flexlink::studies::monte_carlo::{distribution, monte_carlo, Jitter};
+    use flexlink::studies::sweep::Row;
     let base = "[controller]\nkind = \"pid\"\nkp = 6.0\nkd = 0.4\n";
     let j = vec![Jitter::parse("controller.kp=2").unwrap(), Jitter::parse("controller.kd=10").unwrap()];
     let a = monte_carlo(base, grid(&[]), &j, 50, 7).unwrap();
@@ -153,7 +156,7 @@ fn monte_carlo_draws_and_distributions() {
             index: k,
             overrides: vec![],
             elements: Some(1),
-            summary: Some(flexlink::metrics::Summary { itae: k as f64, ..Default::default() }),
+            summary: Some(flexlink::closed_loop::metrics::Summary { itae: k as f64, ..Default::default() }),
             modes_hz: vec![],
             beam_hz: vec![],
             error: None,

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use flexlink::beam::{BeamSpec, Damping, Layout};
-use flexlink::model::LinkModel;
-use flexlink::urdf::{load_urdf, parse_urdf, write_urdf, ModelError};
+use flexlink::plant::beam::{BeamSpec, Damping, Layout};
+use flexlink::plant::model::LinkModel;
+use flexlink::plant::urdf::{load_urdf, parse_urdf, write_urdf, ModelError};
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300)
@@ -77,8 +77,8 @@ fn tilted_model_gives_the_same_lumped_model() {
     let tilted =
         text.replacen("<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>", "<origin xyz=\"0.1 -0.2 0.3\" rpy=\"0.7 0.3 0\"/>", 1);
     assert_ne!(tilted, text);
-    let a = flexlink::lumped::LumpedModel::from_model(&model);
-    let b = flexlink::lumped::LumpedModel::from_model(&parse_urdf(&tilted, "tilted.urdf").unwrap());
+    let a = flexlink::plant::lumped::LumpedModel::from_model(&model);
+    let b = flexlink::plant::lumped::LumpedModel::from_model(&parse_urdf(&tilted, "tilted.urdf").unwrap());
     assert!((&a.mass - &b.mass).abs().max() < 1e-12 * a.mass.abs().max(), "{} vs {}", a.mass, b.mass);
     assert_eq!(a.stiffness, b.stiffness);
 }

@@ -10,75 +10,19 @@ use std::collections::VecDeque;
 use std::time::Instant;
 
 use flexlink_controller::device::{control_step, Device};
-use flexlink_controller::pid::HubPid;
-use flexlink_controller::smc::{AdaptiveSmc, Intelligent, SmcParams};
-use flexlink_controller::{Command, Controller, Measurement, ParamError, Real, Reference, Terms};
+use flexlink_controller::{Controller, Measurement, ParamError, Real};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::actuator::{Actuator, ActuatorOutput};
-use crate::kinematics::{PlanarChain, TipKinematics};
-use crate::lumped::LumpedModel;
-use crate::metrics::{Metrics, Summary};
+use super::actuator::{Actuator, ActuatorOutput};
+use super::controllers::{build_controller, cast_command};
+use super::metrics::{Metrics, Summary};
+use super::sample::{LoopSample, Recorder, SensorSample, Truth};
+use super::scenario::{Backend, Loaded, Precision};
+use super::sensors::AccelAxis;
+use crate::plant::kinematics::{PlanarChain, TipKinematics};
+use crate::plant::lumped::LumpedModel;
 use crate::plant::Plant;
-use crate::scenario::{Backend, ControllerSpec, Loaded, Precision};
-use crate::sensors::AccelAxis;
-
-/// Neuron counts the simulator can instantiate (N is a const generic of the controller).
-pub const SUPPORTED_NEURON_COUNTS: [usize; 8] = [1, 3, 5, 7, 9, 11, 15, 21];
-
-/// What the controller saw at one sample.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct SensorSample {
-    /// Measurement timestamp (us).
-    pub timestamp_us: u64,
-    /// Encoder count.
-    pub encoder_count: i64,
-    /// Hub angle the controller got (rad).
-    pub hub_angle_rad: f64,
-    /// Accelerometer counts (12-bit) of the held sample.
-    pub accel_counts: i16,
-    /// Tip acceleration the controller got (m/s^2).
-    pub tip_accel_mps2: f64,
-}
-
-/// Ground truth at one sample (for recorders and metrics only).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Truth {
-    /// `[theta, phi_1..]` (rad).
-    pub q: Vec<f64>,
-    /// Rates (rad/s).
-    pub qd: Vec<f64>,
-    /// Accelerations over the last physics step (rad/s^2).
-    pub qdd: Vec<f64>,
-    /// At the accelerometer (tangential/radial), deflection at the tip.
-    pub tip: TipKinematics,
-}
-
-/// Everything that happened at one control sample.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LoopSample {
-    /// Simulation time (s).
-    pub t_secs: f64,
-    /// The reference at this sample.
-    pub reference: Reference<f64>,
-    /// Ground truth.
-    pub truth: Truth,
-    /// The sensor outputs, as the controller saw them.
-    pub sensors: SensorSample,
-    /// The controller's command (converted to f64).
-    pub command: Command<f64>,
-    /// The controller's learned parameters.
-    pub weights: Vec<f64>,
-    /// The actuator over the last physics step.
-    pub actuator: ActuatorOutput,
-}
-
-/// Something that watches the run. Recorders only observe.
-pub trait Recorder {
-    /// Called once per control sample, in time order.
-    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()>;
-}
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -89,7 +33,7 @@ pub enum RunError {
     Controller(ParamError),
     /// The plant could not be built.
     #[error("plant: {0}")]
-    Plant(#[from] crate::chain::ChainError),
+    Plant(#[from] crate::plant::chain::ChainError),
     /// The state blew up.
     #[error("the simulation diverged at t = {time_secs:.6} s ({reason}); try a smaller physics.dt_max_secs or more physics.solver_iterations")]
     Diverged {
@@ -117,59 +61,6 @@ impl<F: Real> Device<F> for SimDevice<F> {
     fn apply(&mut self, u: F) -> Result<(), Self::Error> {
         self.applied = Some(u);
         Ok(())
-    }
-}
-
-fn intelligent<F: Real>(p: SmcParams) -> Result<Box<dyn Controller<F>>, ParamError> {
-    macro_rules! pick {
-        ($($n:literal),*) => {
-            match p.neuron_count {
-                $($n => Ok(Box::new(Intelligent::<F, $n>::intelligent(p)?) as Box<dyn Controller<F>>),)*
-                got => Err(ParamError::NeuronCount { expected: got, got: 0 }),
-            }
-        };
-    }
-    pick!(1, 3, 5, 7, 9, 11, 15, 21)
-}
-
-/// The controller a scenario names, in arithmetic `F`.
-pub fn build_controller<F: Real>(spec: &ControllerSpec) -> Result<Box<dyn Controller<F>>, ParamError> {
-    Ok(match spec {
-        ControllerSpec::Intelligent(p) => intelligent::<F>(*p)?,
-        ControllerSpec::Adaptive(p) => Box::new(AdaptiveSmc::<F>::adaptive(*p)?),
-        ControllerSpec::Pid(p) => Box::new(HubPid::<F>::new(*p)?),
-    })
-}
-
-fn cast_command<F: Real>(c: &Command<F>) -> Command<f64> {
-    let t = &c.terms;
-    let e = &t.estimates;
-    Command {
-        u: c.u.to_f64(),
-        u_unlimited: c.u_unlimited.to_f64(),
-        saturated: c.saturated,
-        status: c.status,
-        terms: Terms {
-            s: t.s.to_f64(),
-            s_r: t.s_r.to_f64(),
-            s_r_dot: t.s_r_dot.to_f64(),
-            u_equivalent: t.u_equivalent.to_f64(),
-            switching: t.switching.to_f64(),
-            d_hat: t.d_hat.to_f64(),
-            e: t.e.to_f64(),
-            e_dot: t.e_dot.to_f64(),
-            e_ddot: t.e_ddot.to_f64(),
-            estimates: flexlink_controller::Estimates {
-                dt_secs: e.dt_secs.to_f64(),
-                theta_rad: e.theta_rad.to_f64(),
-                theta_dot_radps: e.theta_dot_radps.to_f64(),
-                theta_ddot_radps2: e.theta_ddot_radps2.to_f64(),
-                tip_accel_mps2: e.tip_accel_mps2.to_f64(),
-                phi_rad: e.phi_rad.to_f64(),
-                phi_dot_radps: e.phi_dot_radps.to_f64(),
-                phi_ddot_radps2: e.phi_ddot_radps2.to_f64(),
-            },
-        },
     }
 }
 

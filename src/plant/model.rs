@@ -4,11 +4,25 @@
 //! *plane frame*: the common joint axis is `+z`, the hub joint sits at the origin, and the link points
 //! along `+x`. Body 0 is the hub (it turns with the hub angle `theta`); body `i >= 1` hangs on elastic
 //! joint `i`, whose relative angle is `phi_i`. The URDF loader produces it, the beam generator produces
-//! it, and the rapier builder ([`crate::chain`]), the lumped model ([`crate::lumped`]) and the planar
-//! kinematics ([`crate::kinematics`]) consume it, so no two of them can disagree about a mass or a
+//! it, and the rapier builder ([`super::chain`]), the lumped model ([`super::lumped`]) and the planar
+//! kinematics ([`super::kinematics`]) consume it, so no two of them can disagree about a mass or a
 //! spring.
 
-use crate::geometry::MassProps;
+/// Mass properties in plain arrays: mass, centre of mass and inertia tensor about the centre of mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassProps {
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Centre of mass (m), in whatever frame the owner states (the plane frame at rest for bodies).
+    pub com_m: [f64; 3],
+    /// Inertia tensor about the centre of mass, axes of that frame (kg m^2).
+    pub inertia_kgm2: [[f64; 3]; 3],
+}
+
+impl MassProps {
+    /// No mass.
+    pub const ZERO: Self = Self { mass_kg: 0.0, com_m: [0.0; 3], inertia_kgm2: [[0.0; 3]; 3] };
+}
 
 /// A box shown for (and colliding as) one rigid segment, in the plane frame at rest.
 #[derive(Clone, Debug, PartialEq)]

@@ -10,23 +10,9 @@ use parry3d_f64::mass_properties::MassProperties;
 use parry3d_f64::math::{Matrix, Pose, Vector};
 use parry3d_f64::shape::{Cuboid, Shape};
 
-use crate::model::BoxVisual;
-
-/// Mass properties in plain arrays: mass, centre of mass and inertia tensor about the centre of mass.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MassProps {
-    /// Mass (kg).
-    pub mass_kg: f64,
-    /// Centre of mass (m), in whatever frame the owner states (the plane frame at rest for bodies).
-    pub com_m: [f64; 3],
-    /// Inertia tensor about the centre of mass, axes of that frame (kg m^2).
-    pub inertia_kgm2: [[f64; 3]; 3],
-}
+use super::model::{BoxVisual, MassProps};
 
 impl MassProps {
-    /// No mass.
-    pub const ZERO: Self = Self { mass_kg: 0.0, com_m: [0.0; 3], inertia_kgm2: [[0.0; 3]; 3] };
-
     /// From parry's mass properties, as seen in the frame they are expressed in.
     pub fn from_parry(mp: &MassProperties) -> Self {
         let m = mp.reconstruct_inertia_matrix();

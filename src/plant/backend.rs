@@ -1,9 +1,9 @@
 //! The plant behind the run loop: the rapier chain or the lumped model, stepped with a hub torque
 //! over steps of varying length.
 
-use crate::chain::{ChainError, ChainParams, RapierChain};
-use crate::lumped::{LumpedModel, LumpedSim};
-use crate::model::LinkModel;
+use super::chain::{ChainError, ChainParams, RapierChain};
+use super::lumped::{LumpedModel, LumpedSim};
+use super::model::LinkModel;
 
 /// A simulation backend.
 pub enum Plant {

@@ -22,10 +22,10 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 
-use crate::plot::{read_run, RunLog};
-use crate::run::{LoopSample, Recorder};
-use crate::scenario::from_text;
-use crate::sweep::apply;
+use crate::closed_loop::overrides::apply;
+use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::scenario::from_text;
+use crate::io::runlog::{read_run, RunLog};
 
 /// A parameter to fit: a dotted scenario key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -137,7 +137,7 @@ pub fn simulate(t: &Target, overrides: &[(String, String)]) -> Result<(Vec<f64>,
     loaded.sample_times_secs = Some(t.log.t.iter().map(|x| x - t0).collect());
     loaded.scenario.duration_secs = t.log.t[t.log.t.len() - 1] - t0;
     let mut rec = Traces(Vec::with_capacity(t.log.t.len()), Vec::with_capacity(t.log.t.len()));
-    crate::run::run(&loaded, &mut [&mut rec], &mut |_| {})?;
+    crate::closed_loop::run::run(&loaded, &mut [&mut rec], &mut |_| {})?;
     Ok((rec.0, rec.1))
 }
 

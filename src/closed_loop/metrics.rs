@@ -113,6 +113,23 @@ impl Metrics {
     }
 }
 
+/// A metric column: its name and its field of [`Summary`].
+pub type MetricColumn = (&'static str, fn(&Summary) -> f64);
+
+/// Every metric of a [`Summary`] by name, in the order tables print them.
+pub const COLUMNS: [MetricColumn; 10] = [
+    ("itae", |s| s.itae),
+    ("itae_measured", |s| s.itae_measured),
+    ("iae", |s| s.iae),
+    ("ise", |s| s.ise),
+    ("max_abs_u", |s| s.max_abs_u),
+    ("tip_deflection_rms_m", |s| s.tip_deflection_rms_m),
+    ("tip_accel_rms_mps2", |s| s.tip_accel_rms_mps2),
+    ("final_error_rad", |s| s.final_error_rad),
+    ("first_mode_energy_j", |s| s.first_mode_energy_j),
+    ("higher_mode_energy_j", |s| s.higher_mode_energy_j),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;

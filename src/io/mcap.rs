@@ -6,59 +6,15 @@
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use serde_json::json;
 
-use crate::model::LinkModel;
-use crate::run::{LoopSample, Recorder};
-
-/// A file being written under a temporary name, renamed into place by [`Staged::commit`] and
-/// removed if dropped uncommitted.
-pub struct Staged {
-    tmp: PathBuf,
-    target: PathBuf,
-    done: bool,
-}
-
-impl Staged {
-    /// Prepares to write `target`; refuses an existing file unless `force`.
-    pub fn new(target: &Path, force: bool) -> Result<Self> {
-        if target.exists() && !force {
-            bail!("{} exists; pass --force to overwrite it", target.display());
-        }
-        let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            bail!("{}: the folder {} does not exist", target.display(), dir.display());
-        }
-        let name = target.file_name().context("output path has no file name")?.to_string_lossy();
-        let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
-        Ok(Self { tmp, target: target.to_path_buf(), done: false })
-    }
-
-    /// The temporary path to write.
-    pub fn path(&self) -> &Path {
-        &self.tmp
-    }
-
-    /// Moves the finished file into place.
-    pub fn commit(mut self) -> Result<()> {
-        std::fs::rename(&self.tmp, &self.target)
-            .with_context(|| format!("renaming {} to {}", self.tmp.display(), self.target.display()))?;
-        self.done = true;
-        Ok(())
-    }
-}
-
-impl Drop for Staged {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
+use super::staged::Staged;
+use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::plant::model::LinkModel;
 
 /// Topics of a run MCAP, with their JSON schemas.
 pub const TOPICS: [&str; 7] = ["/reference", "/state", "/sensors", "/control", "/actuator", "/tf", "/scene"];
@@ -632,62 +588,6 @@ impl McapWriter {
                 self.next_scene_ns += self.scene_period_ns;
             }
         }
-        Ok(())
-    }
-}
-
-/// The paper's 10-column log: time, desired and actual hub angle, error (`desired - actual`),
-/// desired and estimated velocity, desired and estimated acceleration, tip acceleration, control.
-/// "Actual" and "tip acceleration" are what the controller used: the encoder angle and the
-/// accelerometer reading after the controller's input filters (`hub_filter_secs`,
-/// `accel_filter_secs`; with no filter, the sensor outputs themselves), as the paper's logs have
-/// them.
-pub struct CsvRecorder {
-    out: BufWriter<File>,
-    staged: Option<Staged>,
-}
-
-/// The CSV header.
-pub const CSV_HEADER: &str = "time_s,theta_d_rad,theta_rad,error_rad,theta_d_dot_radps,theta_dot_est_radps,theta_d_ddot_radps2,theta_ddot_est_radps2,tip_accel_mps2,u";
-
-impl CsvRecorder {
-    /// Opens `path` through a temporary file.
-    pub fn create(path: &Path, force: bool) -> Result<Self> {
-        let staged = Staged::new(path, force)?;
-        let mut out = BufWriter::new(File::create(staged.path())?);
-        writeln!(out, "{CSV_HEADER}")?;
-        Ok(Self { out, staged: Some(staged) })
-    }
-
-    /// Flushes and moves the file into place.
-    pub fn finish(mut self) -> Result<()> {
-        self.out.flush()?;
-        if let Some(s) = self.staged.take() {
-            s.commit()?;
-        }
-        Ok(())
-    }
-}
-
-impl Recorder for CsvRecorder {
-    fn record(&mut self, s: &LoopSample) -> Result<()> {
-        let r = &s.reference;
-        let e = &s.command.terms.estimates;
-        let th = e.theta_rad;
-        writeln!(
-            self.out,
-            "{:.6},{},{},{},{},{},{},{},{},{}",
-            s.t_secs,
-            r.pos_rad,
-            th,
-            r.pos_rad - th,
-            r.vel_radps,
-            e.theta_dot_radps,
-            r.acc_radps2,
-            e.theta_ddot_radps2,
-            e.tip_accel_mps2,
-            s.command.u
-        )?;
         Ok(())
     }
 }

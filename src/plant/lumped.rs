@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::model::LinkModel;
+use super::model::LinkModel;
 
 /// Linear model of the chain about its rest configuration.
 #[derive(Clone, Debug, PartialEq)]
@@ -380,7 +380,7 @@ pub struct TwoDof {
 
 impl TwoDof {
     /// From beam properties with a stiffness rule; no damping.
-    pub fn from_beam(props: &crate::model::BeamProperties, rule: StiffnessRule) -> Self {
+    pub fn from_beam(props: &super::model::BeamProperties, rule: StiffnessRule) -> Self {
         let jh = props.hub_inertia_kgm2;
         let jl = props.link_inertia_about_hub_kgm2();
         let ei_l = props.ei_nm2() / props.length_m;
@@ -389,8 +389,8 @@ impl TwoDof {
             StiffnessRule::ThreeEiOverL => 3.0 * ei_l,
             StiffnessRule::ClampedFirstMode => 4.1208 * ei_l,
             StiffnessRule::FreeFirstMode => {
-                let f =
-                    crate::beam::EulerBernoulli { props: *props }.frequencies_hz(1, crate::beam::HubCondition::Free)[0];
+                let f = super::continuum::EulerBernoulli { props: *props }
+                    .frequencies_hz(1, super::continuum::HubCondition::Free)[0];
                 let w = 2.0 * std::f64::consts::PI * f;
                 w * w * jh * jl / (jh + jl)
             }
@@ -429,7 +429,7 @@ impl TwoDof {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::{BeamSpec, Layout};
+    use crate::plant::beam::{BeamSpec, Layout};
 
     /// The naive layout's `M` in units of `m d^2`, hub inertia removed.
     fn naive_a(l: usize) -> DMatrix<f64> {
@@ -492,7 +492,7 @@ mod tests {
 
     #[test]
     fn two_dof_lumped_modes_match_the_closed_form() {
-        let t = TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::ThreeEiOverL);
+        let t = TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::ThreeEiOverL);
         let m = t.lumped().modes(false);
         assert!((m.omega_radps[0] / t.omega_radps() - 1.0).abs() < 1e-12);
         let c = t.lumped().modes(true);
@@ -503,7 +503,7 @@ mod tests {
     fn zoh_conserves_the_angular_momentum_balance() {
         // The springs are internal, so the angular momentum about the hub axis, (M q')_0, grows
         // exactly as tau t under a held torque: 0.01 N m for 0.5 s gives 5e-3 N m s.
-        let t = TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::EiOverL);
+        let t = TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::EiOverL);
         let mut sim = LumpedSim::new(t.lumped(), 1e-3);
         for _ in 0..500 {
             sim.step(0.01);
@@ -519,7 +519,8 @@ mod tests {
         // in ten 0.1 ms steps land on the same state to rounding; the mean acceleration of a step
         // is its velocity change over its length.
         let model =
-            TwoDof::from_beam(&crate::model::BeamProperties::default_device(), StiffnessRule::FreeFirstMode).lumped();
+            TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::FreeFirstMode)
+                .lumped();
         let mut one = LumpedSim::new(model.clone(), 1e-3);
         let mut two = LumpedSim::new(model.clone(), 1e-3);
         let mut ten = LumpedSim::new(model, 1e-4);
@@ -550,7 +551,7 @@ mod tests {
         // step. The matrix exponential itself is only consistent to about 2e-11 of the state over
         // such a run (each step taken as two exact halves instead of one, measured below), so the
         // composed steps must agree to within three times that; measured 2.9e-11 against 2.1e-11.
-        let model = LumpedModel::from_model(&crate::beam::BeamSpec::default_device(8).build().unwrap());
+        let model = LumpedModel::from_model(&crate::plant::beam::BeamSpec::default_device(8).build().unwrap());
         let mut sim = LumpedSim::new(model.clone(), 5e-4);
         // x: one exact step per step; y: the baseline, every step as two exact halves.
         let mut x = DVector::<f64>::zeros(2 * model.dofs());

@@ -3,10 +3,10 @@
 
 use serde::Serialize;
 
-use crate::beam::{EulerBernoulli, HubCondition};
-use crate::chain::{ChainError, ChainParams, RapierChain};
-use crate::lumped::LumpedModel;
-use crate::model::LinkModel;
+use super::chain::{ChainError, ChainParams, RapierChain};
+use super::continuum::{EulerBernoulli, HubCondition};
+use super::lumped::LumpedModel;
+use super::model::LinkModel;
 use crate::spectral::peak_frequencies_hz;
 
 /// How the engine's frequencies are measured: free vibration after a short torque pulse on the tip

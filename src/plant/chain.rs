@@ -17,9 +17,9 @@
 
 use rapier3d_f64::prelude::*;
 
-use crate::geometry::box_cuboid;
-use crate::kinematics::{PlanarChain, TipKinematics};
-use crate::model::LinkModel;
+use super::geometry::box_cuboid;
+use super::kinematics::{PlanarChain, TipKinematics};
+use super::model::LinkModel;
 
 /// Integration settings of the rapier chain.
 #[derive(Clone, Copy, Debug, PartialEq)]

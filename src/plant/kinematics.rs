@@ -7,7 +7,7 @@
 //! +90 degrees). These are exact (not linearised): the rapier backend reports its coordinates and
 //! these functions turn them into poses, tip motion and energy, identically for every backend.
 
-use crate::model::LinkModel;
+use super::model::LinkModel;
 
 /// Planar vector.
 pub type V2 = [f64; 2];
@@ -193,8 +193,8 @@ impl PlanarChain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::BeamSpec;
-    use crate::lumped::LumpedModel;
+    use crate::plant::beam::BeamSpec;
+    use crate::plant::lumped::LumpedModel;
 
     #[test]
     fn kinetic_energy_at_rest_configuration_equals_the_lumped_quadratic_form() {

@@ -16,8 +16,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::geometry::MassProps;
-use crate::model::{BeamProperties, Body, BoxVisual, ElasticJoint, HubJoint, LinkModel};
+use super::model::{BeamProperties, Body, BoxVisual, ElasticJoint, HubJoint, LinkModel, MassProps};
 
 /// The XML namespace of flexlink's extension elements.
 pub const FLEXLINK_NS: &str = "urn:flexlink";

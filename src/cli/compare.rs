@@ -1,0 +1,49 @@
+//! `flexlink compare`: two runs side by side.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use crate::io::plot::write_svg;
+use crate::io::runlog::read_run;
+use crate::studies::compare::compare;
+
+/// Arguments of `flexlink compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Run A (MCAP or 10-column log).
+    pub a: PathBuf,
+    /// Run B (MCAP or 10-column log).
+    pub b: PathBuf,
+    /// Also draw the comparison (SVG).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Overwrite the output.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub(super) fn compare_runs(a: &CompareArgs) -> Result<()> {
+    let (ra, rb) = (read_run(&a.a)?, read_run(&a.b)?);
+    let (na, nb) = (a.a.display().to_string(), a.b.display().to_string());
+    let c = compare(&ra, &rb, &na, &nb)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({"itae_a": c.itae_a, "itae_b": c.itae_b, "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad})
+        );
+    } else {
+        println!("A {na}: ITAE {:.4}", c.itae_a);
+        println!("B {nb}: ITAE {:.4}", c.itae_b);
+        println!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad);
+    }
+    if let Some(out) = &a.out {
+        write_svg(&c.figure, out, a.force)?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! `flexlink run`: one scenario in closed loop, its metrics printed, its MCAP and log written.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use crate::closed_loop::run::run;
+use crate::closed_loop::sample::Recorder;
+use crate::closed_loop::scenario::load;
+use crate::io::csv::CsvRecorder;
+use crate::io::mcap::{McapRecorder, RunInfo};
+
+/// Arguments of `flexlink run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario (TOML).
+    pub scenario: PathBuf,
+    /// MCAP output (default: the scenario's name with .mcap, in the current folder).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write no MCAP.
+    #[arg(long, conflicts_with = "out")]
+    pub no_mcap: bool,
+    /// Also write the paper's 10-column log as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
+    use std::io::IsTerminal as _;
+    let loaded = load(&a.scenario)?;
+    let sc = &loaded.scenario;
+    let out = if a.no_mcap {
+        None
+    } else {
+        Some(a.out.clone().unwrap_or_else(|| {
+            PathBuf::from(a.scenario.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned()))
+                .with_extension("mcap")
+        }))
+    };
+    let file = a.scenario.display().to_string();
+    let info =
+        RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
+    let mut mcap = match &out {
+        Some(p) => Some(McapRecorder::create(p, a.force, &loaded.model, &info, sc.output.scene_hz)?),
+        None => None,
+    };
+    let mut csv = match &a.csv {
+        Some(p) => Some(CsvRecorder::create(p, a.force)?),
+        None => None,
+    };
+    let mut recorders: Vec<&mut dyn Recorder> = Vec::new();
+    if let Some(m) = mcap.as_mut() {
+        recorders.push(m);
+    }
+    if let Some(c) = csv.as_mut() {
+        recorders.push(c);
+    }
+    let started = std::time::Instant::now();
+    let terminal = std::io::stderr().is_terminal();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let mut progress = |f: f64| {
+        if terminal && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% sim {msg} eta {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar = Some(b);
+        }
+        if let Some(b) = &bar {
+            b.set_position((f * 1000.0) as u64);
+            b.set_message(format!("{:.1} s", f * sc.duration_secs));
+        }
+    };
+    let outcome = run(&loaded, &mut recorders, &mut progress).with_context(|| format!("running {file}"))?;
+    drop(recorders);
+    if let Some(m) = mcap {
+        m.finish()?;
+    }
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    let mut s = outcome.summary;
+    s.wall_secs = started.elapsed().as_secs_f64();
+    s.realtime_factor = s.sim_secs / s.wall_secs;
+    if a.json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        println!(
+            "{file}: {} controller, {} elements, {} s, seed {}",
+            sc.controller.kind(),
+            loaded.model.elements(),
+            sc.duration_secs,
+            sc.seed
+        );
+        println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise);
+        println!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured);
+        println!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad);
+        println!(
+            "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
+            1e3 * s.tip_deflection_rms_m,
+            s.tip_accel_rms_mps2
+        );
+        println!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor);
+        if let Some(p) = &out {
+            println!("  wrote {}", p.display());
+        }
+    }
+    Ok(())
+}

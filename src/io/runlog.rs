@@ -1,0 +1,141 @@
+//! The one reader of logged runs: the paper's 10-column logs (CSV or whitespace separated) and run
+//! MCAPs written by flexlink, both as a [`RunLog`]. Errors name the file and the line.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+
+use crate::closed_loop::metrics::Metrics;
+
+/// The columns of a run, as a logged experiment or a run MCAP gives them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunLog {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Desired hub angle (rad).
+    pub theta_d: Vec<f64>,
+    /// Measured hub angle, as the controller used it (rad).
+    pub theta: Vec<f64>,
+    /// Desired and estimated velocity (rad/s).
+    pub vel_d: Vec<f64>,
+    /// Estimated velocity (rad/s).
+    pub vel_est: Vec<f64>,
+    /// Desired acceleration (rad/s^2).
+    pub acc_d: Vec<f64>,
+    /// Estimated acceleration (rad/s^2).
+    pub acc_est: Vec<f64>,
+    /// Measured tip acceleration (m/s^2).
+    pub tip_accel: Vec<f64>,
+    /// Control signal.
+    pub u: Vec<f64>,
+    /// Ground truth when the source is a run MCAP: true hub angle, velocity, acceleration, tip
+    /// acceleration.
+    pub truth: Option<[Vec<f64>; 4]>,
+}
+
+impl RunLog {
+    /// ITAE of `theta_d - theta` (measured angle, as a log has it), by the one metric definition.
+    pub fn itae(&self) -> f64 {
+        let mut m = Metrics::default();
+        for i in 0..self.t.len() {
+            m.push(self.t[i], self.theta_d[i] - self.theta[i], self.u[i], 0.0, 0.0);
+        }
+        m.summary(1.0).itae
+    }
+}
+
+/// Reads a run: an MCAP written by `flexlink run`, or a 10-column log (CSV or whitespace
+/// separated: time, desired and actual angle, error, desired and estimated velocity, desired and
+/// estimated acceleration, tip acceleration, control).
+pub fn read_run(path: &Path) -> Result<RunLog> {
+    let data = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    if data.starts_with(b"\x89MCAP") {
+        read_mcap(&data).with_context(|| format!("{}", path.display()))
+    } else {
+        read_log(&String::from_utf8_lossy(&data), &path.display().to_string())
+    }
+}
+
+fn read_mcap(data: &[u8]) -> Result<RunLog> {
+    let mut log = RunLog::default();
+    let mut truth: [Vec<f64>; 4] = Default::default();
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    for m in
+        mcap::MessageStream::new_with_options(data, enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs))?
+    {
+        let m = m?;
+        let v: serde_json::Value = serde_json::from_slice(&m.data)?;
+        match m.channel.topic.as_str() {
+            "/reference" => {
+                log.t.push(m.log_time as f64 * 1e-9);
+                log.theta_d.push(f(&v, "theta_d_rad"));
+                log.vel_d.push(f(&v, "theta_d_dot_radps"));
+                log.acc_d.push(f(&v, "theta_d_ddot_radps2"));
+            }
+            "/state" => {
+                truth[0].push(f(&v, "hub_angle_rad"));
+                truth[1].push(f(&v, "hub_velocity_radps"));
+                truth[2].push(f(&v, "hub_acceleration_radps2"));
+                truth[3].push(f(&v, "tip_accel_tangential_mps2"));
+            }
+            "/control" => {
+                // The angle and acceleration the controller used, as the 10-column log has them.
+                log.theta.push(f(&v, "est_theta_rad"));
+                log.tip_accel.push(f(&v, "est_tip_accel_mps2"));
+                log.u.push(f(&v, "u"));
+                log.vel_est.push(f(&v, "est_theta_dot_radps"));
+                log.acc_est.push(f(&v, "est_theta_ddot_radps2"));
+            }
+            _ => {}
+        }
+    }
+    let n = log.t.len();
+    if n == 0 || [log.theta.len(), log.u.len(), truth[0].len()].iter().any(|&l| l != n) {
+        bail!("not a complete flexlink run MCAP (topics /reference, /state, /control)");
+    }
+    log.truth = Some(truth);
+    Ok(log)
+}
+
+/// Parses a 10-column log; errors name the line.
+pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
+    let mut log = RunLog::default();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cols: Vec<&str> =
+            line.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|s| !s.is_empty()).collect();
+        let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
+        let nums = match nums {
+            Ok(v) => v,
+            Err(_) if log.t.is_empty() => continue, // a header line
+            Err(_) => bail!("{file}:{}: not a number in {line:?}", n + 1),
+        };
+        if nums.len() != 10 {
+            bail!("{file}:{}: expected 10 columns, found {}", n + 1, nums.len());
+        }
+        if nums.iter().any(|v| !v.is_finite()) {
+            bail!("{file}:{}: a value is NaN or infinite", n + 1);
+        }
+        if let Some(&last) = log.t.last() {
+            if nums[0] <= last {
+                bail!("{file}:{}: time {} does not increase (previous {last})", n + 1, nums[0]);
+            }
+        }
+        log.t.push(nums[0]);
+        log.theta_d.push(nums[1]);
+        log.theta.push(nums[2]);
+        log.vel_d.push(nums[4]);
+        log.vel_est.push(nums[5]);
+        log.acc_d.push(nums[6]);
+        log.acc_est.push(nums[7]);
+        log.tip_accel.push(nums[8]);
+        log.u.push(nums[9]);
+    }
+    if log.t.len() < 2 {
+        bail!("{file}: fewer than two samples");
+    }
+    Ok(log)
+}

@@ -1,0 +1,60 @@
+//! The one temp-file-and-rename mechanism: every output flexlink writes goes to a hidden file beside
+//! its target and is renamed into place when complete, so a failed run never leaves a truncated file
+//! under the requested name, and an existing file is replaced only when asked.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+/// A file being written under a temporary name, renamed into place by [`Staged::commit`] and
+/// removed if dropped uncommitted.
+pub struct Staged {
+    tmp: PathBuf,
+    target: PathBuf,
+    done: bool,
+}
+
+impl Staged {
+    /// Prepares to write `target`; refuses an existing file unless `force`.
+    pub fn new(target: &Path, force: bool) -> Result<Self> {
+        if target.exists() && !force {
+            bail!("{} exists; pass --force to overwrite it", target.display());
+        }
+        let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!("{}: the folder {} does not exist", target.display(), dir.display());
+        }
+        let name = target.file_name().context("output path has no file name")?.to_string_lossy();
+        let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
+        Ok(Self { tmp, target: target.to_path_buf(), done: false })
+    }
+
+    /// The temporary path to write.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Moves the finished file into place.
+    pub fn commit(mut self) -> Result<()> {
+        std::fs::rename(&self.tmp, &self.target)
+            .with_context(|| format!("renaming {} to {}", self.tmp.display(), self.target.display()))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `bytes` to `path` through a [`Staged`] file; refuses to replace an existing file unless
+/// `force`.
+pub fn write_atomically(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
+    let staged = Staged::new(path, force)?;
+    std::fs::write(staged.path(), bytes).with_context(|| format!("writing {}", staged.path().display()))?;
+    staged.commit()
+}

@@ -1,0 +1,52 @@
+//! Two runs side by side: the ITAE of each (from the hub angle the controller used, as a log has it)
+//! and the RMS difference of their hub angles over their common time.
+
+use anyhow::{bail, Result};
+
+use crate::io::plot::{comparison_figure, Figure};
+use crate::io::runlog::RunLog;
+
+/// Two runs compared: ITAE of each and the RMS difference of the hub angle over their common time
+/// (B interpolated at A's samples).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// ITAE of A.
+    pub itae_a: f64,
+    /// ITAE of B.
+    pub itae_b: f64,
+    /// RMS of `theta_A - theta_B` (rad).
+    pub hub_angle_rms_diff_rad: f64,
+    /// The figure: hub angles and their difference; control signals.
+    pub figure: Figure,
+}
+
+fn interp(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
+    if at < t[0] || at > t[t.len() - 1] {
+        return None;
+    }
+    let i = t.partition_point(|&x| x < at);
+    if i == 0 {
+        return Some(y[0]);
+    }
+    let (t0, t1) = (t[i - 1], t[i.min(t.len() - 1)]);
+    let w = if t1 > t0 { (at - t0) / (t1 - t0) } else { 0.0 };
+    Some(y[i - 1] + w * (y[i.min(t.len() - 1)] - y[i - 1]))
+}
+
+/// Compares two runs.
+pub fn compare(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str) -> Result<Comparison> {
+    let mut diff_t = Vec::new();
+    let mut diff = Vec::new();
+    for (i, &t) in a.t.iter().enumerate() {
+        if let Some(tb) = interp(&b.t, &b.theta, t) {
+            diff_t.push(t);
+            diff.push(a.theta[i] - tb);
+        }
+    }
+    if diff.is_empty() {
+        bail!("{name_a} and {name_b} do not overlap in time");
+    }
+    let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
+    let figure = comparison_figure(a, b, name_a, name_b, &diff_t, &diff);
+    Ok(Comparison { itae_a: a.itae(), itae_b: b.itae(), hub_angle_rms_diff_rad: rms, figure })
+}

@@ -1,0 +1,11 @@
+//! Many runs: sweeps over a grid of overrides and their tables, Monte Carlo over parameter
+//! uncertainty, calibration against logged experiments, and the comparison of two runs.
+//!
+//! Every run here is a scenario with overrides, run by [`crate::closed_loop::run`]; studies never
+//! step a plant themselves.
+
+pub mod calibrate;
+pub mod compare;
+pub mod monte_carlo;
+pub mod sweep;
+pub mod table;

@@ -1,0 +1,209 @@
+//! Parameter sweeps: one scenario, a grid of overrides, every point run in parallel, one table.
+//!
+//! A point is the base scenario with some keys replaced (`model.elements = 8`,
+//! `controller.varphi = 0.1`, ...) through [`crate::closed_loop::overrides::apply`], so a sweep point
+//! is exactly the single run it names. Points are numbered in a fixed order (elements outermost, then
+//! each `--set` in the order given); the table is sorted by that number whatever order the threads
+//! finish in. `--shard I/N` runs the points whose number is `I mod N`; [`super::table::merge`] joins
+//! shard tables back into the full one.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::closed_loop::metrics::Summary;
+use crate::closed_loop::overrides::apply;
+use crate::closed_loop::scenario::{from_text, Loaded};
+use crate::plant::continuum::{EulerBernoulli, HubCondition};
+use crate::plant::lumped::LumpedModel;
+
+/// One axis of the grid: a dotted scenario key and its values (TOML literals).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// Dotted key, e.g. `controller.varphi`.
+    pub key: String,
+    /// Values as written (`0.1`, `"naive"`, `true`).
+    pub values: Vec<String>,
+}
+
+impl Axis {
+    /// Parses `key=v1,v2,...`.
+    pub fn parse(s: &str) -> Result<Axis> {
+        let (key, vals) = s.split_once('=').with_context(|| format!("--set {s:?}: expected key=v1,v2,..."))?;
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+            bail!("--set {s:?}: the key must be a dotted scenario key such as controller.varphi");
+        }
+        let values: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
+        if values.is_empty() {
+            bail!("--set {s:?}: no values");
+        }
+        Ok(Axis { key: key.to_string(), values })
+    }
+}
+
+/// One point of the grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Position in the full grid.
+    pub index: usize,
+    /// `(key, value)` overrides, elements first.
+    pub overrides: Vec<(String, String)>,
+}
+
+/// Every point of the grid of `axes`, in order (the first axis outermost).
+pub fn grid(axes: &[Axis]) -> Vec<Point> {
+    let mut points = vec![Vec::<(String, String)>::new()];
+    for a in axes {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                a.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((a.key.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect();
+    }
+    points.into_iter().enumerate().map(|(index, overrides)| Point { index, overrides }).collect()
+}
+
+/// One row of a sweep table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// Position in the full grid.
+    pub index: usize,
+    /// The overrides of this point.
+    pub overrides: Vec<(String, String)>,
+    /// Number of elements of the model run.
+    pub elements: Option<usize>,
+    /// Closed-loop metrics (wall time set to 0 so tables compare).
+    pub summary: Option<Summary>,
+    /// First three free-hub modes of the plant's lumped model (Hz).
+    pub modes_hz: Vec<f64>,
+    /// The same modes of the Euler-Bernoulli beam with the plant's hub (Hz), when known.
+    pub beam_hz: Vec<f64>,
+    /// Why the point failed.
+    pub error: Option<String>,
+}
+
+fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
+    let lumped: Vec<f64> = LumpedModel::from_model(&l.model).modes(false).hz().into_iter().take(3).collect();
+    let beam = l.model.beam.map(|mut p| {
+        // The plant's hub carries the drive's reflected rotor too.
+        p.hub_inertia_kgm2 += l.scenario.actuator.reflected_inertia_kgm2();
+        EulerBernoulli { props: p }.frequencies_hz(3, HubCondition::Free)
+    });
+    (lumped, beam.unwrap_or_default())
+}
+
+/// Runs one point: the single run it names; with `mcap_dir`, also writes `point-<index>.mcap` there.
+pub fn run_point(base: &str, file: &Path, dir: &Path, p: &Point, mcap_dir: Option<&Path>) -> Row {
+    let mut row = Row {
+        index: p.index,
+        overrides: p.overrides.clone(),
+        elements: None,
+        summary: None,
+        modes_hz: vec![],
+        beam_hz: vec![],
+        error: None,
+    };
+    let result = (|| -> Result<(Summary, usize, (Vec<f64>, Vec<f64>))> {
+        let text = apply(base, &p.overrides)?;
+        let loaded = from_text(&text, file, dir)?;
+        let s = match mcap_dir {
+            None => crate::closed_loop::run::run(&loaded, &mut [], &mut |_| {})?.summary,
+            Some(d) => {
+                let name = file.display().to_string();
+                let info = crate::io::mcap::RunInfo {
+                    scenario_file: &name,
+                    scenario_text: &text,
+                    urdf_text: &loaded.urdf_text,
+                    seed: loaded.scenario.seed,
+                };
+                let mut rec = crate::io::mcap::McapRecorder::create(
+                    &d.join(format!("point-{}.mcap", p.index)),
+                    true,
+                    &loaded.model,
+                    &info,
+                    loaded.scenario.output.scene_hz,
+                )?;
+                let s = crate::closed_loop::run::run(&loaded, &mut [&mut rec], &mut |_| {})?.summary;
+                rec.finish()?;
+                s
+            }
+        };
+        Ok((s, loaded.model.elements(), modes(&loaded)))
+    })();
+    match result {
+        Ok((mut s, n, (m, b))) => {
+            s.wall_secs = 0.0;
+            s.realtime_factor = 0.0;
+            row.summary = Some(s);
+            row.elements = Some(n);
+            row.modes_hz = m;
+            row.beam_hz = b;
+        }
+        Err(e) => row.error = Some(format!("{e:#}")),
+    }
+    row
+}
+
+/// Runs the points of `grid(axes)` that belong to `shard = (i, n)` on `jobs` threads; `tick` is
+/// called after each point.
+pub fn run_sweep(
+    scenario: &Path,
+    axes: &[Axis],
+    shard: Option<(usize, usize)>,
+    jobs: usize,
+    mcap_dir: Option<&Path>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Row>> {
+    run_points(scenario, grid(axes), shard, jobs, mcap_dir, tick)
+}
+
+/// Runs the given points (those of `shard = (i, n)`) on `jobs` threads; rows sorted by index.
+pub fn run_points(
+    scenario: &Path,
+    points: Vec<Point>,
+    shard: Option<(usize, usize)>,
+    jobs: usize,
+    mcap_dir: Option<&Path>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Row>> {
+    let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+    let dir = scenario.parent().unwrap_or(Path::new("."));
+    let points: Vec<Point> = points.into_iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
+    let mut rows: Vec<Row> = pool.install(|| {
+        points
+            .par_iter()
+            .map(|p| {
+                let r = run_point(&base, scenario, dir, p, mcap_dir);
+                tick();
+                r
+            })
+            .collect()
+    });
+    rows.sort_by_key(|r| r.index);
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_the_cartesian_product_in_order() {
+        let g =
+            grid(&[Axis::parse("model.elements=1,2").unwrap(), Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap()]);
+        assert_eq!(g.len(), 6);
+        assert_eq!(
+            g[4].overrides,
+            vec![("model.elements".into(), "2".into()), ("controller.varphi".into(), "0.2".into())]
+        );
+    }
+}

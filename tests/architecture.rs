@@ -1,0 +1,167 @@
+//! The layout is the loop: each folder of `src/` imports only from the folders before it, and no two
+//! modules import each other. Read from the source itself, so a sideways or circular import fails
+//! here rather than in a newcomer's head.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The folders in import order: each may use those before it, never those after.
+const LAYERS: [&str; 6] = ["spectral", "plant", "closed_loop", "io", "studies", "cli"];
+
+fn layer(folder: &str) -> Option<usize> {
+    LAYERS.iter().position(|l| *l == folder)
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// `(folder, module)`: `src/plant/model.rs` is `("plant", "model")`, `src/plant/mod.rs` is
+/// `("plant", "")`, `src/spectral.rs` is `("spectral", "")`.
+fn module_of(src: &Path, file: &Path) -> Option<(String, String)> {
+    let rel: Vec<String> =
+        file.strip_prefix(src).ok()?.iter().map(|c| c.to_string_lossy().trim_end_matches(".rs").to_string()).collect();
+    match rel.as_slice() {
+        [top] if top == "lib" || top == "main" => None,
+        [top] => Some((top.clone(), String::new())),
+        [folder, m] if m == "mod" => Some((folder.clone(), String::new())),
+        [folder, m] => Some((folder.clone(), m.clone())),
+        _ => panic!("{}: folders nest one level deep", file.display()),
+    }
+}
+
+/// The code of a file without comments and without its unit-test module (tests may build what
+/// they need from anywhere in their own folder).
+fn code(text: &str) -> String {
+    let body = match text.find("#[cfg(test)]\nmod tests") {
+        Some(i) => &text[..i],
+        None => text,
+    };
+    body.lines().map(|l| l.find("//").map_or(l, |i| &l[..i])).collect::<Vec<_>>().join("\n")
+}
+
+/// Every `crate::a::b` and `super::b` the code names: `(folder, module)` pairs (`module` empty when
+/// only the folder is named).
+fn references(code: &str, own_folder: &str) -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    let idents = |s: &str| -> Vec<String> {
+        s.split("::")
+            .map(|p| p.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect::<String>())
+            .take_while(|p| !p.is_empty())
+            .collect()
+    };
+    for (i, _) in code.match_indices("crate::") {
+        let path = idents(&code[i + "crate::".len()..]);
+        if let Some(folder) = path.first() {
+            out.insert((folder.clone(), path.get(1).cloned().unwrap_or_default()));
+        }
+    }
+    for (i, _) in code.match_indices("super::") {
+        if code[..i].ends_with("::") {
+            continue;
+        }
+        let path = idents(&code[i + "super::".len()..]);
+        if let Some(m) = path.first() {
+            out.insert((own_folder.to_string(), m.clone()));
+        }
+    }
+    out
+}
+
+fn sources() -> BTreeMap<(String, String), String> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files.iter().filter_map(|f| module_of(&src, f).map(|m| (m, code(&std::fs::read_to_string(f).unwrap())))).collect()
+}
+
+#[test]
+fn every_folder_imports_only_from_the_folders_before_it() {
+    let mut wrong = Vec::new();
+    for ((folder, module), code) in sources() {
+        let own = layer(&folder).unwrap_or_else(|| panic!("src/{folder} is not in LAYERS: place it in the loop"));
+        for (to, _) in references(&code, &folder) {
+            let Some(l) = layer(&to) else { continue };
+            if l > own {
+                wrong.push(format!("{folder}/{module} imports {to}, which comes after it"));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+#[test]
+fn no_two_modules_import_each_other() {
+    // Module-level import graph over the whole crate; a cycle of any length is refused.
+    let srcs = sources();
+    let mut edges: BTreeMap<(String, String), BTreeSet<(String, String)>> = BTreeMap::new();
+    for ((folder, module), code) in &srcs {
+        let me = (folder.clone(), module.clone());
+        for (f, m) in references(code, folder) {
+            let to = (f, m);
+            // Naming a folder's re-export (`crate::plant::Plant`) is an edge to its mod.rs.
+            let to = if srcs.contains_key(&to) { to } else { (to.0, String::new()) };
+            if to != me && srcs.contains_key(&to) && !(to.0 == me.0 && to.1.is_empty()) {
+                edges.entry(me.clone()).or_default().insert(to);
+            }
+        }
+    }
+    // Depth-first search for a back edge.
+    fn visit(
+        n: &(String, String),
+        edges: &BTreeMap<(String, String), BTreeSet<(String, String)>>,
+        state: &mut BTreeMap<(String, String), u8>,
+        stack: &mut Vec<(String, String)>,
+    ) -> Option<Vec<(String, String)>> {
+        match state.get(n) {
+            Some(2) => return None,
+            Some(1) => {
+                let i = stack.iter().position(|s| s == n).unwrap_or(0);
+                return Some(stack[i..].to_vec());
+            }
+            _ => {}
+        }
+        state.insert(n.clone(), 1);
+        stack.push(n.clone());
+        for m in edges.get(n).into_iter().flatten() {
+            if let Some(c) = visit(m, edges, state, stack) {
+                return Some(c);
+            }
+        }
+        stack.pop();
+        state.insert(n.clone(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in srcs.keys() {
+        if let Some(cycle) = visit(n, &edges, &mut state, &mut Vec::new()) {
+            let names: Vec<String> = cycle.iter().map(|(f, m)| format!("{f}/{m}")).collect();
+            panic!("import cycle: {}", names.join(" -> "));
+        }
+    }
+}
+
+#[test]
+fn the_readme_architecture_names_every_folder() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    for folder in LAYERS.iter().filter(|l| **l != "spectral") {
+        assert!(readme.contains(&format!("`src/{folder}/`")), "README's architecture does not name src/{folder}/");
+    }
+    assert!(readme.contains("`src/spectral.rs`"));
+}
+
+#[test]
+fn the_checker_sees_a_sideways_import() {
+    // The checks above must be able to fail: a plant module naming the run loop is caught.
+    let refs = references("use crate::closed_loop::run::run;\nuse super::model::LinkModel;", "plant");
+    assert!(refs.contains(&("closed_loop".into(), "run".into())));
+    assert!(refs.contains(&("plant".into(), "model".into())));
+    assert!(code("a // crate::io\n#[cfg(test)]\nmod tests { crate::cli }").find("crate::").is_none());
+}
