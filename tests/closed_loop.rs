@@ -288,6 +288,8 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         ("bad_command_limit.toml", "unknown field `uper`, expected `lower` or `upper`"),
         ("empty_command_limit.toml", "`controller.u_limit`: needs `lower < upper`"),
         ("stall_too_often.toml", "`timing.stall_every_secs`: must be 0 (no stalls) or at least"),
+        ("encoder_rate_absurd.toml", "`sensors.encoder.update_hz`: 100000000000000000000"),
+        ("too_much_work.toml", "`physics.dt_max_secs`: with duration_secs = 100000 the scenario implies about 1.02e10 loop, sensor and physics events, above the limit of 1.00e9; if you mean it, raise `limits.max_events`"),
     ];
     let dir = root().join("tests/bad_scenarios");
     let mut seen = std::collections::BTreeSet::new();

@@ -310,8 +310,8 @@ fn engine_bodies_carry_the_model_mass_properties() {
         let boxes = chain.collider_half_extents(b);
         assert_eq!(boxes.len(), body.visuals.len());
         for (h, v) in boxes.iter().zip(&body.visuals) {
-            for k in 0..3 {
-                assert!((2.0 * h[k] - v.size_m[k]).abs() < 1e-15);
+            for (half, full) in h.iter().zip(&v.size_m) {
+                assert!((2.0 * half - full).abs() < 1e-15);
             }
         }
     }

@@ -89,6 +89,22 @@ impl Default for OutputParams {
     }
 }
 
+/// Bounds on the work a scenario may ask for, checked before a run starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LimitParams {
+    /// Most loop, sensor and physics events a run may take (control samples, accelerometer and
+    /// encoder updates, physics steps, 3D frames); a scenario estimated above it is refused.
+    /// (default: `1e9`, about an hour of rapier stepping at N = 8)
+    pub max_events: f64,
+}
+
+impl Default for LimitParams {
+    fn default() -> Self {
+        Self { max_events: 1e9 }
+    }
+}
+
 fn default_duration() -> f64 {
     10.0
 }
@@ -134,6 +150,9 @@ pub struct Scenario {
     /// Output options.
     #[serde(default)]
     pub output: OutputParams,
+    /// Bounds on the work the run may take.
+    #[serde(default)]
+    pub limits: LimitParams,
 }
 
 /// Why a scenario was refused.
@@ -198,6 +217,49 @@ fn invalid(file: &str, key: impl Into<String>, reason: impl Into<String>) -> Sce
     ScenarioError::Invalid { file: file.into(), key: key.into(), reason: reason.into() }
 }
 
+/// Range checks that name the file and the key.
+struct Checks<'a> {
+    file: &'a str,
+}
+
+impl Checks<'_> {
+    fn refuse(&self, key: &str, reason: impl Into<String>) -> ScenarioError {
+        invalid(self.file, key, reason)
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.refuse(key, format!("{v} must be finite and > 0")))
+        }
+    }
+
+    fn nonneg(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.refuse(key, format!("{v} must be finite and >= 0")))
+        }
+    }
+
+    /// `v <= hi` (after a `positive` or `nonneg` check).
+    fn at_most(&self, key: &str, v: f64, hi: f64, unit: &str) -> Result<(), ScenarioError> {
+        if v > hi {
+            return Err(self.refuse(key, format!("{v} {unit} is above the largest accepted value, {hi} {unit}")));
+        }
+        Ok(())
+    }
+
+    /// `v >= lo` (after a `positive` check).
+    fn at_least(&self, key: &str, v: f64, lo: f64, unit: &str) -> Result<(), ScenarioError> {
+        if v < lo {
+            return Err(self.refuse(key, format!("{v} {unit} is below the smallest accepted value, {lo} {unit}")));
+        }
+        Ok(())
+    }
+}
+
 impl Scenario {
     /// Parses scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
@@ -205,95 +267,124 @@ impl Scenario {
             .map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string().trim_end().to_string() })
     }
 
-    /// Checks every range, naming the key.
+    /// Checks every range, naming the key, and the work the scenario implies.
     pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(file, key, format!("{v} must be finite and > 0")))
-            }
-        };
-        let nonneg = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(file, key, format!("{v} must be finite and >= 0")))
-            }
-        };
-        positive("duration_secs", self.duration_secs)?;
-        if self.duration_secs > 1e5 {
-            return Err(invalid(file, "duration_secs", "longer than 1e5 s"));
-        }
-        let ph = &self.physics;
-        positive("physics.dt_max_secs", ph.dt_max_secs)?;
-        if ph.solver_iterations == 0 || ph.solver_iterations > 64 {
-            return Err(invalid(
-                file,
-                "physics.solver_iterations",
-                format!("{} must lie in 1..=64", ph.solver_iterations),
-            ));
-        }
-        if !(0.5..=1.0).contains(&ph.spring_theta) {
-            return Err(invalid(
-                file,
-                "physics.spring_theta",
-                format!("{} must lie in [0.5, 1] (stability)", ph.spring_theta),
-            ));
-        }
+        let c = Checks { file };
+        c.positive("duration_secs", self.duration_secs)?;
+        c.at_most("duration_secs", self.duration_secs, 1e5, "s")?;
+        self.validate_physics(&c)?;
         self.actuator
             .validate()
-            .map_err(|e| invalid(file, format!("actuator.{}", e.field), format!("{} {}", e.value, e.reason)))?;
+            .map_err(|e| c.refuse(&format!("actuator.{}", e.field), format!("{} {}", e.value, e.reason)))?;
+        self.validate_sensors(&c)?;
+        self.validate_timing(&c)?;
+        self.controller.validate().map_err(|e| match e.key {
+            Some(k) => c.refuse(&format!("controller.{k}"), e.reason),
+            None => c.refuse("controller", e.reason),
+        })?;
+        self.reference.validate().map_err(|e| c.refuse("reference", e.to_string()))?;
+        c.positive("output.scene_hz", self.output.scene_hz)?;
+        c.at_most("output.scene_hz", self.output.scene_hz, 1e3, "Hz")?;
+        self.validate_work(&c)
+    }
+
+    fn validate_physics(&self, c: &Checks) -> Result<(), ScenarioError> {
+        let ph = &self.physics;
+        c.positive("physics.dt_max_secs", ph.dt_max_secs)?;
+        c.at_least("physics.dt_max_secs", ph.dt_max_secs, 1e-7, "s")?;
+        c.at_most("physics.dt_max_secs", ph.dt_max_secs, 1e-2, "s")?;
+        if ph.solver_iterations == 0 || ph.solver_iterations > 64 {
+            return Err(c.refuse("physics.solver_iterations", format!("{} must lie in 1..=64", ph.solver_iterations)));
+        }
+        if !(0.5..=1.0).contains(&ph.spring_theta) {
+            return Err(
+                c.refuse("physics.spring_theta", format!("{} must lie in [0.5, 1] (stability)", ph.spring_theta))
+            );
+        }
+        Ok(())
+    }
+
+    fn validate_sensors(&self, c: &Checks) -> Result<(), ScenarioError> {
         let s = &self.sensors;
         if s.encoder.counts_per_rev == 0 {
-            return Err(invalid(file, "sensors.encoder.counts_per_rev", "must be > 0"));
+            return Err(c.refuse("sensors.encoder.counts_per_rev", "must be > 0"));
         }
-        nonneg("sensors.encoder.update_hz", s.encoder.update_hz)?;
+        let hz = s.encoder.update_hz;
+        if hz != 0.0 && !(hz.is_finite() && (1.0..=1e6).contains(&hz)) {
+            return Err(c.refuse(
+                "sensors.encoder.update_hz",
+                format!("{hz} must be 0 (a fresh count at every control sample) or lie in [1, 1e6] Hz"),
+            ));
+        }
         if ![2, 4, 8].contains(&s.accel.range_g) {
-            return Err(invalid(
-                file,
+            return Err(c.refuse(
                 "sensors.accel.range_g",
                 format!("{} must be 2, 4 or 8 (the MMA8452Q's ranges)", s.accel.range_g),
             ));
         }
-        positive("sensors.accel.odr_hz", s.accel.odr_hz)?;
+        c.positive("sensors.accel.odr_hz", s.accel.odr_hz)?;
         if s.accel.odr_hz > 800.0 {
-            return Err(invalid(
-                file,
-                "sensors.accel.odr_hz",
-                format!("{} exceeds the MMA8452Q's 800 Hz", s.accel.odr_hz),
-            ));
+            return Err(c.refuse("sensors.accel.odr_hz", format!("{} exceeds the MMA8452Q's 800 Hz", s.accel.odr_hz)));
         }
-        nonneg("sensors.accel.noise_density_ug_per_sqrt_hz", s.accel.noise_density_ug_per_sqrt_hz)?;
+        c.at_least("sensors.accel.odr_hz", s.accel.odr_hz, 1.0, "Hz")?;
+        c.nonneg("sensors.accel.noise_density_ug_per_sqrt_hz", s.accel.noise_density_ug_per_sqrt_hz)?;
         if !s.accel.offset_g.is_finite() {
-            return Err(invalid(file, "sensors.accel.offset_g", "must be finite"));
+            return Err(c.refuse("sensors.accel.offset_g", "must be finite"));
         }
-        nonneg("sensors.accel.inset_m", s.accel.inset_m)?;
+        c.nonneg("sensors.accel.inset_m", s.accel.inset_m)
+    }
+
+    fn validate_timing(&self, c: &Checks) -> Result<(), ScenarioError> {
         let t = &self.timing;
-        positive("timing.period_secs", t.period_secs)?;
-        nonneg("timing.jitter_secs", t.jitter_secs)?;
-        if t.jitter_secs >= t.period_secs {
-            return Err(invalid(file, "timing.jitter_secs", "must be smaller than timing.period_secs"));
+        c.positive("timing.period_secs", t.period_secs)?;
+        if t.period_secs < 1e-5 {
+            return Err(c.refuse("timing.period_secs", "shorter than 10 us"));
         }
-        nonneg("timing.latency_secs", t.latency_secs)?;
-        nonneg("timing.stall_every_secs", t.stall_every_secs)?;
-        nonneg("timing.stall_max_secs", t.stall_max_secs)?;
+        c.at_most("timing.period_secs", t.period_secs, 1.0, "s")?;
+        c.nonneg("timing.jitter_secs", t.jitter_secs)?;
+        if t.jitter_secs >= t.period_secs {
+            return Err(c.refuse("timing.jitter_secs", "must be smaller than timing.period_secs"));
+        }
+        c.nonneg("timing.latency_secs", t.latency_secs)?;
+        c.at_most("timing.latency_secs", t.latency_secs, 1.0, "s")?;
+        c.nonneg("timing.stall_every_secs", t.stall_every_secs)?;
+        c.nonneg("timing.stall_max_secs", t.stall_max_secs)?;
+        c.at_most("timing.stall_max_secs", t.stall_max_secs, 1.0, "s")?;
         if t.stall_every_secs > 0.0 && t.stall_every_secs < t.period_secs {
-            return Err(invalid(
-                file,
-                "timing.stall_every_secs",
-                "must be 0 (no stalls) or at least timing.period_secs",
+            return Err(c.refuse("timing.stall_every_secs", "must be 0 (no stalls) or at least timing.period_secs"));
+        }
+        Ok(())
+    }
+
+    /// The loop, sensor and physics events the scenario implies, and the key of the largest share.
+    pub fn estimated_events(&self) -> (f64, &'static str) {
+        let d = self.duration_secs;
+        let shares = [
+            (d / self.timing.period_secs, "timing.period_secs"),
+            (d * self.sensors.accel.odr_hz, "sensors.accel.odr_hz"),
+            (d * self.sensors.encoder.update_hz, "sensors.encoder.update_hz"),
+            (d / self.physics.dt_max_secs, "physics.dt_max_secs"),
+            (d * self.output.scene_hz, "output.scene_hz"),
+        ];
+        let total = shares.iter().map(|s| s.0).sum();
+        let key = shares.iter().max_by(|a, b| a.0.total_cmp(&b.0)).map_or("duration_secs", |s| s.1);
+        (total, key)
+    }
+
+    /// Refuses a scenario whose events exceed `limits.max_events`, before anything runs.
+    fn validate_work(&self, c: &Checks) -> Result<(), ScenarioError> {
+        c.positive("limits.max_events", self.limits.max_events)?;
+        let (events, key) = self.estimated_events();
+        if events > self.limits.max_events {
+            return Err(c.refuse(
+                key,
+                format!(
+                    "with duration_secs = {} the scenario implies about {events:.2e} loop, sensor and physics events, above the limit of {:.2e}; \
+                     if you mean it, raise `limits.max_events` in the scenario",
+                    self.duration_secs, self.limits.max_events
+                ),
             ));
         }
-        if t.period_secs < 1e-5 {
-            return Err(invalid(file, "timing.period_secs", "shorter than 10 us"));
-        }
-        self.controller.validate().map_err(|e| match e.key {
-            Some(k) => invalid(file, format!("controller.{k}"), e.reason),
-            None => invalid(file, "controller", e.reason),
-        })?;
-        self.reference.validate().map_err(|e| invalid(file, "reference", e.to_string()))?;
-        positive("output.scene_hz", self.output.scene_hz)?;
         Ok(())
     }
 

@@ -234,10 +234,8 @@ fn read_extras(doc: &roxmltree::Document, file: &str) -> Result<Extras, ModelErr
                 }
             }
             beam = Some(p);
-        } else if tag.name() == "link" {
-            if node.children().any(|c| c.is_element() && c.tag_name().name() == "inertial") {
-                with_inertial.insert(node.attribute("name").unwrap_or("").to_string());
-            }
+        } else if tag.name() == "link" && node.children().any(|c| c.is_element() && c.tag_name().name() == "inertial") {
+            with_inertial.insert(node.attribute("name").unwrap_or("").to_string());
         }
     }
     Ok(Extras { springs, beam, with_inertial })
@@ -273,7 +271,14 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
     let extras = read_extras(&doc, file)?;
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| ModelError::Urdf { file: file.to_string(), reason: e.to_string() })?;
+    let chain = serial_chain(&robot, file)?;
+    let walked = walk_chain(&robot, &chain, &extras, file)?;
+    walked.into_plane_frame(robot.name.clone(), extras.beam, file)
+}
 
+/// The joints of the one serial chain, from the root outwards: every link a child of at most one
+/// joint and the parent of at most one, every joint naming links the file defines, one root.
+fn serial_chain<'a>(robot: &'a urdf_rs::Robot, file: &str) -> Result<Vec<&'a urdf_rs::Joint>, ModelError> {
     // The tree: every link a child of at most one joint, every link the parent of at most one.
     let links: BTreeMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut child_of: BTreeMap<&str, &urdf_rs::Joint> = BTreeMap::new();
@@ -312,68 +317,107 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
         ));
     }
 
-    // Walk from the root, composing rest poses (all joint angles zero).
-    struct RawBody {
-        name: String,
-        mass: MassProps,
-        visuals: Vec<BoxVisual>,
-    }
+    let mut chain = Vec::new();
     let mut cur = roots[0];
+    while let Some(j) = leaving.get(cur).map(|v| v[0]) {
+        chain.push(j);
+        cur = j.child.link.as_str();
+    }
+    Ok(chain)
+}
+
+/// A body as the walk finds it, in the URDF's world frame.
+struct RawBody {
+    name: String,
+    mass: MassProps,
+    visuals: Vec<BoxVisual>,
+}
+
+/// The chain walked from the root with every joint at zero, in the URDF's world frame.
+struct Walked {
+    hub: HubJoint,
+    /// The hub joint's position and axis.
+    hub_pos: Vector3<f64>,
+    hub_axis: Vector3<f64>,
+    bodies: Vec<RawBody>,
+    elastic: Vec<ElasticJoint>,
+    /// The last massless frame fixed to the last body, if any.
+    tip: Option<Vector3<f64>>,
+}
+
+/// Mass properties of a link in the world frame, `None` if it has no `<inertial>`.
+fn body_mass(
+    link: &urdf_rs::Link,
+    world_from_link: &Isometry3<f64>,
+    extras: &Extras,
+    file: &str,
+) -> Result<Option<MassProps>, ModelError> {
+    let element = format!("link \"{}\"", link.name);
+    if !extras.with_inertial.contains(&link.name) {
+        return Ok(None);
+    }
+    let inl = &link.inertial;
+    let i = &inl.inertia;
+    check_finite(file, &element, "<inertial>", &[inl.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz])?;
+    check_finite(file, &element, "<inertial><origin>", &[inl.origin.xyz.0, inl.origin.rpy.0].concat())?;
+    if inl.mass.value <= 0.0 {
+        return Err(invalid(file, &element, format!("mass {} kg must be > 0", inl.mass.value)));
+    }
+    let t = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    // Sylvester: all leading principal minors positive.
+    let m1 = t[(0, 0)];
+    let m2 = t[(0, 0)] * t[(1, 1)] - t[(0, 1)] * t[(1, 0)];
+    if !(m1 > 0.0 && m2 > 0.0 && t.determinant() > 0.0) {
+        return Err(invalid(
+            file,
+            &element,
+            format!("inertia tensor {:?} is not positive definite", [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]),
+        ));
+    }
+    let world_from_inertial = world_from_link * iso(&inl.origin);
+    let r = world_from_inertial.rotation.to_rotation_matrix();
+    let tw = r.matrix() * t * r.matrix().transpose();
+    let c = world_from_inertial.translation.vector;
+    let mut inertia = [[0.0; 3]; 3];
+    for (a, row) in inertia.iter_mut().enumerate() {
+        for (b, v) in row.iter_mut().enumerate() {
+            *v = tw[(a, b)];
+        }
+    }
+    Ok(Some(MassProps { mass_kg: inl.mass.value, com_m: [c.x, c.y, c.z], inertia_kgm2: inertia }))
+}
+
+/// The box visuals of a link, in the world frame.
+fn boxes(link: &urdf_rs::Link, world_from_link: &Isometry3<f64>) -> Vec<BoxVisual> {
+    link.visual
+        .iter()
+        .filter_map(|v| match &v.geometry {
+            urdf_rs::Geometry::Box { size } => {
+                let c = (world_from_link * iso(&v.origin)).translation.vector;
+                Some(BoxVisual { center_m: [c.x, c.y, c.z], size_m: size.0 })
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// Walks the chain, composing rest poses (all joint angles zero): the first movable joint is the
+/// hub, every later one elastic (a spring, the hub's axis); fixed joints merge their link into the
+/// body before them.
+fn walk_chain(
+    robot: &urdf_rs::Robot,
+    chain: &[&urdf_rs::Joint],
+    extras: &Extras,
+    file: &str,
+) -> Result<Walked, ModelError> {
+    let links: BTreeMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut world_from_cur = Isometry3::identity();
     let mut hub: Option<(HubJoint, Vector3<f64>)> = None;
     let mut bodies: Vec<RawBody> = Vec::new();
     let mut elastic: Vec<ElasticJoint> = Vec::new();
     let mut tip: Option<Vector3<f64>> = None;
-
-    let body_mass = |link: &urdf_rs::Link, world_from_link: &Isometry3<f64>| -> Result<Option<MassProps>, ModelError> {
-        let element = format!("link \"{}\"", link.name);
-        if !extras.with_inertial.contains(&link.name) {
-            return Ok(None);
-        }
-        let inl = &link.inertial;
-        let i = &inl.inertia;
-        check_finite(file, &element, "<inertial>", &[inl.mass.value, i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz])?;
-        check_finite(file, &element, "<inertial><origin>", &[inl.origin.xyz.0, inl.origin.rpy.0].concat())?;
-        if inl.mass.value <= 0.0 {
-            return Err(invalid(file, &element, format!("mass {} kg must be > 0", inl.mass.value)));
-        }
-        let t = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-        // Sylvester: all leading principal minors positive.
-        let m1 = t[(0, 0)];
-        let m2 = t[(0, 0)] * t[(1, 1)] - t[(0, 1)] * t[(1, 0)];
-        if !(m1 > 0.0 && m2 > 0.0 && t.determinant() > 0.0) {
-            return Err(invalid(
-                file,
-                &element,
-                format!("inertia tensor {:?} is not positive definite", [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz]),
-            ));
-        }
-        let world_from_inertial = world_from_link * iso(&inl.origin);
-        let r = world_from_inertial.rotation.to_rotation_matrix();
-        let tw = r.matrix() * t * r.matrix().transpose();
-        let c = world_from_inertial.translation.vector;
-        let mut inertia = [[0.0; 3]; 3];
-        for (a, row) in inertia.iter_mut().enumerate() {
-            for (b, v) in row.iter_mut().enumerate() {
-                *v = tw[(a, b)];
-            }
-        }
-        Ok(Some(MassProps { mass_kg: inl.mass.value, com_m: [c.x, c.y, c.z], inertia_kgm2: inertia }))
-    };
-    let boxes = |link: &urdf_rs::Link, world_from_link: &Isometry3<f64>| -> Vec<BoxVisual> {
-        link.visual
-            .iter()
-            .filter_map(|v| match &v.geometry {
-                urdf_rs::Geometry::Box { size } => {
-                    let c = (world_from_link * iso(&v.origin)).translation.vector;
-                    Some(BoxVisual { center_m: [c.x, c.y, c.z], size_m: size.0 })
-                }
-                _ => None,
-            })
-            .collect()
-    };
     let mut hub_axis = Vector3::z();
-    while let Some(j) = leaving.get(cur).map(|v| v[0]) {
+    for &j in chain {
         let element = format!("joint \"{}\"", j.name);
         check_finite(file, &element, "<origin>", &[j.origin.xyz.0, j.origin.rpy.0].concat())?;
         check_finite(file, &element, "<axis>", &j.axis.xyz.0)?;
@@ -428,7 +472,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                     spring_reference_rad: r,
                 });
             }
-            let mass = body_mass(child, &world_from_child)?.ok_or_else(|| {
+            let mass = body_mass(child, &world_from_child, extras, file)?.ok_or_else(|| {
                 invalid(
                     file,
                     format!("link \"{}\"", child.name),
@@ -441,7 +485,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             if let Some(body) = bodies.last_mut() {
                 // Rigidly attached: its mass belongs to the body it is fixed to; a massless frame
                 // is a candidate tip point.
-                match body_mass(child, &world_from_child)? {
+                match body_mass(child, &world_from_child, extras, file)? {
                     Some(m) => body.mass = body.mass.combine(&m),
                     None => tip = Some(world_from_child.translation.vector),
                 }
@@ -455,25 +499,29 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
             ));
         }
         world_from_cur = world_from_child;
-        cur = j.child.link.as_str();
     }
-    let Some((hub_joint, hub_pos)) = hub else {
+    let Some((hub, hub_pos)) = hub else {
         return Err(invalid(file, "robot", "no revolute or continuous joint: there is no hub"));
     };
     if elastic.is_empty() {
         return Err(invalid(file, "robot", "no elastic joint after the hub: the link must have at least one spring"));
     }
 
-    // The plane frame: hub joint at the origin, common axis along +z.
-    let to_z = UnitQuaternion::rotation_between(&hub_axis, &Vector3::z())
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
-    let rp: Rotation3<f64> = to_z.to_rotation_matrix();
-    let plane = |v: Vector3<f64>| -> [f64; 3] {
-        let p = rp * Point3::from(v - hub_pos);
-        [p.x, p.y, p.z]
-    };
-    let tip_m =
-        match (tip, &extras.beam) {
+    Ok(Walked { hub, hub_pos, hub_axis, bodies, elastic, tip })
+}
+
+impl Walked {
+    /// The model in the plane frame: hub joint at the origin, common axis along +z.
+    fn into_plane_frame(self, name: String, beam: Option<BeamProperties>, file: &str) -> Result<LinkModel, ModelError> {
+        let Walked { hub, hub_pos, hub_axis, bodies, elastic, tip } = self;
+        let to_z = UnitQuaternion::rotation_between(&hub_axis, &Vector3::z())
+            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+        let rp: Rotation3<f64> = to_z.to_rotation_matrix();
+        let plane = |v: Vector3<f64>| -> [f64; 3] {
+            let p = rp * Point3::from(v - hub_pos);
+            [p.x, p.y, p.z]
+        };
+        let tip_m = match (tip, &beam) {
             (Some(t), _) => plane(t),
             (None, Some(b)) => [b.length_m, 0.0, 0.0],
             (None, None) => return Err(invalid(
@@ -482,39 +530,40 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
                 "no tip point: add a fixed joint to a link without <inertial> at the tip, or a <flexlink:beam> element",
             )),
         };
-    let bodies = bodies
-        .into_iter()
-        .map(|b| {
-            let r = rp.matrix();
-            let i = Matrix3::from_fn(|a, c| b.mass.inertia_kgm2[a][c]);
-            let ip = r * i * r.transpose();
-            let mut inertia = [[0.0; 3]; 3];
-            for (a, row) in inertia.iter_mut().enumerate() {
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = ip[(a, c)];
+        let bodies = bodies
+            .into_iter()
+            .map(|b| {
+                let r = rp.matrix();
+                let i = Matrix3::from_fn(|a, c| b.mass.inertia_kgm2[a][c]);
+                let ip = r * i * r.transpose();
+                let mut inertia = [[0.0; 3]; 3];
+                for (a, row) in inertia.iter_mut().enumerate() {
+                    for (c, v) in row.iter_mut().enumerate() {
+                        *v = ip[(a, c)];
+                    }
                 }
-            }
-            Body {
-                name: b.name,
-                mass: MassProps {
-                    mass_kg: b.mass.mass_kg,
-                    com_m: plane(Vector3::from(b.mass.com_m)),
-                    inertia_kgm2: inertia,
-                },
-                visuals: b
-                    .visuals
-                    .into_iter()
-                    .map(|v| BoxVisual { center_m: plane(Vector3::from(v.center_m)), size_m: v.size_m })
-                    .collect(),
-            }
-        })
-        .collect();
-    let elastic = elastic
-        .into_iter()
-        .map(|mut j| {
-            j.position_m = plane(Vector3::from(j.position_m));
-            j
-        })
-        .collect();
-    Ok(LinkModel { name: robot.name, hub_joint, bodies, elastic, tip_m, beam: extras.beam })
+                Body {
+                    name: b.name,
+                    mass: MassProps {
+                        mass_kg: b.mass.mass_kg,
+                        com_m: plane(Vector3::from(b.mass.com_m)),
+                        inertia_kgm2: inertia,
+                    },
+                    visuals: b
+                        .visuals
+                        .into_iter()
+                        .map(|v| BoxVisual { center_m: plane(Vector3::from(v.center_m)), size_m: v.size_m })
+                        .collect(),
+                }
+            })
+            .collect();
+        let elastic = elastic
+            .into_iter()
+            .map(|mut j| {
+                j.position_m = plane(Vector3::from(j.position_m));
+                j
+            })
+            .collect();
+        Ok(LinkModel { name, hub_joint: hub, bodies, elastic, tip_m, beam })
+    }
 }

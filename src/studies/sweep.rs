@@ -15,7 +15,9 @@ use serde::Serialize;
 
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::apply;
+use crate::closed_loop::run::run;
 use crate::closed_loop::scenario::{from_text, Loaded};
+use crate::io::mcap::{McapRecorder, RunInfo};
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
 use crate::plant::lumped::LumpedModel;
 
@@ -111,45 +113,45 @@ pub fn run_point(base: &str, file: &Path, dir: &Path, p: &Point, mcap_dir: Optio
         beam_hz: vec![],
         error: None,
     };
-    let result = (|| -> Result<(Summary, usize, (Vec<f64>, Vec<f64>))> {
-        let text = apply(base, &p.overrides)?;
-        let loaded = from_text(&text, file, dir)?;
-        let s = match mcap_dir {
-            None => crate::closed_loop::run::run(&loaded, &mut [], &mut |_| {})?.summary,
-            Some(d) => {
-                let name = file.display().to_string();
-                let info = crate::io::mcap::RunInfo {
-                    scenario_file: &name,
-                    scenario_text: &text,
-                    urdf_text: &loaded.urdf_text,
-                    seed: loaded.scenario.seed,
-                };
-                let mut rec = crate::io::mcap::McapRecorder::create(
-                    &d.join(format!("point-{}.mcap", p.index)),
-                    true,
-                    &loaded.model,
-                    &info,
-                    loaded.scenario.output.scene_hz,
-                )?;
-                let s = crate::closed_loop::run::run(&loaded, &mut [&mut rec], &mut |_| {})?.summary;
-                rec.finish()?;
-                s
-            }
-        };
-        Ok((s, loaded.model.elements(), modes(&loaded)))
-    })();
-    match result {
-        Ok((mut s, n, (m, b))) => {
+    match simulate_point(base, file, dir, p, mcap_dir) {
+        Ok((loaded, mut s)) => {
             s.wall_secs = 0.0;
             s.realtime_factor = 0.0;
             row.summary = Some(s);
-            row.elements = Some(n);
-            row.modes_hz = m;
-            row.beam_hz = b;
+            row.elements = Some(loaded.model.elements());
+            (row.modes_hz, row.beam_hz) = modes(&loaded);
         }
         Err(e) => row.error = Some(format!("{e:#}")),
     }
     row
+}
+
+/// The scenario of point `p` and its closed-loop summary (and MCAP, with `mcap_dir`).
+fn simulate_point(
+    base: &str,
+    file: &Path,
+    dir: &Path,
+    p: &Point,
+    mcap_dir: Option<&Path>,
+) -> Result<(Loaded, Summary)> {
+    let text = apply(base, &p.overrides)?;
+    let loaded = from_text(&text, file, dir)?;
+    let Some(d) = mcap_dir else {
+        let s = run(&loaded, &mut [], &mut |_| {})?.summary;
+        return Ok((loaded, s));
+    };
+    let name = file.display().to_string();
+    let info = RunInfo {
+        scenario_file: &name,
+        scenario_text: &text,
+        urdf_text: &loaded.urdf_text,
+        seed: loaded.scenario.seed,
+    };
+    let path = d.join(format!("point-{}.mcap", p.index));
+    let mut rec = McapRecorder::create(&path, true, &loaded.model, &info, loaded.scenario.output.scene_hz)?;
+    let s = run(&loaded, &mut [&mut rec], &mut |_| {})?.summary;
+    rec.finish()?;
+    Ok((loaded, s))
 }
 
 /// Runs the points of `grid(axes)` that belong to `shard = (i, n)` on `jobs` threads; `tick` is
