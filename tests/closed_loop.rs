@@ -152,12 +152,12 @@ fn stiction_holds_below_break_away_and_releases_above() {
     for (volts, moves) in [(0.3, false), (0.6, true)] {
         let params = ActuatorParams { dac_bits: 0, ..ActuatorParams::default() };
         let mut act = Actuator::new(params, mobility);
-        let mut plant = Plant::rapier(&model, ChainParams { dt_secs: 5e-4, ..ChainParams::default() }).unwrap();
+        let mut plant = Plant::rapier(&model, ChainParams { dt_secs: 5e-4, ..ChainParams::default() }, 0.0).unwrap();
         for _ in 0..2000 {
-            let out = act.step(volts, plant.state().1[0], 5e-4);
-            plant.step(out.hub_torque_nm, 5e-4);
+            let out = act.step(volts, plant.hub_rate_radps(), 5e-4);
+            plant.step(out.hub_torque_nm, 5e-4, false);
         }
-        let theta = plant.state().0[0];
+        let theta = plant.hub_angle_rad();
         if moves {
             assert!(theta > 0.05, "{volts} V: hub at {theta} rad");
         } else {

@@ -4,7 +4,8 @@
 use flexlink::plant::beam::{BeamSpec, Damping, Layout};
 use flexlink::plant::chain::{ChainParams, RapierChain};
 use flexlink::plant::continuum::{EulerBernoulli, HubCondition};
-use flexlink::plant::lumped::{LumpedModel, LumpedSim, StiffnessRule, TwoDof};
+use flexlink::plant::lumped::{LumpedModel, StiffnessRule, TwoDof};
+use flexlink::plant::modal::LumpedSim;
 use flexlink::plant::model::{BeamProperties, LinkModel};
 use flexlink::plant::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
 
@@ -39,7 +40,7 @@ fn one_element_chain_follows_the_two_dof_model() {
 
     let p = fine(false);
     let mut chain = RapierChain::new(&model, p).unwrap();
-    let mut sim = LumpedSim::new(two.lumped(), p.dt_secs);
+    let mut sim = LumpedSim::new(two.lumped(), p.dt_secs).unwrap();
     let steps = (2.0 / p.dt_secs) as usize;
     let (mut th_c, mut th_l, mut ph_c, mut ph_l) = (vec![], vec![], vec![], vec![]);
     for s in 0..steps {
@@ -48,8 +49,8 @@ fn one_element_chain_follows_the_two_dof_model() {
         sim.step(tau);
         th_c.push(chain.state().q[0]);
         ph_c.push(chain.state().q[1]);
-        th_l.push(sim.q()[0]);
-        ph_l.push(sim.q()[1]);
+        th_l.push(sim.hub_angle_rad());
+        ph_l.push(sim.state().0[1]);
     }
     let e_th = rms(th_c.iter().zip(&th_l).map(|(a, b)| a - b)) / peak(&th_l);
     let e_ph = rms(ph_c.iter().zip(&ph_l).map(|(a, b)| a - b)) / peak(&ph_l);

@@ -86,7 +86,7 @@ impl Trajectory {
     fn sample_f64(&self, t: f64) -> [f64; 4] {
         match *self {
             Trajectory::Cosine { amplitude_rad: a, omega_radps: w, offset_rad } => {
-                let (s, c) = (libm::sin(w * t), libm::cos(w * t));
+                let (s, c) = libm::sincos(w * t);
                 [offset_rad + a * c, -a * w * s, -a * w * w * c, a * w * w * w * s]
             }
             Trajectory::MinJerk { from_rad, to_rad, start_secs, duration_secs: d } => {
@@ -118,7 +118,7 @@ impl Trajectory {
                 let ph = tau * (f0_hz * t + 0.5 * k * t * t);
                 let w = tau * (f0_hz + k * t);
                 let wd = tau * k;
-                let (s, c) = (libm::sin(ph), libm::cos(ph));
+                let (s, c) = libm::sincos(ph);
                 [a * s, a * c * w, a * (-s * w * w + c * wd), a * (-c * w * w * w - 3.0 * s * w * wd)]
             }
         }

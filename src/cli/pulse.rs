@@ -6,7 +6,8 @@ use anyhow::{bail, Result};
 use clap::Args;
 
 use crate::plant::chain::{ChainParams, RapierChain};
-use crate::plant::lumped::{LumpedModel, LumpedSim};
+use crate::plant::lumped::LumpedModel;
+use crate::plant::modal::LumpedSim;
 use crate::plant::urdf::load_urdf;
 
 /// Arguments of `flexlink pulse`.
@@ -74,10 +75,12 @@ pub(super) fn pulse(a: &PulseArgs) -> Result<()> {
             }
         }
         "lumped" => {
-            let mut s = LumpedSim::new(LumpedModel::from_model(&model), a.dt_secs);
+            let mut s = LumpedSim::new(LumpedModel::from_model(&model), a.dt_secs)?;
             for k in 0..steps {
                 s.step(torque(k));
-                write_row(s.time_secs(), s.q(), s.qd())?;
+                let t = s.time_secs();
+                let (q, qd, _) = s.state();
+                write_row(t, q, qd)?;
             }
         }
         other => bail!("--backend {other:?}: expected rapier or lumped"),

@@ -61,12 +61,10 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Adds the modal energies of one sample (J), flexible modes in order.
-    pub fn push_modal(&mut self, energies_j: &[f64]) {
-        if let Some((first, rest)) = energies_j.split_first() {
-            self.e1 += first;
-            self.e_hi += rest.iter().sum::<f64>();
-        }
+    /// Adds the modal energies of one sample (J): the first flexible mode's and the others' sum.
+    pub fn push_modal(&mut self, first_j: f64, rest_j: f64) {
+        self.e1 += first_j;
+        self.e_hi += rest_j;
     }
 
     /// Adds one sample: time (s), error (rad), applied command, tip deflection (m), tip acceleration

@@ -6,7 +6,7 @@
 use flexlink_controller::{Command, Reference};
 
 use super::actuator::ActuatorOutput;
-use crate::plant::kinematics::TipKinematics;
+use crate::plant::kinematics::TipReading;
 
 /// What the controller saw at one sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
@@ -33,7 +33,7 @@ pub struct Truth {
     /// Accelerations over the last physics step (rad/s^2).
     pub qdd: Vec<f64>,
     /// At the accelerometer (tangential/radial), deflection at the tip.
-    pub tip: TipKinematics,
+    pub tip: TipReading,
 }
 
 /// Everything that happened at one control sample.

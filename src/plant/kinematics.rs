@@ -39,6 +39,40 @@ pub struct TipKinematics {
     pub deflection_m: f64,
 }
 
+/// What the run loop reads of the tip: deflection and the acceleration at the sensor, resolved in
+/// the tip body's frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TipReading {
+    /// Deflection of the tip from the line through the hub at angle `theta` (m).
+    pub deflection_m: f64,
+    /// Acceleration at the sensor along the tip body's `+y` (m/s^2).
+    pub tangential_mps2: f64,
+    /// Acceleration at the sensor along the tip body's `+x`, outwards (m/s^2).
+    pub radial_mps2: f64,
+}
+
+impl From<TipKinematics> for TipReading {
+    fn from(t: TipKinematics) -> Self {
+        Self { deflection_m: t.deflection_m, tangential_mps2: t.tangential_mps2, radial_mps2: t.radial_mps2 }
+    }
+}
+
+/// The tip's outputs linearised about the straight rest configuration (relative angles, rates and
+/// accelerations small; the hub angle arbitrary, since frames turn with it): what a linear model
+/// of the chain gives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearTip {
+    /// Deflection = `deflection_rest_m + deflection_per_q . q` (the hub entry is 0).
+    pub deflection_per_q: Vec<f64>,
+    /// Deflection at rest (m): 0 for a straight chain.
+    pub deflection_rest_m: f64,
+    /// Tangential acceleration at the sensor = `tangential_per_qdd . q''`.
+    pub tangential_per_qdd: Vec<f64>,
+    /// Lever of each body's absolute rate in the radial acceleration of the straight chain:
+    /// `radial = -sum_b lever_b (theta_0' + .. + theta_b')^2`.
+    pub radial_lever_m: Vec<f64>,
+}
+
 /// Pose of one body's joint frame in the plane.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlanarPose {
@@ -165,6 +199,31 @@ impl PlanarChain {
         }
     }
 
+    /// The tip's outputs to first order about the straight configuration, for the sensor `inset_m`
+    /// inwards from the tip: with `Theta_b` the absolute angles and every relative angle zero, the
+    /// tangential acceleration is `sum_b Theta_b'' l_b,x` and the deflection `sum_b (Theta_b -
+    /// theta) l_b,x + l_b,y` (the rate-squared terms are of second order). The radial acceleration
+    /// has no first-order part; its leading term, `-sum_b Theta_b'^2 l_b,x`, is kept as levers.
+    pub fn linear_tip(&self, inset_m: f64) -> LinearTip {
+        let n = self.links_m.len();
+        let last = n - 1;
+        let l = self.links_m[last];
+        let len = (l[0] * l[0] + l[1] * l[1]).sqrt();
+        let scale = if len > 0.0 { (len - inset_m).max(0.0) / len } else { 0.0 };
+        let sensor_x: Vec<f64> =
+            (0..n).map(|b| if b == last { self.links_m[b][0] * scale } else { self.links_m[b][0] }).collect();
+        // Theta_b'' = sum_{j <= b} q_j'': the coefficient of q_j'' is the sum of the levers outboard.
+        let tangential_per_qdd = (0..n).map(|j| sensor_x[j..].iter().sum()).collect();
+        let deflection_per_q =
+            (0..n).map(|j| if j == 0 { 0.0 } else { self.links_m[j..].iter().map(|l| l[0]).sum() }).collect();
+        LinearTip {
+            deflection_per_q,
+            deflection_rest_m: self.links_m.iter().map(|l| l[1]).sum(),
+            tangential_per_qdd,
+            radial_lever_m: sensor_x,
+        }
+    }
+
     /// Exact kinetic energy (J).
     pub fn kinetic_energy_j(&self, q: &[f64], qd: &[f64]) -> f64 {
         let zeros = vec![0.0; q.len()];
@@ -207,6 +266,29 @@ mod tests {
         let exact = chain.kinetic_energy_j(&q, &qd);
         let linear = lm.kinetic_energy_j(&qd);
         assert!((exact / linear - 1.0).abs() < 1e-12, "{exact} vs {linear}");
+    }
+
+    #[test]
+    fn the_linear_tip_is_the_first_order_of_the_exact_one() {
+        // Small relative angles and accelerations, a large hub angle (frames turn with it) and no
+        // rates: the linear rows agree with the exact kinematics to second order in the small
+        // quantities (here 1e-4, so within 1e-7 relative), and the radial levers give the exact
+        // centripetal term of a straight link spinning at w.
+        let model = BeamSpec::default_device(4).build().unwrap();
+        let chain = PlanarChain::new(&model);
+        let lin = chain.linear_tip(0.01);
+        let q = [1.3, 1e-4, -2e-4, 1.5e-4, 1e-4];
+        let qdd = [2.0, 1e-3, -3e-3, 2e-3, 1e-3];
+        let exact = chain.tip_inset(&q, &[0.0; 5], &qdd, 0.01);
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let defl = lin.deflection_rest_m + dot(&lin.deflection_per_q, &q);
+        let tang = dot(&lin.tangential_per_qdd, &qdd);
+        assert!((defl - exact.deflection_m).abs() < 1e-7 * exact.deflection_m.abs(), "{defl} vs {exact:?}");
+        assert!((tang - exact.tangential_mps2).abs() < 1e-6 * exact.tangential_mps2.abs(), "{tang} vs {exact:?}");
+        let w = 2.5;
+        let spin = chain.tip_inset(&[0.4, 0.0, 0.0, 0.0, 0.0], &[w, 0.0, 0.0, 0.0, 0.0], &[0.0; 5], 0.01);
+        let radial = -lin.radial_lever_m.iter().map(|l| l * w * w).sum::<f64>();
+        assert!((radial - spin.radial_mps2).abs() < 1e-12, "{radial} vs {}", spin.radial_mps2);
     }
 
     #[test]

@@ -7,8 +7,6 @@
 //! `M_jk += m r_j . r_k + I_c`. This is the kinetic energy of the chain linearised about the straight
 //! configuration (exact for small relative angles and slow hub rates: no centrifugal terms).
 
-use std::collections::HashMap;
-
 use nalgebra::{DMatrix, DVector};
 
 use super::model::LinkModel;
@@ -136,8 +134,8 @@ impl LumpedModel {
     }
 
     /// The continuous system with the held torque as a state: `z = [q, q', tau]`, `z' = A z` with
-    /// `A = [[0, I, 0], [-M^-1 K, -M^-1 D, M^-1 b], [0, 0, 0]]`; and `M^-1`.
-    fn augmented(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+    /// `A = [[0, I, 0], [-M^-1 K, -M^-1 D, M^-1 b], [0, 0, 0]]`.
+    fn augmented(&self) -> DMatrix<f64> {
         let n = self.dofs();
         let minv = self.mass.clone().try_inverse().expect("the lumped mass matrix is invertible");
         let mut aug = DMatrix::zeros(2 * n + 1, 2 * n + 1);
@@ -151,13 +149,13 @@ impl LumpedModel {
             }
             aug[(n + r, 2 * n)] = minv[(r, 0)];
         }
-        (aug, minv)
+        aug
     }
 
     /// The exact zero-order-hold discretisation at step `dt_secs`: `x[k+1] = Phi x[k] + Gamma tau[k]`
     /// with `x = [q, q']`, computed from one matrix exponential of the augmented system.
     pub fn discretize(&self, dt_secs: f64) -> Discrete {
-        Discrete::from_exp(&(self.augmented().0 * dt_secs).exp())
+        Discrete::from_exp(&(self.augmented() * dt_secs).exp())
     }
 }
 
@@ -175,178 +173,6 @@ impl Discrete {
     fn from_exp(e: &DMatrix<f64>) -> Self {
         let m = e.nrows() - 1;
         Discrete { phi: e.view((0, 0), (m, m)).into_owned(), gamma: e.view((0, m), (m, 1)).column(0).into_owned() }
-    }
-
-    /// `x <- Phi x + Gamma tau`, through `scratch`.
-    fn apply(&self, x: &mut DVector<f64>, scratch: &mut DVector<f64>, tau: f64) {
-        scratch.gemv(1.0, &self.phi, x, 0.0);
-        scratch.axpy(tau, &self.gamma, 1.0);
-        std::mem::swap(x, scratch);
-    }
-}
-
-/// The lumped model as a simulation backend: exact for piecewise-constant torque, over a fixed step
-/// or over steps of any length.
-///
-/// The first [`DIRECT_STEP_LENGTHS`] step lengths it meets are discretised by one matrix exponential
-/// each and kept (a run with a regular loop meets only a few: the physics step and the remainders
-/// before sensor and control events). Beyond them (a loop and sensors at incommensurate rates, or
-/// jitter, give thousands) a step `h = m g + r` is composed exactly from kept transitions over
-/// `2^k g` for the bits of `m`, and the remainder `r < g` by the Taylor series of the augmented
-/// system, summed to below rounding: `g` is a power of two with `||A|| g <= 1/4`, so the series
-/// converges by a factor of 4 or more per term.
-#[derive(Clone, Debug)]
-pub struct LumpedSim {
-    model: LumpedModel,
-    aug: DMatrix<f64>,
-    minv: DMatrix<f64>,
-    dt_secs: f64,
-    discrete: HashMap<u64, Discrete>,
-    grid_secs: f64,
-    powers: Vec<Discrete>,
-    x: DVector<f64>,
-    next: DVector<f64>,
-    z: DVector<f64>,
-    term: DVector<f64>,
-    term_next: DVector<f64>,
-    before: DVector<f64>,
-    qdd_mean: Vec<f64>,
-    time_secs: f64,
-}
-
-/// Step lengths discretised directly (one matrix exponential each) before steps are composed.
-pub const DIRECT_STEP_LENGTHS: usize = 64;
-
-impl LumpedSim {
-    /// Starts at rest at `q = 0`, with `dt_secs` the step of [`LumpedSim::step`].
-    pub fn new(model: LumpedModel, dt_secs: f64) -> Self {
-        let (aug, minv) = model.augmented();
-        let d = Discrete::from_exp(&(&aug * dt_secs).exp());
-        let n = model.dofs();
-        // The largest power of two g with ||A||_1 g <= 1/4.
-        let norm = (0..aug.ncols()).map(|c| aug.column(c).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
-        let grid_secs = if norm > 0.0 { 2f64.powi((0.25 / norm).log2().floor() as i32) } else { 1.0 };
-        Self {
-            model,
-            aug,
-            minv,
-            dt_secs,
-            discrete: HashMap::from([(dt_secs.to_bits(), d)]),
-            grid_secs,
-            powers: Vec::new(),
-            x: DVector::zeros(2 * n),
-            next: DVector::zeros(2 * n),
-            z: DVector::zeros(2 * n + 1),
-            term: DVector::zeros(2 * n + 1),
-            term_next: DVector::zeros(2 * n + 1),
-            before: DVector::zeros(2 * n),
-            qdd_mean: vec![0.0; n],
-            time_secs: 0.0,
-        }
-    }
-
-    /// Advances one step of the fixed length with the hub torque held (N m).
-    pub fn step(&mut self, hub_torque_nm: f64) {
-        self.step_dt(hub_torque_nm, self.dt_secs);
-    }
-
-    /// Advances `dt_secs` with the hub torque held (N m).
-    pub fn step_dt(&mut self, hub_torque_nm: f64, dt_secs: f64) {
-        let n = self.model.dofs();
-        self.before.copy_from(&self.x);
-        let key = dt_secs.to_bits();
-        if let Some(d) = self.discrete.get(&key) {
-            d.apply(&mut self.x, &mut self.next, hub_torque_nm);
-        } else if self.discrete.len() < DIRECT_STEP_LENGTHS {
-            let d = self.exact_step(dt_secs);
-            d.apply(&mut self.x, &mut self.next, hub_torque_nm);
-            self.discrete.insert(key, d);
-        } else {
-            self.compose(hub_torque_nm, dt_secs);
-        }
-        for i in 0..n {
-            self.qdd_mean[i] = (self.x[n + i] - self.before[n + i]) / dt_secs;
-        }
-        self.time_secs += dt_secs;
-    }
-
-    /// The transition over `h` from one matrix exponential.
-    fn exact_step(&self, h: f64) -> Discrete {
-        Discrete::from_exp(&(&self.aug * h).exp())
-    }
-
-    /// `h = m g + r`: the kept transitions over `2^k g` for the bits of `m`, then the series for `r`.
-    fn compose(&mut self, tau: f64, h: f64) {
-        let g = self.grid_secs;
-        // Exact: g is a power of two, and m g <= h < (m + 1) g.
-        let m = (h / g).floor();
-        let r = h - m * g;
-        let mut bits = m as u64;
-        let mut k = 0;
-        while bits > 0 {
-            if bits & 1 == 1 {
-                while self.powers.len() <= k {
-                    let d = self.exact_step(g * 2f64.powi(self.powers.len() as i32));
-                    self.powers.push(d);
-                }
-                self.powers[k].apply(&mut self.x, &mut self.next, tau);
-            }
-            bits >>= 1;
-            k += 1;
-        }
-        if r > 0.0 {
-            // z(r) = sum_j (A r)^j / j! z(0), z = [x, tau]; |terms| fall by 4x or more.
-            let m2 = 2 * self.model.dofs();
-            self.z.rows_mut(0, m2).copy_from(&self.x);
-            self.z[m2] = tau;
-            self.term.copy_from(&self.z);
-            for j in 1..=40 {
-                self.term_next.gemv(r / j as f64, &self.aug, &self.term, 0.0);
-                std::mem::swap(&mut self.term, &mut self.term_next);
-                self.z += &self.term;
-                if self.term.amax() <= f64::EPSILON * 1e-3 * self.z.amax() {
-                    break;
-                }
-            }
-            self.x.copy_from(&self.z.rows(0, m2));
-        }
-    }
-
-    /// Generalised coordinates.
-    pub fn q(&self) -> &[f64] {
-        &self.x.as_slice()[..self.model.dofs()]
-    }
-
-    /// Generalised velocities.
-    pub fn qd(&self) -> &[f64] {
-        &self.x.as_slice()[self.model.dofs()..]
-    }
-
-    /// Generalised accelerations now, under hub torque `tau`: `M^-1 (b tau - D q' - K q)`.
-    pub fn qdd(&self, hub_torque_nm: f64) -> Vec<f64> {
-        let n = self.model.dofs();
-        let mut f = DVector::zeros(n);
-        f[0] = hub_torque_nm;
-        for i in 0..n {
-            f[i] -= self.model.damping[i] * self.x[n + i] + self.model.stiffness[i] * self.x[i];
-        }
-        (&self.minv * f).iter().copied().collect()
-    }
-
-    /// Mean generalised accelerations over the last step (velocity change over its length), as
-    /// the rapier chain reports them.
-    pub fn qdd_mean(&self) -> &[f64] {
-        &self.qdd_mean
-    }
-
-    /// Simulation time (s).
-    pub fn time_secs(&self) -> f64 {
-        self.time_secs
-    }
-
-    /// The model being simulated.
-    pub fn model(&self) -> &LumpedModel {
-        &self.model
     }
 }
 
@@ -497,83 +323,5 @@ mod tests {
         assert!((m.omega_radps[0] / t.omega_radps() - 1.0).abs() < 1e-12);
         let c = t.lumped().modes(true);
         assert!((c.omega_radps[0] / t.zero_radps() - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn zoh_conserves_the_angular_momentum_balance() {
-        // The springs are internal, so the angular momentum about the hub axis, (M q')_0, grows
-        // exactly as tau t under a held torque: 0.01 N m for 0.5 s gives 5e-3 N m s.
-        let t = TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::EiOverL);
-        let mut sim = LumpedSim::new(t.lumped(), 1e-3);
-        for _ in 0..500 {
-            sim.step(0.01);
-        }
-        let qd = sim.qd();
-        let h = sim.model().mass[(0, 0)] * qd[0] + sim.model().mass[(0, 1)] * qd[1];
-        assert!((h - 0.01 * 0.5).abs() < 1e-12, "{h}");
-    }
-
-    #[test]
-    fn steps_of_any_length_compose_exactly() {
-        // Phi(h1 + h2) = Phi(h2) Phi(h1) for a held torque: 1 ms in one step, in 0.3 + 0.7 ms, and
-        // in ten 0.1 ms steps land on the same state to rounding; the mean acceleration of a step
-        // is its velocity change over its length.
-        let model =
-            TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::FreeFirstMode)
-                .lumped();
-        let mut one = LumpedSim::new(model.clone(), 1e-3);
-        let mut two = LumpedSim::new(model.clone(), 1e-3);
-        let mut ten = LumpedSim::new(model, 1e-4);
-        for _ in 0..200 {
-            one.step(0.02);
-            two.step_dt(0.02, 3e-4);
-            let before = two.qd()[1];
-            two.step_dt(0.02, 7e-4);
-            assert!((two.qdd_mean()[1] - (two.qd()[1] - before) / 7e-4).abs() < 1e-9);
-            for _ in 0..10 {
-                ten.step(0.02);
-            }
-        }
-        for (a, b) in [(&one, &two), (&one, &ten)] {
-            for (x, y) in a.q().iter().chain(a.qd()).zip(b.q().iter().chain(b.qd())) {
-                assert!((x - y).abs() < 1e-10 * (1.0 + x.abs()), "{x} vs {y}");
-            }
-        }
-        assert!((one.time_secs() - 0.2).abs() < 1e-12 && (ten.time_secs() - 0.2).abs() < 1e-9);
-    }
-
-    #[test]
-    fn composed_steps_equal_direct_discretisation() {
-        // Past the first DIRECT_STEP_LENGTHS lengths, steps are composed from powers of two of the
-        // grid and a Taylor remainder. 300 steps of distinct lengths (0.01-0.6 ms, as between
-        // unaligned sensor and loop events) on the N = 8 default device, whose top mode (about
-        // 1.4 kHz) makes ||A|| large, against Phi x + Gamma tau from one matrix exponential per
-        // step. The matrix exponential itself is only consistent to about 2e-11 of the state over
-        // such a run (each step taken as two exact halves instead of one, measured below), so the
-        // composed steps must agree to within three times that; measured 2.9e-11 against 2.1e-11.
-        let model = LumpedModel::from_model(&crate::plant::beam::BeamSpec::default_device(8).build().unwrap());
-        let mut sim = LumpedSim::new(model.clone(), 5e-4);
-        // x: one exact step per step; y: the baseline, every step as two exact halves.
-        let mut x = DVector::<f64>::zeros(2 * model.dofs());
-        let mut y = x.clone();
-        let (mut worst, mut base) = (0.0f64, 0.0f64);
-        for k in 0..300 {
-            let h = 1e-5 + 5.9e-4 * ((k as f64 * 0.618034) % 1.0);
-            let tau = 0.02 * (k as f64 * 0.1).sin();
-            sim.step_dt(tau, h);
-            let d = model.discretize(h);
-            x = &d.phi * &x + &d.gamma * tau;
-            let hh = model.discretize(h / 2.0);
-            y = &hh.phi * &y + &hh.gamma * tau;
-            y = &hh.phi * &y + &hh.gamma * tau;
-            let got: Vec<f64> = sim.q().iter().chain(sim.qd()).copied().collect();
-            let scale = x.amax();
-            worst = worst.max(got.iter().zip(x.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale);
-            base = base.max((&y - &x).amax() / scale);
-        }
-        assert!(base > 0.0 && base < 1e-10, "halves vs one step: {base:e}");
-        assert!(worst < 3.0 * base, "composed vs one exact step: {worst:e} (halves: {base:e})");
-        assert_eq!(sim.discrete.len(), DIRECT_STEP_LENGTHS);
-        assert!(!sim.powers.is_empty());
     }
 }

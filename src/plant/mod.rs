@@ -2,7 +2,7 @@
 //!
 //! Owns the one model of the link ([`model::LinkModel`]), the files it comes from ([`urdf`], the beam
 //! generator [`beam`]), the backends that step it ([`chain`]: rapier; [`lumped`]: the exact linear
-//! model; [`Plant`] picks one), its planar [`kinematics`], its [`modes`] and the continuum reference
+//! model, stepped in its modes by [`modal`]; [`Plant`] picks one), its planar [`kinematics`], its [`modes`] and the continuum reference
 //! ([`continuum`]). It knows nothing of sensors, controllers, scenarios or the run loop.
 
 pub mod backend;
@@ -12,6 +12,7 @@ pub mod continuum;
 pub mod geometry;
 pub mod kinematics;
 pub mod lumped;
+pub mod modal;
 pub mod model;
 pub mod modes;
 pub mod urdf;
