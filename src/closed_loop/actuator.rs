@@ -231,6 +231,9 @@ pub struct Actuator {
     /// `1 / J` seen by an impulse at the hub, `(M^-1)_00` of the lumped model (1/(kg m^2)).
     hub_mobility: f64,
     lag_torque_nm: f64,
+    /// `1 - exp(-dt / lag)` of the last step length `lag_dt` (exact for a held input).
+    lag_dt: f64,
+    lag_gain: f64,
     stuck: bool,
     last_velocity: f64,
 }
@@ -238,7 +241,7 @@ pub struct Actuator {
 impl Actuator {
     /// An actuator driving a hub whose impulse mobility is `hub_mobility` (`(M^-1)_00`).
     pub fn new(p: ActuatorParams, hub_mobility: f64) -> Self {
-        Self { p, hub_mobility, lag_torque_nm: 0.0, stuck: true, last_velocity: 0.0 }
+        Self { p, hub_mobility, lag_torque_nm: 0.0, lag_dt: f64::NAN, lag_gain: 0.0, stuck: true, last_velocity: 0.0 }
     }
 
     /// The driver: saturation, dead band, quantisation.
@@ -267,7 +270,11 @@ impl Actuator {
             DriveParams::Linear { gain_nm_per_u, damping_nms_per_rad, lag_secs } => {
                 let target = gain_nm_per_u * v - damping_nms_per_rad * omega;
                 if lag_secs > 0.0 {
-                    self.lag_torque_nm += (1.0 - (-dt / lag_secs).exp()) * (target - self.lag_torque_nm);
+                    if dt != self.lag_dt {
+                        self.lag_dt = dt;
+                        self.lag_gain = 1.0 - (-dt / lag_secs).exp();
+                    }
+                    self.lag_torque_nm += self.lag_gain * (target - self.lag_torque_nm);
                 } else {
                     self.lag_torque_nm = target;
                 }

@@ -213,6 +213,19 @@ pub struct Loaded {
     pub sample_times_secs: Option<Vec<f64>>,
 }
 
+impl Loaded {
+    /// Replays the sample times `t` (s, from a log: shifted so the first is 0) instead of the
+    /// scenario's clock; the run ends at the last one if that comes first.
+    pub fn replay(&mut self, t: &[f64]) {
+        let t0 = t.first().copied().unwrap_or(0.0);
+        let times: Vec<f64> = t.iter().map(|x| x - t0).collect();
+        if let Some(&last) = times.last() {
+            self.scenario.duration_secs = self.scenario.duration_secs.min(last);
+        }
+        self.sample_times_secs = Some(times);
+    }
+}
+
 fn invalid(file: &str, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid { file: file.into(), key: key.into(), reason: reason.into() }
 }
@@ -350,6 +363,12 @@ impl Scenario {
         c.nonneg("timing.stall_every_secs", t.stall_every_secs)?;
         c.nonneg("timing.stall_max_secs", t.stall_max_secs)?;
         c.at_most("timing.stall_max_secs", t.stall_max_secs, 1.0, "s")?;
+        if t.replay_log.is_some() && (t.jitter_secs > 0.0 || t.stall_every_secs > 0.0) {
+            return Err(c.refuse(
+                "timing.replay_log",
+                "a replayed clock has its own jitter and stalls: set no jitter_secs or stall_every_secs",
+            ));
+        }
         if t.stall_every_secs > 0.0 && t.stall_every_secs < t.period_secs {
             return Err(c.refuse("timing.stall_every_secs", "must be 0 (no stalls) or at least timing.period_secs"));
         }
@@ -455,5 +474,18 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
     scenario.validate(&file)?;
     let (mut model, urdf_text) = resolve_model(&scenario.model, &file, dir)?;
     model.bodies[0].mass.inertia_kgm2[2][2] += scenario.actuator.reflected_inertia_kgm2();
-    Ok(Loaded { scenario, file: path.to_path_buf(), text: text.to_string(), model, urdf_text, sample_times_secs: None })
+    let mut loaded = Loaded {
+        scenario,
+        file: path.to_path_buf(),
+        text: text.to_string(),
+        model,
+        urdf_text,
+        sample_times_secs: None,
+    };
+    if let Some(log) = loaded.scenario.timing.replay_log.clone() {
+        let run = super::runlog::read_run(&dir.join(&log))
+            .map_err(|e| invalid(&file, "timing.replay_log", format!("{e:#}")))?;
+        loaded.replay(&run.t);
+    }
+    Ok(loaded)
 }

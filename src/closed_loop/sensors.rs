@@ -119,7 +119,7 @@ pub struct SensorParams {
 }
 
 /// The control loop's clock.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TimingParams {
     /// Nominal control period (s). (default: `1/1200`, the paper's ~1.2 kHz)
@@ -134,6 +134,11 @@ pub struct TimingParams {
     /// A stall adds a delay drawn uniformly from `[0, stall_max_secs]` to its period, the command
     /// held meanwhile (s). (default: `0`)
     pub stall_max_secs: f64,
+    /// A logged run (10-column log or run MCAP, relative to the scenario file) whose sample times
+    /// the loop replays, from its first sample at `t = 0`, instead of the clock above; the run ends
+    /// at its last sample if that comes before `duration_secs`. (default: none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_log: Option<std::path::PathBuf>,
 }
 
 impl Default for TimingParams {
@@ -144,6 +149,7 @@ impl Default for TimingParams {
             latency_secs: 0.0,
             stall_every_secs: 0.0,
             stall_max_secs: 0.0,
+            replay_log: None,
         }
     }
 }

@@ -1,5 +1,5 @@
-//! Files in and out of runs: the MCAP and CSV recorders, the reader of logged runs, the figures, and
-//! the one temp-file-and-rename mechanism every output goes through.
+//! Files out of runs: the MCAP and CSV recorders, the figures, and the one temp-file-and-rename
+//! mechanism every output goes through (logs are read back by [`crate::closed_loop::runlog`]).
 //!
 //! Recorders see a run only through [`crate::closed_loop::sample::Recorder`]; nothing here steps a
 //! plant or runs a controller.
@@ -7,5 +7,4 @@
 pub mod csv;
 pub mod mcap;
 pub mod plot;
-pub mod runlog;
 pub mod staged;

@@ -9,8 +9,8 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use plotters::prelude::*;
 
-use super::runlog::RunLog;
 use super::staged::Staged;
+use crate::closed_loop::runlog::RunLog;
 
 /// One named curve.
 #[derive(Clone, Debug, PartialEq)]

@@ -112,6 +112,8 @@ struct ModalForm {
     weight: Vec<f64>,
     /// `V^-1 B` for the kept modes.
     beta: Vec<C64>,
+    /// `beta / lambda`, `None` where `lambda = 0`.
+    beta_over_lambda: Vec<Option<C64>>,
     /// Columns of `V` for the kept modes, as `(state index, entry)` over their block
     /// (`x = sum_k weight_k Re(V_k z_k)`).
     cols: Vec<Vec<(usize, C64)>>,
@@ -144,6 +146,7 @@ impl ModalForm {
             lambda: Vec::new(),
             weight: Vec::new(),
             beta: Vec::new(),
+            beta_over_lambda: Vec::new(),
             rigid_rate: Vec::new(),
             cols: Vec::new(),
         };
@@ -263,6 +266,7 @@ impl ModalForm {
             self.lambda.push(if weight == 1.0 { C64::new(l.re, 0.0) } else { *l });
             self.weight.push(weight);
             self.beta.push(beta[col]);
+            self.beta_over_lambda.push((*l != C64::new(0.0, 0.0)).then(|| beta[col] / self.lambda[kept]));
             self.cols.push(column);
         }
         Ok(())
@@ -375,11 +379,20 @@ impl StepCoeffs {
         self.e.resize(k, C64::default());
         self.g.resize(k, C64::default());
         for i in 0..k {
-            let l = form.lambda[i];
-            let (e, em1) = exp_and_expm1(l * h);
+            let x = form.lambda[i] * h;
+            // e^x, and e^x - 1 without cancellation where |x| is small; beta (e^x - 1) / lambda is
+            // beta h at lambda = 0.
+            let (e, em1) = if x.norm_sqr() < 0.25 {
+                exp_and_expm1(x)
+            } else {
+                let e = x.exp();
+                (e, e - 1.0)
+            };
             self.e[i] = e;
-            // beta (e^{lambda h} - 1) / lambda, h beta at lambda = 0.
-            self.g[i] = form.beta[i] * if l == C64::new(0.0, 0.0) { C64::new(h, 0.0) } else { em1 / l };
+            self.g[i] = match form.beta_over_lambda[i] {
+                Some(bl) => bl * em1,
+                None => form.beta[i] * h,
+            };
         }
         self.f.clear();
         self.p.clear();
@@ -395,26 +408,35 @@ impl StepCoeffs {
 
 /// The coefficients of the last few step lengths used, so that a regular clock (a few lengths
 /// over and over) pays no exponentials after its first steps; a new length replaces the oldest.
-#[derive(Clone, Debug, Default)]
+/// Bounded: `capacity` lengths, whatever the clock does.
+#[derive(Clone, Debug)]
 struct Recent {
     slots: Vec<StepCoeffs>,
     next: usize,
+    capacity: usize,
 }
 
-/// Step lengths whose coefficients are kept.
-const RECENT_LENGTHS: usize = 4;
+/// Step lengths whose coefficients are kept: steps between control samples come in one or two
+/// lengths; sensor updates fall at a few dozen offsets into a step when the sensor and loop rates
+/// are incommensurate (460 Hz against 1 kHz: 23).
+const STEP_LENGTHS: usize = 4;
+const PEEK_OFFSETS: usize = 32;
 
 impl Recent {
+    fn new(capacity: usize) -> Self {
+        Self { slots: Vec::with_capacity(capacity), next: 0, capacity }
+    }
+
     fn get(&mut self, form: &ModalForm, h: f64) -> &StepCoeffs {
         if let Some(i) = self.slots.iter().position(|c| c.h == h) {
             return &self.slots[i];
         }
-        let i = if self.slots.len() < RECENT_LENGTHS {
+        let i = if self.slots.len() < self.capacity {
             self.slots.push(StepCoeffs::default());
             self.slots.len() - 1
         } else {
             let i = self.next;
-            self.next = (self.next + 1) % RECENT_LENGTHS;
+            self.next = (self.next + 1) % self.capacity;
             i
         };
         self.slots[i].fill(form, h);
@@ -485,13 +507,13 @@ impl LumpedSim {
             eta0: 0.0,
             tau: 0.0,
             dt_secs,
-            coeffs: Recent::default(),
+            coeffs: Recent::new(STEP_LENGTHS),
             time_secs: 0.0,
             z_start: vec![C64::default(); k],
             eta0_start: 0.0,
             z_peek: vec![C64::default(); k],
             eta0_peek: 0.0,
-            peek_coeffs: Recent::default(),
+            peek_coeffs: Recent::new(PEEK_OFFSETS),
             peeked_at: f64::NAN,
             hub_angle,
             hub_rate,

@@ -23,9 +23,9 @@ use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 
 use crate::closed_loop::overrides::apply;
+use crate::closed_loop::runlog::{read_run, RunLog};
 use crate::closed_loop::sample::{LoopSample, Recorder};
 use crate::closed_loop::scenario::from_text;
-use crate::io::runlog::{read_run, RunLog};
 
 /// A parameter to fit: a dotted scenario key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -133,9 +133,8 @@ pub fn simulate(t: &Target, overrides: &[(String, String)]) -> Result<(Vec<f64>,
     let text = apply(&t.text, overrides)?;
     let dir = t.scenario.parent().unwrap_or(Path::new("."));
     let mut loaded = from_text(&text, &t.scenario, dir)?;
-    let t0 = t.log.t[0];
-    loaded.sample_times_secs = Some(t.log.t.iter().map(|x| x - t0).collect());
-    loaded.scenario.duration_secs = t.log.t[t.log.t.len() - 1] - t0;
+    loaded.scenario.duration_secs = f64::INFINITY;
+    loaded.replay(&t.log.t);
     let mut rec = Traces(Vec::with_capacity(t.log.t.len()), Vec::with_capacity(t.log.t.len()));
     crate::closed_loop::run::run(&loaded, &mut [&mut rec], &mut |_| {})?;
     Ok((rec.0, rec.1))

@@ -3,8 +3,8 @@
 
 use anyhow::{bail, Result};
 
+use crate::closed_loop::runlog::RunLog;
 use crate::io::plot::{comparison_figure, Figure};
-use crate::io::runlog::RunLog;
 
 /// Two runs compared: ITAE of each and the RMS difference of the hub angle over their common time
 /// (B interpolated at A's samples).

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
-use crate::closed_loop::metrics::Metrics;
+use super::metrics::Metrics;
 
 /// The columns of a run, as a logged experiment or a run MCAP gives them.
 #[derive(Clone, Debug, Default, PartialEq)]
