@@ -1,16 +1,27 @@
-//! Wall time of the paper scenario (10 s, default model N = 8), with and without MCAP output, and
-//! of the lumped backend.
+//! Wall time of whole 10-s closed-loop runs:
+//! - the paper scenario (default model N = 8) on the rapier chain, with and without the MCAP, and on
+//!   the lumped backend;
+//! - the hub PD on the default device against N (lumped 1..128, rapier 1..32) and against the loop
+//!   rate (300, 1200, 4800 Hz at N = 8);
+//! - the as-run intelligent experiment (rig model N = 16) on the lumped backend, its clock replayed
+//!   from the published log.
+//!
+//! `python3 benches/cost_table.py` turns the medians into the README's cost table with fitted
+//! growth exponents.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexlink::closed_loop::run::run;
-use flexlink::closed_loop::scenario::{load, Backend};
+use flexlink::closed_loop::scenario::{from_text, load, Backend, Loaded};
 use flexlink::io::mcap::{McapRecorder, RunInfo};
 
-fn runs(c: &mut Criterion) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let loaded = load(&root.join("scenarios/paper-intelligent.toml")).unwrap();
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn paper(c: &mut Criterion) {
+    let loaded = load(&root().join("scenarios/paper-intelligent.toml")).unwrap();
     let mut g = c.benchmark_group("paper_intelligent_10s_n8");
     g.sample_size(10);
     g.bench_function("no_output", |b| b.iter(|| run(&loaded, &mut [], &mut |_| {}).unwrap()));
@@ -35,5 +46,57 @@ fn runs(c: &mut Criterion) {
     let _ = std::fs::remove_file(&out);
 }
 
-criterion_group!(benches, runs);
+/// The hub PD on the default device built with `n` elements, 10 s.
+fn pd(n: usize, backend: &str, period_secs: f64) -> Loaded {
+    let text = format!(
+        "duration_secs = 10.0\n[model]\nbeam = {{}}\nelements = {n}\ndamping_ratio = 0.01\n\
+         [physics]\nbackend = \"{backend}\"\n[timing]\nperiod_secs = {period_secs:?}\n\
+         [controller]\nkind = \"pid\"\nkp = 6.0\nkd = 0.4\nki = 0.0\n"
+    );
+    from_text(&text, Path::new("pd.toml"), &root()).unwrap()
+}
+
+fn against_n(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pd_10s_vs_n");
+    g.sample_size(10);
+    for n in [1usize, 2, 4, 8, 16, 32, 64, 128] {
+        let l = pd(n, "lumped", 1.0 / 1200.0);
+        g.bench_with_input(BenchmarkId::new("lumped", n), &n, |b, _| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+    }
+    for n in [1usize, 2, 4, 8, 16, 32] {
+        let l = pd(n, "rapier", 1.0 / 1200.0);
+        g.bench_with_input(BenchmarkId::new("rapier", n), &n, |b, _| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+    }
+    g.finish();
+}
+
+fn against_rate(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pd_10s_n8_vs_loop_hz");
+    g.sample_size(10);
+    for hz in [300usize, 1200, 4800] {
+        for backend in ["lumped", "rapier"] {
+            let l = pd(8, backend, 1.0 / hz as f64);
+            g.bench_with_input(BenchmarkId::new(backend, hz), &hz, |b, _| {
+                b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+fn as_run_replay(c: &mut Criterion) {
+    let dir = root().join("scenarios");
+    let base = std::fs::read_to_string(dir.join("paper-as-run-intelligent.toml")).unwrap();
+    let mut g = c.benchmark_group("as_run_intelligent_10s_n16");
+    g.sample_size(20);
+    let lumped = base + "\n[physics]\nbackend = \"lumped\"\n";
+    let replayed = lumped.replace("[timing]\n", "[timing]\nreplay_log = \"../data/paper-logs/results_int.txt\"\n");
+    for (name, text) in [("lumped_regular_clock", &lumped), ("lumped_replayed_log_clock", &replayed)] {
+        let l = from_text(text, &dir.join("as-run.toml"), &dir).unwrap();
+        g.bench_function(name, |b| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, paper, against_n, against_rate, as_run_replay);
 criterion_main!(benches);

@@ -77,16 +77,17 @@ impl Trajectory {
         offset_rad: 0.0,
     };
 
-    /// Evaluates at `t_secs`, computed in `f64` and delivered in `F`.
+    /// Evaluates at `t_secs`, in `f64` with sines and cosines at `F`'s precision
+    /// ([`Real::sin_cos_phase`]), delivered in `F`.
     pub fn sample<F: Real>(&self, t_secs: f64) -> Reference<F> {
-        let [p, v, a, j] = self.sample_f64(t_secs);
+        let [p, v, a, j] = self.sample_f64::<F>(t_secs);
         Reference { pos_rad: F::c(p), vel_radps: F::c(v), acc_radps2: F::c(a), jerk_radps3: F::c(j) }
     }
 
-    fn sample_f64(&self, t: f64) -> [f64; 4] {
+    fn sample_f64<F: Real>(&self, t: f64) -> [f64; 4] {
         match *self {
             Trajectory::Cosine { amplitude_rad: a, omega_radps: w, offset_rad } => {
-                let (s, c) = libm::sincos(w * t);
+                let (s, c) = F::sin_cos_phase(w * t);
                 [offset_rad + a * c, -a * w * s, -a * w * w * c, a * w * w * w * s]
             }
             Trajectory::MinJerk { from_rad, to_rad, start_secs, duration_secs: d } => {
@@ -112,13 +113,13 @@ impl Trajectory {
                 if t >= d {
                     // Hold the phase reached at T, at rest.
                     let ph = tau * (f0_hz * d + 0.5 * k * d * d);
-                    return [a * libm::sin(ph), 0.0, 0.0, 0.0];
+                    return [a * F::sin_cos_phase(ph).0, 0.0, 0.0, 0.0];
                 }
                 let t = t.max(0.0);
                 let ph = tau * (f0_hz * t + 0.5 * k * t * t);
                 let w = tau * (f0_hz + k * t);
                 let wd = tau * k;
-                let (s, c) = libm::sincos(ph);
+                let (s, c) = F::sin_cos_phase(ph);
                 [a * s, a * c * w, a * (-s * w * w + c * wd), a * (-c * w * w * w - 3.0 * s * w * wd)]
             }
         }
