@@ -215,7 +215,7 @@ mod tests {
     fn reduced_f32_sin_cos_is_within_two_ulp() {
         // Over the phases a 10-min run of the paper's reference reaches (pi t up to ~1900 rad) and
         // negative ones, against libm's f64 values rounded to f32.
-        let ulp = |a: f32, b: f32| ((a - b).abs() / f32::EPSILON / b.abs().max(f32::MIN_POSITIVE).max(0.5f32.powi(1)));
+        let ulp = |a: f32, b: f32| (a - b).abs() / f32::EPSILON / b.abs().max(0.5);
         let mut worst = 0.0f32;
         for i in 0..200_000 {
             let x = -50.0 + i as f64 * 0.00987654;
