@@ -4,7 +4,7 @@
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
-use flexlink::studies::calibrate::{calibrate, FitParam, Target};
+use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Target};
 
 const RIG: &str = r#"
 duration_secs = 4.0
@@ -25,7 +25,7 @@ viscous_nms_per_rad = 0.001
 kind = "pid"
 "#;
 
-/// Test 1. The true plant: R = 2.6 ohm, Coulomb friction 0.03 N m. Fitted from the middle of
+/// Test 1. The true plant: R = 2.6 ohm, Coulomb friction 0.03 N m. Fitted closed loop from the middle of
 /// their bounds, with a third parameter the logs cannot see (the accelerometer offset: the PD loop
 /// never reads the accelerometer): R and Coulomb within 5% and identifiable, the offset flagged.
 /// (Fitting the 1e-3 N m s/rad viscous term as well, it came back 55% high while its local
@@ -49,7 +49,8 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
         FitParam::parse("actuator.friction.coulomb_nm=0.01..0.05").unwrap(),
         FitParam::parse("sensors.accel.offset_g=0.0..0.05").unwrap(),
     ];
-    let c = calibrate(&[target], &fit, 1500, 300.0, &|_, _| {}).unwrap();
+    let options = Options { cost: CostKind::ClosedLoop, draws: 0, ..Options::default() };
+    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
     let (r, coulomb) = (c.params[0].1, c.params[1].1);
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
     assert!((coulomb / 0.03 - 1.0).abs() < 0.05, "Coulomb = {coulomb}");

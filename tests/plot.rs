@@ -94,6 +94,18 @@ fn compare_a_run_with_its_own_log() {
     assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
     assert!((cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4, "{} vs {}", cmp.itae_a, cmp.itae_b);
     write_svg(&cmp.figure, &d.join("cmp.svg"), false).unwrap();
+    // One colour per run across every panel: every trace named after a run has that run's colour,
+    // and the two runs' colours differ.
+    let colour_of = |name: &str| -> Vec<Option<usize>> {
+        cmp.figure.panels.iter().flat_map(|p| p.traces.iter()).filter(|t| t.name == name).map(|t| t.colour).collect()
+    };
+    let (ca, cb) = (colour_of("mcap"), colour_of("csv"));
+    assert_eq!(ca.len(), 2);
+    assert!(
+        ca.iter().all(|c| c.is_some() && *c == ca[0]) && cb.iter().all(|c| c.is_some() && *c == cb[0]),
+        "{ca:?} {cb:?}"
+    );
+    assert_ne!(ca[0], cb[0]);
     for (text, want) in [
         ("0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0\n", "log.csv:2: expected 10 columns, found 9"),
         ("0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,0,NaN\n", "log.csv:2: a value is NaN"),

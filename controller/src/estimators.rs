@@ -124,6 +124,11 @@ impl<F: Real> LowPass<F> {
         Self { tau_secs, y: F::ZERO, started: false }
     }
 
+    /// A filter already running, its output at `y` (to continue a logged filter).
+    pub fn settled(tau_secs: F, y: F) -> Self {
+        Self { tau_secs, y, started: true }
+    }
+
     /// Filters one sample.
     pub fn update(&mut self, x: F, dt: F) -> F {
         if !self.started || self.tau_secs <= F::ZERO {

@@ -1,33 +1,66 @@
-//! `flexlink calibrate`: fit plant parameters to logged experiments.
+//! `flexlink calibrate`: fit plant parameters to logged experiments and predict held-out ones.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
-use crate::closed_loop::overrides::apply;
+use crate::closed_loop::overrides::{apply, number_at};
 use crate::io::staged::write_atomically;
-use crate::studies::calibrate::{calibrate, FitParam, Target};
+use crate::studies::calibrate::{
+    calibrate, window_residuals, Calibration, CostKind, FitParam, Options, Span, Target, TargetFit,
+};
 
 /// Arguments of `flexlink calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// A logged experiment: SCENARIO,LOG (the scenario describes the rig and controller as logged;
-    /// the log is a 10-column file or a run MCAP). Repeatable.
+    /// A logged experiment to fit: SCENARIO,LOG (the scenario describes the rig and controller as
+    /// logged; the log is a 10-column file or a run MCAP). Repeatable.
     #[arg(long = "target", required = true)]
     pub targets: Vec<String>,
+    /// A held-out experiment to predict with the fitted values: SCENARIO,LOG. Repeatable.
+    #[arg(long = "validate")]
+    pub validate: Vec<String>,
     /// A parameter to fit and its bounds: KEY=LO..HI, e.g. actuator.friction.coulomb_nm=5..15.
     #[arg(long = "fit", required = true)]
     pub fits: Vec<String>,
-    /// Most cost evaluations for the search.
-    #[arg(long, default_value_t = 600)]
+    /// The cost: `windows` (the plant driven by the logged command over windows restarted from the
+    /// logged hub state), `closed-loop` (the whole experiment with its controller) or `both`.
+    #[arg(long, default_value = "windows")]
+    pub cost: String,
+    /// Window length of the `windows` cost (s).
+    #[arg(long, default_value_t = 0.5)]
+    pub window_secs: f64,
+    /// The part of each fitted log the fit sees, FROM..TO in seconds from its start (e.g. ..6).
+    #[arg(long)]
+    pub fit_span: Option<String>,
+    /// The part of each held-out log the prediction is scored on, FROM..TO (e.g. 6..).
+    #[arg(long)]
+    pub validate_span: Option<String>,
+    /// Starts of the multi-start search (the centre of the box and Halton points over it).
+    #[arg(long, default_value_t = 8)]
+    pub starts: usize,
+    /// Most cost evaluations for the search, all starts together.
+    #[arg(long, default_value_t = 1200)]
     pub max_evals: usize,
     /// Wall-time budget of the search (s).
     #[arg(long, default_value_t = 600.0)]
     pub budget_secs: f64,
-    /// Write the first target's scenario with the fitted values here.
+    /// Draws over the fitted uncertainty for each held-out experiment (0: none).
+    #[arg(long, default_value_t = 32)]
+    pub draws: usize,
+    /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.
+    /// physics.backend=lumped (repeatable).
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// Write each target's plant-alone residuals (window by window, with the fitted values) as CSV
+    /// into this folder: `residuals-<i>.csv`.
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub residuals: Option<PathBuf>,
+    /// Write the scenario of the i-th target with the fitted values to the i-th --out (repeatable;
+    /// the user's file is edited in place of its values: comments, order and layout stay).
+    #[arg(long = "out")]
+    pub outs: Vec<PathBuf>,
     /// Overwrite it.
     #[arg(long)]
     pub force: bool,
@@ -37,23 +70,57 @@ pub struct CalibrateArgs {
 }
 
 pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
-    let targets: Vec<Target> = a
-        .targets
+    let fixed: Vec<(String, String)> = a
+        .sets
         .iter()
-        .map(|t| {
-            let (sc, log) = t.split_once(',').with_context(|| format!("--target {t:?}: expected SCENARIO,LOG"))?;
-            Target::load(Path::new(sc.trim()), Path::new(log.trim()))
+        .map(|s| {
+            let (k, v) = s.split_once('=').with_context(|| format!("--set {s:?}: expected KEY=VALUE"))?;
+            Ok((k.trim().to_string(), v.trim().to_string()))
         })
         .collect::<Result<_>>()?;
+    let with_fixed = |mut t: Target| {
+        t.fixed = fixed.clone();
+        t
+    };
+    let targets: Vec<Target> =
+        a.targets.iter().map(|t| Target::parse(t, "--target").map(with_fixed)).collect::<Result<_>>()?;
+    let held_out: Vec<Target> =
+        a.validate.iter().map(|t| Target::parse(t, "--validate").map(with_fixed)).collect::<Result<_>>()?;
     let fit: Vec<FitParam> = a.fits.iter().map(|f| FitParam::parse(f)).collect::<Result<_>>()?;
     if !(a.budget_secs.is_finite() && a.budget_secs > 0.0) {
         bail!("--budget-secs must be > 0");
     }
-    if let Some(out) = &a.out {
+    if !(a.window_secs.is_finite() && a.window_secs > 0.0) {
+        bail!("--window-secs must be > 0");
+    }
+    let cost = match a.cost.as_str() {
+        "windows" => CostKind::Windows(a.window_secs),
+        "closed-loop" => CostKind::ClosedLoop,
+        "both" => CostKind::Both(a.window_secs),
+        other => bail!("--cost {other:?}: expected windows, closed-loop or both"),
+    };
+    if a.outs.len() > a.targets.len() {
+        bail!("{} --out for {} --target: one scenario is written per target", a.outs.len(), a.targets.len());
+    }
+    for out in &a.outs {
         if out.exists() && !a.force {
             bail!("{} exists; pass --force to overwrite it", out.display());
         }
     }
+    let options = Options {
+        cost,
+        starts: a.starts.max(1),
+        max_evals: a.max_evals,
+        budget_secs: a.budget_secs,
+        fit_span: a.fit_span.as_deref().map(|s| Span::parse(s, "--fit-span")).transpose()?.unwrap_or(Span::ALL),
+        validate_span: a
+            .validate_span
+            .as_deref()
+            .map(|s| Span::parse(s, "--validate-span"))
+            .transpose()?
+            .unwrap_or(Span::ALL),
+        draws: a.draws,
+    };
     let bar = indicatif::ProgressBar::new_spinner();
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
@@ -63,44 +130,101 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
         bar.set_message(format!("{n} evaluations, cost {c:.5}"));
         bar.tick();
     };
-    let c = calibrate(&targets, &fit, a.max_evals, a.budget_secs, &tick)?;
+    let c = calibrate(&targets, &fit, &held_out, &options, &tick)?;
     bar.finish_and_clear();
     if a.json {
         println!("{}", serde_json::to_string(&c)?);
     } else {
-        println!("calibrated in {:.1} s, {} evaluations, cost {:.5}", c.wall_secs, c.evaluations, c.cost);
-        for (((k, v), ok), u) in c.params.iter().zip(&c.identifiable).zip(&c.relative_uncertainty) {
-            let note = if *ok { format!("+-{:.1}%", 100.0 * u) } else { "NOT identifiable from these logs".into() };
-            println!("  {k} = {v:.6}   {note}");
-        }
-        let parts: Vec<String> = c
-            .params
-            .iter()
-            .zip(&c.weakest_combination)
-            .filter(|(_, w)| w.abs() >= 0.2)
-            .map(|((k, _), w)| format!("{w:+.2} {k}"))
-            .collect();
-        if parts.len() > 1 {
-            let how = if c.weakest_uncertainty.is_finite() {
-                format!("+-{:.1}% along it", 100.0 * c.weakest_uncertainty)
-            } else {
-                "no curvature along it".into()
-            };
-            println!("  least determined together (relative changes): {} ({how})", parts.join(", "));
-        }
-        for (t, f) in a.targets.iter().zip(&c.targets) {
-            println!(
-                "  {t}: hub angle RMS {:.4} rad, ITAE sim {:.3} vs log {:.3}",
-                f.hub_angle_rms_rad, f.itae_sim, f.itae_log
-            );
-        }
+        print_report(&c, a);
     }
-    if let Some(out) = &a.out {
+    if let Some(dir) = &a.residuals {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let o: Vec<(String, String)> = c.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))).collect();
+        for (i, t) in targets.iter().enumerate() {
+            let csv = window_residuals(t, &o, a.window_secs)?;
+            write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), true)?;
+        }
+        eprintln!("wrote the residuals into {}", dir.display());
+    }
+    for (out, t) in a.outs.iter().zip(&targets) {
         let overrides: Vec<(String, String)> = c.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))).collect();
-        let text = apply(&targets[0].text, &overrides)?;
-        let header = format!("# Calibrated by flexlink calibrate from {} (cost {:.5}).\n", a.targets.join(" "), c.cost);
-        write_atomically(out, (header + &text).as_bytes(), true)?;
+        let text = apply(&t.text, &overrides)?;
+        write_atomically(out, (calibration_note(&t.text, &c, a) + &text).as_bytes(), true)?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// The comment put at the top of a calibrated scenario: what was fitted to what, and each value
+/// changed with the one it replaces.
+fn calibration_note(source: &str, c: &Calibration, a: &CalibrateArgs) -> String {
+    let doc: Option<toml::Table> = toml::from_str(source).ok();
+    let mut note = format!("# flexlink calibrate ({} cost, {:.5}) on {}:\n", a.cost, c.cost, a.targets.join(" "));
+    for (k, v) in &c.params {
+        let was = doc.as_ref().and_then(|d| number_at(d, k)).map_or("unset".to_string(), |w| format!("{w:?}"));
+        note += &format!("#   {k} = {v:?} (was {was})\n");
+    }
+    note
+}
+
+fn fit_line(name: &str, f: &TargetFit) -> String {
+    format!(
+        "  {name} {}: {:.1}-{:.1} s: hub angle RMS {:.4} rad closed loop ({:.4} rad plant alone, in windows), \
+         ITAE sim {:.3} vs log {:.3} ({:+.1}%)",
+        f.log,
+        f.from_secs,
+        f.to_secs,
+        f.hub_angle_rms_rad,
+        f.windows_hub_angle_rms_rad,
+        f.itae_sim,
+        f.itae_log,
+        100.0 * (f.itae_sim / f.itae_log - 1.0)
+    )
+}
+
+fn print_report(c: &Calibration, a: &CalibrateArgs) {
+    println!("calibrated in {:.1} s, {} evaluations, cost {:.5} ({})", c.wall_secs, c.evaluations, c.cost, a.cost);
+    for ((((k, v), ok), u), (lo, hi)) in
+        c.params.iter().zip(&c.identifiable).zip(&c.relative_uncertainty).zip(&c.basin_spread)
+    {
+        let note = if *ok { format!("+-{:.1}%", 100.0 * u) } else { "NOT identifiable from these logs".into() };
+        println!("  {k} = {v:.6}   {note}   (good starts {:+.1}%..{:+.1}%)", 100.0 * lo, 100.0 * hi);
+    }
+    println!("  {} of {} starts ended in the best basin (within 2% of the best start's cost; the polish from there gave the values above)", c.starts_in_best_basin, c.starts.len());
+    let parts: Vec<String> = c
+        .params
+        .iter()
+        .zip(&c.weakest_combination)
+        .filter(|(_, w)| w.abs() >= 0.2)
+        .map(|((k, _), w)| format!("{w:+.2} {k}"))
+        .collect();
+    if parts.len() > 1 {
+        let how = if c.weakest_uncertainty.is_finite() {
+            format!("+-{:.1}% along it", 100.0 * c.weakest_uncertainty)
+        } else {
+            "no curvature along it".into()
+        };
+        println!("  least determined together (relative changes): {} ({how})", parts.join(", "));
+    }
+    for f in &c.targets {
+        println!("{}", fit_line("fitted", f));
+    }
+    for (f, s) in c.validations.iter().zip(&c.spreads) {
+        println!("{}", fit_line("predicted", f));
+        if let Some(s) = s {
+            println!(
+                "    over the fitted uncertainty ({} draws): ITAE {:.3} / {:.3} / {:.3} (10/50/90%), {} of {} within 20% of the log; \
+                 hub angle RMS {:.4} / {:.4} / {:.4} rad",
+                s.draws,
+                s.itae_p10,
+                s.itae_p50,
+                s.itae_p90,
+                s.within_20pct,
+                s.draws,
+                s.hub_angle_rms_p10_rad,
+                s.hub_angle_rms_p50_rad,
+                s.hub_angle_rms_p90_rad
+            );
+        }
+    }
 }

@@ -6,10 +6,12 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use crate::closed_loop::run::run;
+use crate::closed_loop::runlog::{read_run, RunLog};
 use crate::closed_loop::sample::Recorder;
 use crate::closed_loop::scenario::load;
 use crate::io::csv::CsvRecorder;
 use crate::io::mcap::{McapRecorder, RunInfo};
+use crate::studies::compare::compare;
 
 /// Arguments of `flexlink run`.
 #[derive(Debug, Args)]
@@ -63,6 +65,18 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
     if let Some(c) = csv.as_mut() {
         recorders.push(c);
     }
+    // A run on a logged clock is compared with that log.
+    let logged = match &sc.timing.replay_log {
+        Some(p) => {
+            let dir = a.scenario.parent().unwrap_or(std::path::Path::new("."));
+            Some((dir.join(p), read_run(&dir.join(p))?))
+        }
+        None => None,
+    };
+    let mut record = RunLog::default();
+    if logged.is_some() {
+        recorders.push(&mut record);
+    }
     let started = std::time::Instant::now();
     let terminal = std::io::stderr().is_terminal();
     let mut bar: Option<indicatif::ProgressBar> = None;
@@ -91,8 +105,20 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
     let mut s = outcome.summary;
     s.wall_secs = started.elapsed().as_secs_f64();
     s.realtime_factor = s.sim_secs / s.wall_secs;
+    let against = match &logged {
+        Some((path, log)) => Some((path, compare(&record, log, &file, &path.display().to_string())?)),
+        None => None,
+    };
     if a.json {
-        println!("{}", serde_json::to_string(&s)?);
+        let mut v = serde_json::to_value(s)?;
+        if let (Some((path, c)), Some(obj)) = (&against, v.as_object_mut()) {
+            obj.insert(
+                "against_log".into(),
+                serde_json::json!({"log": path.display().to_string(), "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad,
+                    "itae_run": c.itae_a, "itae_log": c.itae_b}),
+            );
+        }
+        println!("{v}");
     } else {
         println!(
             "{file}: {} controller, {} elements, {} s, seed {}",
@@ -109,6 +135,16 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
             1e3 * s.tip_deflection_rms_m,
             s.tip_accel_rms_mps2
         );
+        if let Some((path, c)) = &against {
+            println!(
+                "  against the logged run {}: hub angle RMS difference {:.4} rad; ITAE {:.3} here, {:.3} logged ({:+.1}%)",
+                path.display(),
+                c.hub_angle_rms_diff_rad,
+                c.itae_a,
+                c.itae_b,
+                100.0 * (c.itae_a / c.itae_b - 1.0)
+            );
+        }
         println!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor);
         if let Some(p) = &out {
             println!("  wrote {}", p.display());

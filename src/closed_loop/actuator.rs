@@ -76,11 +76,65 @@ pub struct FrictionParams {
     /// Below this hub rate (or when the rate changes sign) the hub may stick (rad/s).
     /// (default: `1e-3`)
     pub stick_velocity_radps: f64,
+    /// Stribeck velocity (rad/s): when set, sliding friction falls from the static level to the
+    /// Coulomb level as the hub speeds up, `F = F_c + (F_s - F_c) exp(-(omega / w_s)^2)`; unset,
+    /// it is `F_c` at any speed. (default: none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stribeck_velocity_radps: Option<f64>,
+    /// Coulomb friction when the hub turns negative, if it differs (N m); `coulomb_nm` is then the
+    /// positive direction's. (default: none, the same both ways)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coulomb_negative_nm: Option<f64>,
+    /// Static friction for breaking free in the negative direction, if it differs (N m).
+    /// (default: none, the same both ways)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiction_negative_nm: Option<f64>,
 }
 
 impl Default for FrictionParams {
     fn default() -> Self {
-        Self { viscous_nms_per_rad: 1e-3, coulomb_nm: 0.03, stiction_nm: 0.05, stick_velocity_radps: 1e-3 }
+        Self {
+            viscous_nms_per_rad: 1e-3,
+            coulomb_nm: 0.03,
+            stiction_nm: 0.05,
+            stick_velocity_radps: 1e-3,
+            stribeck_velocity_radps: None,
+            coulomb_negative_nm: None,
+            stiction_negative_nm: None,
+        }
+    }
+}
+
+impl FrictionParams {
+    /// Coulomb friction for motion in the direction of `sign` (N m).
+    pub fn coulomb_towards(&self, sign: f64) -> f64 {
+        if sign < 0.0 {
+            self.coulomb_negative_nm.unwrap_or(self.coulomb_nm)
+        } else {
+            self.coulomb_nm
+        }
+    }
+
+    /// Sliding friction at hub rate `omega` (N m, the magnitude): Coulomb, with the Stribeck
+    /// fall from the static level when set.
+    pub fn sliding(&self, omega: f64) -> f64 {
+        let fc = self.coulomb_towards(omega);
+        match self.stribeck_velocity_radps {
+            Some(ws) => {
+                let fs = self.stiction_towards(omega);
+                fc + (fs - fc) * (-(omega / ws).powi(2)).exp()
+            }
+            None => fc,
+        }
+    }
+
+    /// Static friction for breaking free in the direction of `sign` (N m).
+    pub fn stiction_towards(&self, sign: f64) -> f64 {
+        if sign < 0.0 {
+            self.stiction_negative_nm.unwrap_or(self.stiction_nm)
+        } else {
+            self.stiction_nm
+        }
     }
 }
 
@@ -204,6 +258,22 @@ impl ActuatorParams {
         if f.stiction_nm < f.coulomb_nm {
             return err("friction.stiction_nm", f.stiction_nm, "must be >= friction.coulomb_nm");
         }
+        if let Some(w) = f.stribeck_velocity_radps {
+            positive("friction.stribeck_velocity_radps", w)?;
+        }
+        if let Some(c) = f.coulomb_negative_nm {
+            nonneg("friction.coulomb_negative_nm", c)?;
+        }
+        if let Some(st) = f.stiction_negative_nm {
+            nonneg("friction.stiction_negative_nm", st)?;
+        }
+        if f.stiction_towards(-1.0) < f.coulomb_towards(-1.0) {
+            return err(
+                "friction.stiction_negative_nm",
+                f.stiction_towards(-1.0),
+                "must be >= the negative direction's Coulomb friction",
+            );
+        }
         positive("friction.stick_velocity_radps", f.stick_velocity_radps)?;
         positive("saturation_u", self.saturation_u)?;
         nonneg("dead_band_u", self.dead_band_u)?;
@@ -242,6 +312,21 @@ impl Actuator {
     /// An actuator driving a hub whose impulse mobility is `hub_mobility` (`(M^-1)_00`).
     pub fn new(p: ActuatorParams, hub_mobility: f64) -> Self {
         Self { p, hub_mobility, lag_torque_nm: 0.0, lag_dt: f64::NAN, lag_gain: 0.0, stuck: true, last_velocity: 0.0 }
+    }
+
+    /// Starts the actuator as if it had been running under command `u` at hub rate `omega`: the
+    /// drive's lag settled, the hub sliding unless slower than the stick velocity.
+    pub fn prime(&mut self, u: f64, omega: f64) {
+        let v = self.driver_output(u);
+        self.lag_torque_nm = match self.p.drive {
+            DriveParams::FirstOrder { gain_nm_per_u, .. } => gain_nm_per_u * v,
+            DriveParams::Linear { gain_nm_per_u, damping_nms_per_rad, .. } => {
+                gain_nm_per_u * v - damping_nms_per_rad * omega
+            }
+            DriveParams::DcMotor { .. } => 0.0,
+        };
+        self.last_velocity = omega;
+        self.stuck = omega.abs() < self.p.friction.stick_velocity_radps;
     }
 
     /// The driver: saturation, dead band, quantisation.
@@ -302,17 +387,18 @@ impl Actuator {
         self.last_velocity = omega;
         let friction = if omega.abs() < f.stick_velocity_radps || crossed {
             // Karnopp: the torque that would stop the hub within this step, held if stiction allows.
+            // It breaks free towards where the rest of the torque pushes it.
             let hold = -drive - omega / (self.hub_mobility * dt);
-            if hold.abs() <= f.stiction_nm {
+            if hold.abs() <= f.stiction_towards(-hold) {
                 self.stuck = true;
                 hold
             } else {
                 self.stuck = false;
-                -f.coulomb_nm * drive.signum()
+                -f.coulomb_towards(drive) * drive.signum()
             }
         } else {
             self.stuck = false;
-            -f.coulomb_nm * omega.signum() - f.viscous_nms_per_rad * omega
+            -f.sliding(omega) * omega.signum() - f.viscous_nms_per_rad * omega
         };
         ActuatorOutput {
             voltage_v: v,
@@ -350,6 +436,7 @@ mod tests {
                 stiction_nm: 0.0,
                 viscous_nms_per_rad: 0.0,
                 stick_velocity_radps: 1e-9,
+                ..FrictionParams::default()
             },
             ..ActuatorParams::default()
         };

@@ -18,35 +18,78 @@ pub fn number_at(doc: &toml::Table, key: &str) -> Option<f64> {
     }
 }
 
-fn literal(v: &str) -> toml::Value {
+fn literal(v: &str) -> toml_edit::Value {
     // A TOML literal if it is one (number, bool, quoted string, inline table), else a bare string.
-    match toml::from_str::<toml::Table>(&format!("x = {v}")) {
-        Ok(mut t) => t.remove("x").unwrap_or_else(|| toml::Value::String(v.into())),
-        Err(_) => toml::Value::String(v.to_string()),
+    let parsed = format!("x = {v}").parse::<toml_edit::DocumentMut>();
+    match parsed.ok().and_then(|d| d.get("x").and_then(|x| x.as_value().cloned())) {
+        Some(mut x) => {
+            x.decor_mut().clear();
+            x
+        }
+        None => toml_edit::Value::from(v),
     }
 }
 
-/// The base scenario text with the overrides applied (tables created as needed).
+/// The base scenario text with the overrides applied, everything else as written: comments,
+/// order, inline tables. A missing table is created (as a `[section]`); a value that replaces
+/// another keeps the spacing around it and its trailing comment.
 pub fn apply(base: &str, overrides: &[(String, String)]) -> Result<String> {
-    let mut doc: toml::Table = toml::from_str(base).context("the base scenario is not valid TOML")?;
+    use toml_edit::{Item, Table, Value};
+    let mut doc: toml_edit::DocumentMut = base.parse().context("the base scenario is not valid TOML")?;
     for (key, value) in overrides {
         let parts: Vec<&str> = key.split('.').collect();
-        let mut table = &mut doc;
-        for p in &parts[..parts.len() - 1] {
-            let entry = table.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            table = match entry {
-                toml::Value::Table(t) => t,
-                _ => bail!("--set {key}: `{p}` is not a table in the scenario"),
+        let Some((last, path)) = parts.split_last() else { bail!("--set {key:?}: empty key") };
+        let not_a_table = |p: &str| anyhow::anyhow!("--set {key}: `{p}` is not a table in the scenario");
+        let mut item: &mut Item = doc.as_item_mut();
+        for p in path {
+            match item {
+                Item::Table(t) if !t.contains_key(p) => {
+                    let mut new = Table::new();
+                    new.set_implicit(true);
+                    t.insert(p, Item::Table(new));
+                }
+                Item::Value(Value::InlineTable(t)) if !t.contains_key(p) => {
+                    t.insert(*p, Value::InlineTable(Default::default()));
+                }
+                _ => {}
+            }
+            item = match item.get_mut(*p) {
+                Some(next) if next.is_table_like() => next,
+                _ => return Err(not_a_table(p)),
             };
         }
-        let last = parts[parts.len() - 1];
-        table.insert(last.to_string(), literal(value));
+        let mut new = literal(value);
+        match item {
+            // Replacing in place keeps the key, and the comment above it.
+            Item::Table(t) => match t.get_mut(last) {
+                Some(slot) => {
+                    if let Some(old) = slot.as_value() {
+                        *new.decor_mut() = old.decor().clone();
+                    }
+                    *slot = Item::Value(new);
+                }
+                None => {
+                    t.insert(last, Item::Value(new));
+                }
+            },
+            Item::Value(Value::InlineTable(t)) => match t.get_mut(last) {
+                Some(slot) => {
+                    *new.decor_mut() = slot.decor().clone();
+                    *slot = new;
+                }
+                None => {
+                    new.decor_mut().set_prefix(" ");
+                    t.insert(*last, new);
+                }
+            },
+            _ => return Err(not_a_table(path.last().copied().unwrap_or(""))),
+        }
         // A model given by URDF cannot take an element count: say so plainly.
         if key == "model.elements" && doc.get("model").and_then(|m| m.get("urdf")).is_some() {
             bail!("--elements needs a scenario whose [model] is `beam = {{...}}`, not a URDF file");
         }
     }
-    Ok(toml::to_string(&doc)?)
+    Ok(doc.to_string())
 }
 
 #[cfg(test)]
@@ -68,5 +111,29 @@ mod tests {
         assert_eq!(v["controller"]["kp"].as_float(), Some(3.5));
         assert_eq!(v["sensors"]["accel"]["range_g"].as_integer(), Some(4));
         assert_eq!(v["model"]["layout"].as_str(), Some("naive"));
+    }
+
+    #[test]
+    fn overrides_keep_the_users_file_as_written() {
+        // Comments, order and inline tables stay; only the values change (a replaced value keeps
+        // its trailing comment), and a key new to an inline table goes into it.
+        let base = "# my rig\nseed = 1 # lucky\n\n[actuator]\n# the drive\ndrive = { kind = \"linear\", gain_nm_per_u = 9.0, damping_nms_per_rad = 3.5, lag_secs = 5e-4 }\ndead_band_u = 0.43 # measured\n";
+        let t = apply(
+            base,
+            &[
+                ("actuator.drive.gain_nm_per_u".into(), "9.25".into()),
+                ("actuator.dead_band_u".into(), "0.4".into()),
+                ("seed".into(), "2".into()),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            t,
+            "# my rig\nseed = 2 # lucky\n\n[actuator]\n# the drive\ndrive = { kind = \"linear\", gain_nm_per_u = 9.25, damping_nms_per_rad = 3.5, lag_secs = 5e-4 }\ndead_band_u = 0.4 # measured\n"
+        );
+        assert!(apply(base, &[("seed.x".into(), "1".into())])
+            .unwrap_err()
+            .to_string()
+            .contains("`seed` is not a table"));
     }
 }

@@ -48,6 +48,34 @@ pub enum RunError {
     /// A recorder failed.
     #[error("recording: {0:#}")]
     Record(anyhow::Error),
+    /// A stop was asked for ([`stop::request`]: Ctrl-C, a termination signal).
+    #[error("interrupted at t = {time_secs:.3} s")]
+    Interrupted {
+        /// Where the run had got to (s).
+        time_secs: f64,
+    },
+}
+
+/// Stopping runs from outside: a process-wide request (signals are process-wide too) that every
+/// running loop sees at its next control sample, and that sweeps and calibrations check between
+/// runs.
+pub mod stop {
+    use std::sync::atomic::{AtomicI32, Ordering};
+
+    static REQUESTED: AtomicI32 = AtomicI32::new(0);
+
+    /// Asks every run to stop; `signal` is the signal number that asked (0 for none).
+    pub fn request(signal: i32) {
+        let _ = REQUESTED.compare_exchange(0, signal.max(1), Ordering::SeqCst, Ordering::SeqCst);
+    }
+
+    /// The signal that asked for a stop, if one did.
+    pub fn requested() -> Option<i32> {
+        match REQUESTED.load(Ordering::Relaxed) {
+            0 => None,
+            s => Some(s),
+        }
+    }
 }
 
 /// The simulator's side of the device abstraction: the latest sensor outputs in, the command out.
@@ -210,23 +238,32 @@ impl<'a, F: Real> Loop<'a, F> {
         let mobility = lumped.mass.clone().try_inverse().map_or(1.0 / lumped.mass[(0, 0)], |m| m[(0, 0)]);
         let dt_max = sc.physics.dt_max_secs;
         let inset = sc.sensors.accel.inset_m;
-        let plant = match sc.physics.backend {
+        let mut plant = match sc.physics.backend {
             Backend::Rapier => Plant::rapier(model, sc.chain_params(dt_max), inset)?,
             Backend::Lumped => Plant::lumped(model, dt_max, inset)?,
         };
+        let mut actuator = Actuator::new(sc.actuator, mobility);
+        let mut u_applied = 0.0;
+        let mut clock = Clock::new(loaded);
+        if let Some(start) = &loaded.start {
+            plant.set_hub_state(start.hub_angle_rad, start.hub_rate_radps, start.elastic.as_ref())?;
+            actuator.prime(start.u, start.hub_rate_radps);
+            u_applied = start.u;
+            clock.pending.extend(start.pending.iter().map(|&(t, u)| (secs_to_ns(t.max(0.0)), u)));
+        }
         Ok(Self {
             sc,
             plant,
-            actuator: Actuator::new(sc.actuator, mobility),
+            actuator,
             rng: ChaCha8Rng::seed_from_u64(sc.seed),
-            clock: Clock::new(loaded),
+            clock,
             axis: match sc.sensors.accel.axis {
                 AccelAxis::Tangential => Axis::Tangential,
                 AccelAxis::Radial => Axis::Radial,
             },
             accel_counts: 0,
             encoder_count: 0,
-            u_applied: 0.0,
+            u_applied,
             last_act: ActuatorOutput::default(),
             device: SimDevice { next: Measurement::default(), applied: None },
             metrics: Metrics::default(),
@@ -250,6 +287,9 @@ impl<'a, F: Real> Loop<'a, F> {
             self.apply_due_commands();
             let t = self.clock.t_ns;
             if t == self.clock.next_control {
+                if stop::requested().is_some() {
+                    return Err(RunError::Interrupted { time_secs: t as f64 * 1e-9 });
+                }
                 self.control_sample(controller, recorders)?;
                 let frac = t as f64 * 1e-9 / self.sc.duration_secs;
                 if frac - last_progress >= 0.01 {

@@ -6,6 +6,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::metrics::Metrics;
+use super::sample::{LoopSample, Recorder};
 
 /// The columns of a run, as a logged experiment or a run MCAP gives them.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -41,6 +42,24 @@ impl RunLog {
             m.push(self.t[i], self.theta_d[i] - self.theta[i], self.u[i], 0.0, 0.0);
         }
         m.summary(1.0).itae
+    }
+}
+
+/// A run's record as it runs: the columns of its 10-column log (and the ground truth), sample by
+/// sample, the same as reading back the log it writes.
+impl Recorder for RunLog {
+    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
+        let e = &s.command.terms.estimates;
+        self.t.push(s.t_secs);
+        self.theta_d.push(s.reference.pos_rad);
+        self.theta.push(e.theta_rad);
+        self.vel_d.push(s.reference.vel_radps);
+        self.vel_est.push(e.theta_dot_radps);
+        self.acc_d.push(s.reference.acc_radps2);
+        self.acc_est.push(e.theta_ddot_radps2);
+        self.tip_accel.push(e.tip_accel_mps2);
+        self.u.push(s.command.u);
+        Ok(())
     }
 }
 

@@ -208,9 +208,29 @@ pub struct Loaded {
     pub model: LinkModel,
     /// The model's URDF text (the file's, or generated from beam properties).
     pub urdf_text: String,
-    /// Control sample times (s) to replay instead of the `[timing]` clock (a logged experiment's),
-    /// set by `calibrate`; `None` in scenario files.
+    /// Control sample times (s) to replay instead of the `[timing]` clock (a logged experiment's,
+    /// from `timing.replay_log` or set by `calibrate`).
     pub sample_times_secs: Option<Vec<f64>>,
+    /// Where the run starts, when not at rest: hub angle (rad), hub rate (rad/s) and the command
+    /// the rig was holding (a logged experiment's, for a window of it); the lumped backend only.
+    pub start: Option<Start>,
+}
+
+/// A run's start away from rest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Start {
+    /// Hub angle (rad).
+    pub hub_angle_rad: f64,
+    /// Hub rate (rad/s).
+    pub hub_rate_radps: f64,
+    /// The command in effect at the start.
+    pub u: f64,
+    /// Commands sampled before the start that take effect after it (a loop with latency):
+    /// `(seconds after the start, command)`, in time order.
+    pub pending: Vec<(f64, f64)>,
+    /// The link's elastic angles and rates (rad, rad/s), when known; else straight. The lumped
+    /// backend only (the rapier chain starts straight).
+    pub elastic: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Loaded {
@@ -481,6 +501,7 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
         model,
         urdf_text,
         sample_times_secs: None,
+        start: None,
     };
     if let Some(log) = loaded.scenario.timing.replay_log.clone() {
         let run = super::runlog::read_run(&dir.join(&log))

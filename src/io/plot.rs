@@ -21,6 +21,8 @@ pub struct Trace {
     pub x: Vec<f64>,
     /// Ordinates.
     pub y: Vec<f64>,
+    /// Colour, as an index into the palette; `None`: the trace's place in its panel.
+    pub colour: Option<usize>,
 }
 
 /// One panel: traces sharing axes.
@@ -109,7 +111,7 @@ pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> 
                         .draw()
                         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
                     for (i, t) in panel.traces.iter().enumerate() {
-                        let color = Palette99::pick(i).to_rgba();
+                        let color = Palette99::pick(t.colour.unwrap_or(i)).to_rgba();
                         let pts: Vec<(f64, f64)> = t
                             .x
                             .iter()
@@ -144,7 +146,12 @@ pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> 
 }
 
 fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
-    Trace { name: name.into(), x: x.to_vec(), y: y.to_vec() }
+    Trace { name: name.into(), x: x.to_vec(), y: y.to_vec(), colour: None }
+}
+
+/// A trace in a colour of its own, the same in every panel it appears in.
+fn coloured(name: &str, x: &[f64], y: &[f64], colour: usize) -> Trace {
+    Trace { colour: Some(colour), ..trace(name, x, y) }
 }
 
 fn panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
@@ -188,7 +195,7 @@ fn tip_spectrum(log: &RunLog) -> Panel {
         x_label: "frequency (Hz)".into(),
         y_label: "power".into(),
         log: true,
-        traces: vec![Trace { name: "tip accel".into(), x: f, y: p }],
+        traces: vec![Trace { name: "tip accel".into(), x: f, y: p, colour: None }],
     }
 }
 
@@ -225,6 +232,7 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
                 name: if k.is_empty() { m.to_string() } else { k.clone() },
                 x: rows.iter().map(|r| num(&r[n_col])).collect(),
                 y: rows.iter().map(|r| num(&r[c])).collect(),
+                colour: None,
             })
             .collect();
         panels.push(Panel {
@@ -243,6 +251,7 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
                 name: format!("mode {k}"),
                 x: rows.iter().map(|r| num(&r[n_col])).collect(),
                 y: rows.iter().map(|r| (num(&r[f]) / num(&r[b]) - 1.0).abs()).collect(),
+                colour: None,
             });
         }
     }
@@ -287,7 +296,7 @@ pub fn histogram_figure(csv: &str, metric: &str, bins: usize) -> Result<Figure> 
         x_label: metric.to_string(),
         y_label: "runs".into(),
         log: false,
-        traces: vec![Trace { name: metric.to_string(), x: xs, y: ys }],
+        traces: vec![Trace { name: metric.to_string(), x: xs, y: ys, colour: None }],
     };
     Ok(Figure { panels: vec![panel] })
 }
@@ -295,19 +304,21 @@ pub fn histogram_figure(csv: &str, metric: &str, bins: usize) -> Result<Figure> 
 /// Two runs on shared axes: hub angles (A's reference too), their difference `diff` at times
 /// `diff_t`, and both control signals.
 pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, diff_t: &[f64], diff: &[f64]) -> Figure {
+    // One colour per run across every panel: A, B, A's reference, the difference.
+    let (ca, cb, cref, cdiff) = (0, 1, 2, 3);
     Figure {
         panels: vec![
             panel(
                 "hub angle",
                 "rad",
                 vec![
-                    trace(&format!("{name_a} desired"), &a.t, &a.theta_d),
-                    trace(name_a, &a.t, &a.theta),
-                    trace(name_b, &b.t, &b.theta),
+                    coloured(&format!("{name_a} desired"), &a.t, &a.theta_d, cref),
+                    coloured(name_a, &a.t, &a.theta, ca),
+                    coloured(name_b, &b.t, &b.theta, cb),
                 ],
             ),
-            panel("hub angle difference (A - B)", "rad", vec![trace("difference", diff_t, diff)]),
-            panel("control signal", "u", vec![trace(name_a, &a.t, &a.u), trace(name_b, &b.t, &b.u)]),
+            panel("hub angle difference (A - B)", "rad", vec![coloured("difference", diff_t, diff, cdiff)]),
+            panel("control signal", "u", vec![coloured(name_a, &a.t, &a.u, ca), coloured(name_b, &b.t, &b.u, cb)]),
         ],
     }
 }

@@ -25,6 +25,7 @@ impl Staged {
             bail!("{}: the folder {} does not exist", target.display(), dir.display());
         }
         let name = target.file_name().context("output path has no file name")?.to_string_lossy();
+        clean_stale(dir, &name);
         let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
         Ok(Self { tmp, target: target.to_path_buf(), done: false })
     }
@@ -47,6 +48,30 @@ impl Drop for Staged {
     fn drop(&mut self) {
         if !self.done {
             let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Removes the partial files of `name` in `dir` left by runs that died without cleaning up (a
+/// `kill -9`, a power cut): `.<name>.partial-<pid>` whose process no longer exists. One of a
+/// process still alive, whatever it is, is left alone. Where processes cannot be looked up (no
+/// `/proc`), the stale files are only named in a warning.
+fn clean_stale(dir: &Path, name: &str) {
+    let prefix = format!(".{name}.partial-");
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let can_look = Path::new("/proc/self").exists();
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        if pid == std::process::id() {
+            continue;
+        }
+        if !can_look {
+            eprintln!("warning: {} may be left over from an interrupted run", e.path().display());
+        } else if !Path::new(&format!("/proc/{pid}")).exists() {
+            if std::fs::remove_file(e.path()).is_ok() {
+                eprintln!("removed {}, left by an interrupted run (process {pid})", e.path().display());
+            }
         }
     }
 }

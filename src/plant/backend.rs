@@ -75,6 +75,8 @@ pub struct Plant {
     start_qd: Vec<f64>,
     last_h: f64,
     scratch: (DVector<f64>, Vec<f64>, Vec<f64>),
+    /// Added to the rapier chain's hub angle (a start turned away from 0).
+    hub_offset_rad: f64,
 }
 
 impl Plant {
@@ -119,6 +121,7 @@ impl Plant {
             start_qd: vec![0.0; n],
             last_h: 0.0,
             scratch: (DVector::zeros(n - 1), vec![0.0; n], vec![0.0; n]),
+            hub_offset_rad: 0.0,
         }
     }
 
@@ -139,10 +142,45 @@ impl Plant {
         }
     }
 
+    /// Puts the hub at `theta_rad` turning at `omega_radps`, the link bent to `elastic` (angles and
+    /// rates) or straight and turning with it. The rapier chain starts straight whatever is given.
+    pub fn set_hub_state(
+        &mut self,
+        theta_rad: f64,
+        omega_radps: f64,
+        elastic: Option<&(Vec<f64>, Vec<f64>)>,
+    ) -> Result<(), PlantError> {
+        match &mut self.engine {
+            Engine::Rapier(c) => {
+                // The chain turns freely in a plane without gravity: a turned start is the same
+                // motion turned, so the hub angle is carried as an offset on what is read.
+                self.hub_offset_rad = theta_rad - c.state().q[0];
+                let mut qd = vec![0.0; c.state().qd.len()];
+                qd[0] = omega_radps;
+                c.set_velocities(&qd);
+                Ok(())
+            }
+            Engine::Lumped(l) => {
+                let n = l.model().dofs();
+                let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+                q[0] = theta_rad;
+                qd[0] = omega_radps;
+                if let Some((phi, phid)) = elastic {
+                    for i in 1..n {
+                        q[i] = phi.get(i - 1).copied().unwrap_or(0.0);
+                        qd[i] = phid.get(i - 1).copied().unwrap_or(0.0);
+                    }
+                }
+                l.set_state(&q, &qd);
+                Ok(())
+            }
+        }
+    }
+
     /// Hub angle (rad).
     pub fn hub_angle_rad(&self) -> f64 {
         match &self.engine {
-            Engine::Rapier(c) => c.state().q[0],
+            Engine::Rapier(c) => c.state().q[0] + self.hub_offset_rad,
             Engine::Lumped(l) => l.hub_angle_rad(),
         }
     }
@@ -182,7 +220,7 @@ impl Plant {
                 let s = c.state();
                 let tip = self.planar.tip_inset(&s.q, &s.qd, &s.qdd, self.inset_m);
                 Reads {
-                    hub_angle_rad: s.q[0],
+                    hub_angle_rad: s.q[0] + self.hub_offset_rad,
                     hub_rate_radps: s.qd[0],
                     deflection_m: tip.deflection_m,
                     tangential_mps2: tip.tangential_mps2,
@@ -227,7 +265,7 @@ impl Plant {
                     Axis::Tangential => tip.tangential_mps2,
                     Axis::Radial => tip.radial_mps2,
                 };
-                (q[0], a)
+                (q[0] + self.hub_offset_rad, a)
             }
             (Engine::Lumped(l), Some(rows)) => {
                 l.peek(offset_secs);
@@ -279,7 +317,13 @@ impl Plant {
         match &mut self.engine {
             Engine::Rapier(c) => {
                 let s = c.state();
-                (&s.q, &s.qd, &s.qdd)
+                if self.hub_offset_rad == 0.0 {
+                    return (&s.q, &s.qd, &s.qdd);
+                }
+                let (_, q, _) = &mut self.scratch;
+                q.copy_from_slice(&s.q);
+                q[0] += self.hub_offset_rad;
+                (q, &s.qd, &s.qdd)
             }
             Engine::Lumped(l) => l.state(),
         }

@@ -122,6 +122,52 @@ impl LumpedModel {
         Modes { omega_radps: omega, shapes, damping_ratio: zeta }
     }
 
+    /// The link's elastic state under a prescribed hub motion: with the hub's acceleration
+    /// `theta_ddot` held between the sample times `t` (s), each clamped-hub mode below `max_hz` obeys
+    /// `eta'' + 2 zeta w eta' + w^2 eta = -(Phi^T M e_0) theta''`, integrated exactly from rest at
+    /// `t[0]`; the modes above `max_hz` are left out (they barely move and would need the hub's
+    /// acceleration far more finely than a log gives it). Returns `(phi, phi')` at every sample.
+    pub fn elastic_response(&self, t: &[f64], theta_ddot: &[f64], max_hz: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+        let n = self.dofs();
+        let modes = self.modes(true);
+        let keep: Vec<usize> =
+            (0..modes.omega_radps.len()).filter(|&i| modes.omega_radps[i] / std::f64::consts::TAU <= max_hz).collect();
+        // Modal force per unit hub acceleration.
+        let gain: Vec<f64> =
+            keep.iter().map(|&i| -(1..n).map(|r| modes.shapes[(r, i)] * self.mass[(r, 0)]).sum::<f64>()).collect();
+        let mut eta = vec![(0.0f64, 0.0f64); keep.len()];
+        let mut out = Vec::with_capacity(t.len());
+        let state = |eta: &[(f64, f64)]| {
+            let mut phi = vec![0.0; n - 1];
+            let mut phid = vec![0.0; n - 1];
+            for (k, &i) in keep.iter().enumerate() {
+                for r in 1..n {
+                    phi[r - 1] += modes.shapes[(r, i)] * eta[k].0;
+                    phid[r - 1] += modes.shapes[(r, i)] * eta[k].1;
+                }
+            }
+            (phi, phid)
+        };
+        out.push(state(&eta));
+        for j in 1..t.len() {
+            let h = t[j] - t[j - 1];
+            for (k, &i) in keep.iter().enumerate() {
+                let (w, z) = (modes.omega_radps[i], modes.damping_ratio[i].min(0.999));
+                let (sigma, wd) = (z * w, w * (1.0 - z * z).sqrt());
+                // About the static deflection under the held acceleration.
+                let p = gain[k] * theta_ddot[j - 1] / (w * w);
+                let (y0, v0) = (eta[k].0 - p, eta[k].1);
+                let (s, c) = (wd * h).sin_cos();
+                let e = (-sigma * h).exp();
+                let y = e * (y0 * c + (v0 + sigma * y0) / wd * s);
+                let v = e * (v0 * c - (sigma * v0 + w * w * y0) / wd * s);
+                eta[k] = (p + y, v);
+            }
+            out.push(state(&eta));
+        }
+        out
+    }
+
     /// Kinetic energy `q'^T M q' / 2` (J).
     pub fn kinetic_energy_j(&self, qd: &[f64]) -> f64 {
         let v = DVector::from_column_slice(qd);

@@ -117,6 +117,8 @@ struct ModalForm {
     /// Columns of `V` for the kept modes, as `(state index, entry)` over their block
     /// (`x = sum_k weight_k Re(V_k z_k)`).
     cols: Vec<Vec<(usize, C64)>>,
+    /// Rows of `V^-1` for the kept modes, the same way (`z_k = W_k x`).
+    rows: Vec<Vec<(usize, C64)>>,
     /// The rigid mode's rate `eta_0'` as a row over the kept modes, weights included, entries below
     /// rounding dropped (one mode when the damping is proportional).
     rigid_rate: Vec<(usize, C64)>,
@@ -149,6 +151,7 @@ impl ModalForm {
             beta_over_lambda: Vec::new(),
             rigid_rate: Vec::new(),
             cols: Vec::new(),
+            rows: Vec::new(),
         };
         // The undamped modes couple only through C: modes whose coupling is below rounding
         // (|C_ij| <= 1e-10 sqrt(C_ii C_jj); positive semi-definiteness bounds it by 1) are apart.
@@ -268,6 +271,7 @@ impl ModalForm {
             self.beta.push(beta[col]);
             self.beta_over_lambda.push((*l != C64::new(0.0, 0.0)).then(|| beta[col] / self.lambda[kept]));
             self.cols.push(column);
+            self.rows.push((0..k).map(|c| (idx[c], w[(col, c)])).collect());
         }
         Ok(())
     }
@@ -542,6 +546,27 @@ impl LumpedSim {
         self.peeked_at = f64::NAN;
         self.tau = hub_torque_nm;
         self.time_secs += dt_secs;
+    }
+
+    /// Sets the state to `q`, `q'` (any held torque is forgotten).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) {
+        let f = &self.form;
+        let (n, nf) = (f.n, f.n - 1);
+        let mq = &self.model.mass * DVector::from_column_slice(q);
+        let mqd = &self.model.mass * DVector::from_column_slice(qd);
+        let eta: Vec<f64> = (0..n).map(|j| f.phi.column(j).dot(&mq)).collect();
+        let etad: Vec<f64> = (0..n).map(|j| f.phi.column(j).dot(&mqd)).collect();
+        let mut x = vec![0.0; nf + n];
+        for i in 0..nf {
+            x[i] = f.omega[i] * eta[i + 1];
+        }
+        x[nf..].copy_from_slice(&etad);
+        for (zk, row) in self.z.iter_mut().zip(&f.rows) {
+            *zk = row.iter().map(|&(r, w)| w * x[r]).sum();
+        }
+        self.eta0 = eta[0];
+        self.tau = 0.0;
+        self.peeked_at = f64::NAN;
     }
 
     /// The exact state `offset_secs` into the last step (taken with `keep_start`), for the

@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::apply;
-use crate::closed_loop::run::run;
+use crate::closed_loop::run::{run, stop};
 use crate::closed_loop::scenario::{from_text, Loaded};
 use crate::io::mcap::{McapRecorder, RunInfo};
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
@@ -183,6 +183,7 @@ pub fn run_points(
     let mut rows: Vec<Row> = pool.install(|| {
         points
             .par_iter()
+            .filter(|_| stop::requested().is_none())
             .map(|p| {
                 let r = run_point(&base, scenario, dir, p, mcap_dir);
                 tick();
@@ -190,6 +191,15 @@ pub fn run_points(
             })
             .collect()
     });
+    // An interrupted sweep writes no table: the points it finished keep their MCAPs, the others
+    // left nothing.
+    if stop::requested().is_some() {
+        bail!(
+            "the sweep was interrupted after {} of {} points",
+            rows.iter().filter(|r| r.error.is_none()).count(),
+            points.len()
+        );
+    }
     rows.sort_by_key(|r| r.index);
     Ok(rows)
 }
