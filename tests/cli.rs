@@ -113,3 +113,40 @@ fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
     assert!(names.iter().all(|n| !n.starts_with('.')), "partial files left: {names:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The live view does not change the MCAP: a run served with `--live` (no client, any free port,
+/// paced at 1000x) writes the same bytes as one without; the server stops by itself at the end,
+/// and a bad address or speed is a clear error before anything runs.
+#[test]
+fn live_view_leaves_the_mcap_unchanged_and_stops_by_itself() {
+    let dir = std::env::temp_dir().join(format!("flexlink-cli-live-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("short.toml");
+    std::fs::write(
+        &scenario,
+        format!("duration_secs = 1.0\n[model]\nurdf = {:?}\n[controller]\nkind = \"pid\"\n", model(4)),
+    )
+    .unwrap();
+    let run = |name: &str, live: &[&str]| {
+        let out_path = dir.join(name);
+        let started = std::time::Instant::now();
+        let out = flexlink().arg("run").arg(&scenario).arg("--out").arg(&out_path).args(live).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(started.elapsed().as_secs_f64() < 60.0);
+        (std::fs::read(out_path).unwrap(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (plain, _) = run("plain.mcap", &[]);
+    let (live, err) = run("live.mcap", &["--live", "127.0.0.1:0", "--speed", "1000"]);
+    assert!(err.contains("live view on ws://127.0.0.1:"), "{err}");
+    assert_eq!(plain, live);
+    for (args, want) in [
+        (&["--live", "127.0.0.1:port"][..], "the port must be a number"),
+        (&["--live", ":0", "--speed", "0"][..], "--speed 0"),
+        (&["--speed", "2"][..], "--live"),
+    ] {
+        let out = flexlink().arg("run").arg(&scenario).arg("--no-mcap").args(args).output().unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && e.contains(want) && !e.contains("panicked"), "{args:?}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -175,7 +175,26 @@ fn messages(path: &Path) -> (mcap::Summary, Vec<(String, u64, serde_json::Value)
             .unwrap()
     {
         let m = m.unwrap();
-        out.push((m.channel.topic.clone(), m.log_time, serde_json::from_slice(&m.data).unwrap()));
+        // JSON topics as values; Foxglove's protobuf topics decoded by the SDK's own types.
+        let v = match m.channel.message_encoding.as_str() {
+            "json" => serde_json::from_slice(&m.data).unwrap(),
+            "protobuf" => {
+                use foxglove::Decode;
+                match m.channel.topic.as_str() {
+                    "/tf" => {
+                        let tf = foxglove::messages::FrameTransforms::decode(&m.data[..]).unwrap();
+                        serde_json::json!({ "transforms": tf.transforms.len() })
+                    }
+                    "/scene" => {
+                        let s = foxglove::messages::SceneUpdate::decode(&m.data[..]).unwrap();
+                        serde_json::json!({ "entities": s.entities.len() })
+                    }
+                    t => panic!("unexpected protobuf topic {t}"),
+                }
+            }
+            e => panic!("unexpected encoding {e}"),
+        };
+        out.push((m.channel.topic.clone(), m.log_time, v));
     }
     (summary, out)
 }
@@ -207,14 +226,23 @@ fn mcap_reads_back_and_is_reproducible() {
     let s = run_to_mcap(&text, &a);
     let (summary, msgs) = messages(&a);
     let topics: std::collections::BTreeSet<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
-    for t in flexlink::io::mcap::TOPICS {
+    for t in flexlink::io::topics::TOPICS {
         assert!(topics.contains(t), "missing {t}");
     }
     for c in summary.channels.values() {
         let schema = c.schema.as_ref().expect("schema");
-        assert_eq!(schema.encoding, "jsonschema");
-        assert_eq!(c.message_encoding, "json");
-        let _: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        if c.topic == "/tf" || c.topic == "/scene" {
+            // Foxglove's messages with the SDK's schemas: protobuf, a FileDescriptorSet.
+            assert_eq!(c.message_encoding, "protobuf");
+            assert_eq!(schema.encoding, "protobuf");
+            let want = if c.topic == "/tf" { "foxglove.FrameTransforms" } else { "foxglove.SceneUpdate" };
+            assert_eq!(schema.name, want);
+            assert!(schema.data.len() > 1000, "{} bytes: the SDK's full descriptor", schema.data.len());
+        } else {
+            assert_eq!(schema.encoding, "jsonschema");
+            assert_eq!(c.message_encoding, "json");
+            let _: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        }
     }
     let count = |t: &str| msgs.iter().filter(|m| m.0 == t).count() as u64;
     for t in ["/reference", "/state", "/sensors", "/control", "/actuator"] {
@@ -223,6 +251,12 @@ fn mcap_reads_back_and_is_reproducible() {
     // 60 Hz on a fixed grid over 2 s: 120 or 121 frames (the last grid point falls at 2 s).
     assert!((120..=121).contains(&count("/tf")), "{}", count("/tf"));
     assert_eq!(count("/scene"), count("/tf"));
+    // One frame and one entity per body (the hub and every segment), in every 3D message.
+    let bodies = scenario(&text).model.bodies.len() as u64;
+    for m in msgs.iter().filter(|m| m.0 == "/tf" || m.0 == "/scene") {
+        let n = m.2["transforms"].as_u64().or(m.2["entities"].as_u64());
+        assert_eq!(n, Some(bodies), "{}", m.0);
+    }
     assert!(msgs.windows(2).all(|w| w[0].1 <= w[1].1), "log time must not go back");
     // Values: max |u| and ITAE recomputed from the file equal the summary.
     let u_max = msgs.iter().filter(|m| m.0 == "/control").map(|m| m.2["u"].as_f64().unwrap().abs()).fold(0.0, f64::max);

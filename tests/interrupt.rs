@@ -92,6 +92,47 @@ fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
     }
 }
 
+/// Test 1 for the live view: SIGINT to a run served with `--live` (paced to real time, waiting for
+/// a client that never comes) ends it with 130 within a bound, the server closed, nothing partial.
+#[test]
+fn an_interrupted_live_run_stops_its_server() {
+    let d = temp("live");
+    let sc = long_scenario(&d);
+    let mcap = d.join("live.mcap");
+    let mut child = flexlink()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&mcap)
+        .args(["--live", "127.0.0.1:0", "--live-wait", "30"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The address line comes once the server listens.
+    let mut err = child.stderr.take().unwrap();
+    let mut seen = Vec::new();
+    let mut byte = [0u8; 1];
+    while !String::from_utf8_lossy(&seen).contains('\n') {
+        use std::io::Read as _;
+        assert_eq!(err.read(&mut byte).unwrap(), 1, "flexlink closed stderr early");
+        seen.push(byte[0]);
+    }
+    let line = String::from_utf8_lossy(&seen).into_owned();
+    assert!(line.contains("live view on ws://127.0.0.1:"), "{line}");
+    std::thread::sleep(Duration::from_millis(200));
+    let t = Instant::now();
+    signal(&child, "-INT");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert!(t.elapsed().as_secs_f64() < 10.0, "took {:?} to stop", t.elapsed());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    assert!(rest.contains("interrupted") && !rest.contains("panicked"), "{rest}");
+    assert!(partials(&d).is_empty() && !mcap.exists(), "left behind: {:?}", partials(&d));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// Test 1 for a sweep with `--mcap`: SIGINT stops its workers, exit 130, every point's MCAP is
 /// either complete (it finished before) or absent, no partial file, no table.
 #[test]

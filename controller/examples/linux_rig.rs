@@ -6,6 +6,11 @@
 //!
 //! It arms the rig, runs the paper's reference for 10 s at 1 kHz with the intelligent controller,
 //! then disarms. Any fault stops the motor and ends the run with the fault printed.
+//!
+//! With `--features live` it also serves the rig over the Foxglove WebSocket protocol (the Foxglove
+//! SDK's server, on `FLEXLINK_LIVE_ADDR` or 127.0.0.1:8765): topic `/rig`, JSON, one message per
+//! control step with the hub angle and tip acceleration the controller saw, the reference, the
+//! sliding surface and the command, as `flexlink run --live` serves a simulated run's `/control`.
 
 use std::fs;
 use std::time::{Duration, Instant};
@@ -88,17 +93,75 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rig = Rig::new(accel, encoder, motor, clock, SafetyConfig::default()).map_err(|e| format!("rig: {e:?}"))?;
     let mut controller = Intelligent::<f32, 7>::intelligent(SmcParams::default()).map_err(|e| format!("{e}"))?;
 
+    #[cfg(feature = "live")]
+    let live = live::Live::start()?;
+
     rig.arm();
     let start = Instant::now();
     let mut next = start;
     while start.elapsed() < Duration::from_secs(10) {
-        if let Err(e) = control_step(&mut rig, &mut controller, &Trajectory::PAPER, 0) {
-            let _ = rig.disarm();
-            return Err(format!("stopped: {e:?} (state {:?})", rig.state()).into());
+        match control_step(&mut rig, &mut controller, &Trajectory::PAPER, 0) {
+            #[cfg(feature = "live")]
+            Ok(cmd) => live.publish(start.elapsed(), &Trajectory::PAPER, &cmd),
+            #[cfg(not(feature = "live"))]
+            Ok(_) => {}
+            Err(e) => {
+                let _ = rig.disarm();
+                return Err(format!("stopped: {e:?} (state {:?})", rig.state()).into());
+            }
         }
         next += Duration::from_millis(1);
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
     }
     rig.disarm().map_err(|e| format!("{e:?}"))?;
     Ok(())
+}
+
+#[cfg(feature = "live")]
+mod live {
+    use std::time::Duration;
+
+    use flexlink_controller::{Command, Trajectory};
+    use foxglove::{PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
+
+    const SCHEMA: &str = r#"{"title":"flexlink.Rig","type":"object","properties":{
+        "t_secs":{"type":"number"},"theta_d_rad":{"type":"number"},"theta_rad":{"type":"number"},
+        "tip_accel_mps2":{"type":"number"},"s":{"type":"number"},"u":{"type":"number"},
+        "saturated":{"type":"boolean"}}}"#;
+
+    /// The rig's live view: the server and its one channel.
+    pub struct Live {
+        _server: WebSocketServerHandle,
+        channel: std::sync::Arc<RawChannel>,
+    }
+
+    impl Live {
+        pub fn start() -> Result<Self, Box<dyn std::error::Error>> {
+            let addr = std::env::var("FLEXLINK_LIVE_ADDR").unwrap_or_else(|_| "127.0.0.1:8765".into());
+            let (host, port) = addr.rsplit_once(':').ok_or("FLEXLINK_LIVE_ADDR: expected HOST:PORT")?;
+            let channel = foxglove::ChannelBuilder::new("/rig")
+                .message_encoding("json")
+                .schema(Schema::new("flexlink.Rig", "jsonschema", SCHEMA.as_bytes().to_vec()))
+                .build_raw()?;
+            let server = WebSocketServer::new().name("flexlink rig").bind(host, port.parse()?).start_blocking()?;
+            eprintln!("live view on ws://{host}:{}", server.port());
+            Ok(Self { _server: server, channel })
+        }
+
+        /// One control step; the log time is the time since the run started.
+        pub fn publish(&self, t: Duration, reference: &Trajectory, c: &Command<f32>) {
+            let t_secs = t.as_secs_f64();
+            let e = &c.terms.estimates;
+            let msg = format!(
+                r#"{{"t_secs":{t_secs},"theta_d_rad":{},"theta_rad":{},"tip_accel_mps2":{},"s":{},"u":{},"saturated":{}}}"#,
+                reference.sample::<f64>(t_secs).pos_rad,
+                e.theta_rad,
+                e.tip_accel_mps2,
+                c.terms.s,
+                c.u,
+                c.saturated
+            );
+            self.channel.log_with_meta(msg.as_bytes(), PartialMetadata { log_time: Some(t.as_nanos() as u64) });
+        }
+    }
 }

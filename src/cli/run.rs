@@ -10,6 +10,7 @@ use crate::closed_loop::runlog::{read_run, RunLog};
 use crate::closed_loop::sample::Recorder;
 use crate::closed_loop::scenario::load;
 use crate::io::csv::CsvRecorder;
+use crate::io::live::{LiveOptions, LiveView};
 use crate::io::mcap::{McapRecorder, RunInfo};
 use crate::studies::compare::compare;
 
@@ -33,6 +34,16 @@ pub struct RunArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Serve the run live over the Foxglove WebSocket protocol on ADDR (HOST:PORT, :PORT or PORT;
+    /// default 127.0.0.1:8765), paced by --speed. Open it in Foxglove with "Open connection".
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "")]
+    pub live: Option<String>,
+    /// With --live: simulated seconds per wall second (1 is real time).
+    #[arg(long, default_value_t = 1.0, requires = "live")]
+    pub speed: f64,
+    /// With --live: wait up to SECS for a client to subscribe before the run starts.
+    #[arg(long, value_name = "SECS", default_value_t = 0.0, requires = "live")]
+    pub live_wait: f64,
 }
 
 pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
@@ -58,7 +69,18 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
         Some(p) => Some(CsvRecorder::create(p, a.force)?),
         None => None,
     };
+    let mut live = match &a.live {
+        Some(addr) => {
+            let (host, port) = LiveOptions::parse_addr(addr)?;
+            let o = LiveOptions { host, port, speed: a.speed, wait_secs: a.live_wait, scene_hz: sc.output.scene_hz };
+            Some(LiveView::start(&loaded.model, &o)?)
+        }
+        None => None,
+    };
     let mut recorders: Vec<&mut dyn Recorder> = Vec::new();
+    if let Some(l) = live.as_mut() {
+        recorders.push(l);
+    }
     if let Some(m) = mcap.as_mut() {
         recorders.push(m);
     }
@@ -96,6 +118,9 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
     };
     let outcome = run(&loaded, &mut recorders, &mut progress).with_context(|| format!("running {file}"))?;
     drop(recorders);
+    if let Some(l) = live {
+        l.finish();
+    }
     if let Some(m) = mcap {
         m.finish()?;
     }

@@ -83,6 +83,10 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
         mcap::MessageStream::new_with_options(data, enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs))?
     {
         let m = m?;
+        // flexlink's own topics are JSON; the 3D ones (Foxglove's protobuf messages) are not read.
+        if m.channel.message_encoding != "json" {
+            continue;
+        }
         let v: serde_json::Value = serde_json::from_slice(&m.data)?;
         match m.channel.topic.as_str() {
             "/reference" => {

@@ -5,6 +5,8 @@
 //! plant or runs a controller.
 
 pub mod csv;
+pub mod live;
 pub mod mcap;
 pub mod plot;
 pub mod staged;
+pub mod topics;

@@ -68,10 +68,8 @@ fn clean_stale(dir: &Path, name: &str) {
         }
         if !can_look {
             eprintln!("warning: {} may be left over from an interrupted run", e.path().display());
-        } else if !Path::new(&format!("/proc/{pid}")).exists() {
-            if std::fs::remove_file(e.path()).is_ok() {
-                eprintln!("removed {}, left by an interrupted run (process {pid})", e.path().display());
-            }
+        } else if !Path::new(&format!("/proc/{pid}")).exists() && std::fs::remove_file(e.path()).is_ok() {
+            eprintln!("removed {}, left by an interrupted run (process {pid})", e.path().display());
         }
     }
 }
