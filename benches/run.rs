@@ -1,6 +1,6 @@
 //! Wall time of whole 10-s closed-loop runs:
 //! - the paper scenario (default model N = 8) on the rapier chain, with and without the MCAP, and on
-//!   the lumped backend;
+//!   the lumped backend, alone, with the MCAP and with the live view (no client, unpaced);
 //! - the hub PD on the default device against N (lumped 1..128, rapier 1..32) and against the loop
 //!   rate (300, 1200, 4800 Hz at N = 8);
 //! - the as-run intelligent experiment (rig model N = 16) on the lumped backend, its clock replayed
@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::scenario::{from_text, load, Backend, Loaded};
+use flexlink::io::live::{LiveOptions, LiveView};
 use flexlink::io::mcap::{McapRecorder, RunInfo};
 
 fn root() -> PathBuf {
@@ -39,9 +40,34 @@ fn paper(c: &mut Criterion) {
             rec.finish().unwrap();
         })
     });
+    eprintln!("MCAP of the rapier run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     let mut lumped = loaded.clone();
     lumped.scenario.physics.backend = Backend::Lumped;
     g.bench_function("lumped_backend", |b| b.iter(|| run(&lumped, &mut [], &mut |_| {}).unwrap()));
+    // Where the physics is cheap, the recorders' own cost shows.
+    g.bench_function("lumped_with_mcap", |b| {
+        b.iter(|| {
+            let info = RunInfo {
+                scenario_file: "paper-intelligent.toml",
+                scenario_text: &lumped.text,
+                urdf_text: &lumped.urdf_text,
+                seed: 1,
+            };
+            let mut rec = McapRecorder::create(&out, true, &lumped.model, &info, 60.0).unwrap();
+            run(&lumped, &mut [&mut rec], &mut |_| {}).unwrap();
+            rec.finish().unwrap();
+        })
+    });
+    eprintln!("MCAP of the lumped run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
+    // The live view with no client, unpaced: the server's start and stop and the publishing.
+    let live = LiveOptions { host: "127.0.0.1".into(), port: 0, speed: 1e9, wait_secs: 0.0, scene_hz: 60.0 };
+    g.bench_function("lumped_with_live", |b| {
+        b.iter(|| {
+            let mut view = LiveView::start(&lumped.model, &live).unwrap();
+            run(&lumped, &mut [&mut view], &mut |_| {}).unwrap();
+            view.finish();
+        })
+    });
     g.finish();
     let _ = std::fs::remove_file(&out);
 }
