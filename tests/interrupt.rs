@@ -170,22 +170,27 @@ fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
 }
 
 /// Test 2. A partial file of a dead process is removed by the next run writing the same output;
-/// one of a live process (this test's own) is left alone.
+/// one of a live process (this test's own) is left alone, and so is one another machine wrote (on
+/// a shared file system its process number means nothing here).
 #[test]
 fn stale_partials_of_dead_runs_are_cleaned_and_live_ones_kept() {
     let d = temp("stale");
     // A process that has ended: its pid is dead.
     let mut gone = Command::new("true").spawn().unwrap();
     gone.wait().unwrap();
-    let dead = d.join(format!(".out.mcap.partial-{}", gone.id()));
-    let live = d.join(format!(".out.mcap.partial-{}", std::process::id()));
+    let host = flexlink::io::staged::host();
+    let dead = d.join(format!(".out.mcap.partial-{host}-{}", gone.id()));
+    let live = d.join(format!(".out.mcap.partial-{host}-{}", std::process::id()));
+    let elsewhere = d.join(format!(".out.mcap.partial-another-node-{}", gone.id()));
     std::fs::write(&dead, b"left by a kill -9").unwrap();
     std::fs::write(&live, b"still being written").unwrap();
+    std::fs::write(&elsewhere, b"being written on another node").unwrap();
     let sc = root().join("scenarios/hub-pd.toml");
     let out = flexlink().arg("run").arg(&sc).arg("--out").arg(d.join("out.mcap")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!dead.exists(), "the dead run's partial file is still there");
     assert!(live.exists(), "a live run's partial file was removed");
+    assert!(elsewhere.exists(), "another machine's partial file was removed");
     assert!(String::from_utf8_lossy(&out.stderr).contains("left by an interrupted run"));
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -165,3 +165,71 @@ fn monte_carlo_draws_and_distributions() {
     let d = distribution(&rows, "itae").unwrap();
     assert_eq!((d.min, d.q1, d.median, d.q3, d.max), (1.0, 2.0, 3.0, 4.0, 5.0));
 }
+
+/// Test 5 through the binary, as a batch scheduler runs it: shards 0/3 and 2/3 with `--shard I/N`
+/// and shard 1 with `--shard slurm` from a job array's environment, each writing its own files
+/// (table and manifest) into one folder; `sweep-merge FOLDER` equals the unsharded table byte for
+/// byte; a missing shard, a shard given twice and a shard of another sweep are refused by name.
+#[test]
+fn shards_from_the_binary_merge_and_incomplete_sets_are_refused() {
+    let file = base_file("cli-shards");
+    let dir = file.parent().unwrap().to_path_buf();
+    let bin = env!("CARGO_BIN_EXE_flexlink");
+    let sweep = |out: &Path, extra: &[&str], env: &[(&str, &str)]| {
+        let o = std::process::Command::new(bin)
+            .arg("sweep")
+            .arg(&file)
+            .args(["--elements", "1,2", "--set", "controller.kd=0.2,0.4", "--jobs", "1", "--out-dir"])
+            .arg(out)
+            .args(extra)
+            .envs(env.iter().copied())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let merge = |args: &[&Path], out: &Path| {
+        let mut c = std::process::Command::new(bin);
+        c.arg("sweep-merge").args(args).arg("--out").arg(out);
+        let o = c.output().unwrap();
+        (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (full, shards) = (dir.join("full"), dir.join("shards"));
+    sweep(&full, &[], &[]);
+    sweep(&shards, &["--shard", "0/3"], &[]);
+    sweep(&shards, &["--shard", "2/3"], &[]);
+    let array = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_COUNT", "3"), ("SLURM_ARRAY_TASK_MIN", "0")];
+    sweep(&shards, &["--shard", "slurm"], &array);
+    for i in 0..3 {
+        for ext in ["csv", "md", "json"] {
+            assert!(shards.join(format!("sweep.shard-{i}-of-3.{ext}")).exists(), "shard {i} .{ext}");
+        }
+    }
+    let merged = dir.join("merged.csv");
+    let (ok, err) = merge(&[&shards], &merged);
+    assert!(ok, "{err}");
+    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(full.join("sweep.csv")).unwrap());
+
+    // Shard 1 missing.
+    let partial = dir.join("partial");
+    std::fs::create_dir_all(&partial).unwrap();
+    for i in [0, 2] {
+        for ext in ["csv", "json"] {
+            let n = format!("sweep.shard-{i}-of-3.{ext}");
+            std::fs::copy(shards.join(&n), partial.join(&n)).unwrap();
+        }
+    }
+    let (ok, err) = merge(&[&partial], &dir.join("m1.csv"));
+    assert!(!ok && err.contains("shard 1 of 3 missing"), "{err}");
+    assert!(!dir.join("m1.csv").exists());
+    // Shard 0 twice (a copy in another folder).
+    let s0 = shards.join("sweep.shard-0-of-3.csv");
+    let (ok, err) = merge(&[&shards, &partial.join("sweep.shard-0-of-3.csv")], &dir.join("m2.csv"));
+    assert!(!ok && err.contains("shard 0 of 3 is given twice"), "{err}");
+    // A shard of another sweep (other values) among them.
+    let other = dir.join("other");
+    sweep(&other, &["--shard", "1/3", "--set", "controller.kp=5"], &[]);
+    let o1 = other.join("sweep.shard-1-of-3.csv");
+    let (ok, err) = merge(&[&s0, &o1, &shards.join("sweep.shard-2-of-3.csv")], &dir.join("m3.csv"));
+    assert!(!ok && err.contains("another sweep"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,7 +9,7 @@ use crate::closed_loop::scenario::load;
 use crate::io::staged::write_atomically;
 use crate::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
 use crate::studies::sweep::{grid, run_points, Axis};
-use crate::studies::table::{merge, to_csv, to_markdown};
+use crate::studies::table::{check_shards, fingerprint, merge, row_indices, to_csv, to_markdown, ShardManifest};
 
 /// Arguments of `flexlink sweep`.
 #[derive(Debug, Args)]
@@ -44,7 +44,9 @@ pub struct SweepArgs {
     /// Seed of the Monte Carlo draws.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Run only the points whose index is I mod N, e.g. 0/4 (for batch schedulers).
+    /// Run only the points whose index is I mod N, e.g. 0/4, or `slurm`: I and N from a Slurm job
+    /// array (SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN, SLURM_ARRAY_TASK_COUNT). Each shard writes
+    /// sweep.shard-I-of-N.csv/.md/.json; `sweep-merge` joins them.
     #[arg(long)]
     pub shard: Option<String>,
     /// Overwrite existing tables.
@@ -55,7 +57,8 @@ pub struct SweepArgs {
 /// Arguments of `flexlink sweep-merge`.
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// Shard tables (CSV).
+    /// Shard tables (CSV, each with its .json manifest), or folders holding them
+    /// (sweep.shard-I-of-N.csv); unsharded tables (no manifest) are joined by point index.
     #[arg(required = true)]
     pub tables: Vec<PathBuf>,
     /// The merged table (CSV).
@@ -77,19 +80,10 @@ pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
     for s in &a.sets {
         axes.push(Axis::parse(s)?);
     }
-    let shard = match &a.shard {
+    let shard = match a.shard.as_deref() {
         None => None,
-        Some(s) => {
-            let (i, n) = s.split_once('/').with_context(|| format!("--shard {s:?}: expected I/N"))?;
-            let (i, n): (usize, usize) = (
-                i.trim().parse().with_context(|| format!("--shard {s:?}: I"))?,
-                n.trim().parse().with_context(|| format!("--shard {s:?}: N"))?,
-            );
-            if n == 0 || i >= n {
-                bail!("--shard {s:?}: need 0 <= I < N");
-            }
-            Some((i, n))
-        }
+        Some("slurm") => Some(slurm_shard(&|k| std::env::var(k).ok())?),
+        Some(s) => Some(parse_shard(s)?),
     };
     // Check the base scenario before starting anything.
     load(&a.scenario)?;
@@ -99,7 +93,7 @@ pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
     let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
     let csv_path = dir.join(format!("sweep{suffix}.csv"));
     let md_path = dir.join(format!("sweep{suffix}.md"));
-    for p in [&csv_path, &md_path] {
+    for p in [&csv_path, &md_path, &dir.join(format!("sweep{suffix}.json"))] {
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to overwrite it", p.display());
         }
@@ -121,10 +115,35 @@ pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // Under Slurm, the cores the job was given; elsewhere every core.
+    let jobs = a
+        .jobs
+        .or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()))
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mcap_dir = if a.mcap { Some(dir.as_path()) } else { None };
+    let n_points = points.len();
     let rows = run_points(&a.scenario, points, shard, jobs, mcap_dir, &|| bar.inc(1))?;
     bar.finish_and_clear();
+    if let Some((i, n)) = shard {
+        // The manifest first: a table is only ever seen with the manifest that says what it is.
+        let sweep = format!(
+            "{} {} | {} | jitter {} | runs {} seed {}",
+            a.scenario.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned()),
+            fingerprint(base_text.as_bytes()),
+            axes.iter().map(|x| format!("{}={}", x.key, x.values.join(","))).collect::<Vec<_>>().join(" "),
+            a.jitters.join(" "),
+            a.runs,
+            a.seed
+        );
+        let m = ShardManifest {
+            shard: i,
+            shards: n,
+            points: n_points,
+            indices: rows.iter().map(|r| r.index).collect(),
+            sweep,
+        };
+        write_atomically(&dir.join(format!("sweep{suffix}.json")), serde_json::to_string_pretty(&m)?.as_bytes(), true)?;
+    }
     write_atomically(&csv_path, to_csv(&rows).as_bytes(), true)?;
     write_atomically(&md_path, to_markdown(&rows).as_bytes(), true)?;
     if a.json {
@@ -148,18 +167,111 @@ pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
 }
 
 pub(super) fn sweep_merge(a: &MergeArgs) -> Result<()> {
-    let tables: Vec<(String, String)> = a
-        .tables
-        .iter()
-        .map(|p| {
-            Ok((
-                p.display().to_string(),
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-            ))
-        })
-        .collect::<Result<_>>()?;
+    let mut files = Vec::new();
+    for p in &a.tables {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("reading {}", p.display()))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|f| {
+                    let n = f.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+                    n.starts_with("sweep.shard-") && n.ends_with(".csv")
+                })
+                .collect();
+            if found.is_empty() {
+                bail!("{}: no shard tables (sweep.shard-I-of-N.csv) in this folder", p.display());
+            }
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    let mut tables = Vec::new();
+    let mut shards = Vec::new();
+    for p in &files {
+        let name = p.display().to_string();
+        let text = std::fs::read_to_string(p).with_context(|| format!("reading {name}"))?;
+        let manifest = p.with_extension("json");
+        if manifest.exists() {
+            let m: ShardManifest = serde_json::from_str(
+                &std::fs::read_to_string(&manifest).with_context(|| format!("reading {}", manifest.display()))?,
+            )
+            .with_context(|| format!("{}: not a shard manifest", manifest.display()))?;
+            shards.push((name.clone(), m, row_indices(&name, &text)?));
+        }
+        tables.push((name, text));
+    }
+    if !shards.is_empty() {
+        if shards.len() != tables.len() {
+            let plain: Vec<&str> =
+                tables.iter().map(|t| t.0.as_str()).filter(|n| !shards.iter().any(|s| s.0 == *n)).collect();
+            bail!(
+                "{} ha{} no shard manifest (.json) while the other tables do",
+                plain.join(", "),
+                if plain.len() > 1 { "ve" } else { "s" }
+            );
+        }
+        check_shards(&shards)?;
+    }
     let merged = merge(&tables)?;
     write_atomically(&a.out, merged.as_bytes(), a.force)?;
-    eprintln!("wrote {}", a.out.display());
+    eprintln!("wrote {} ({} tables)", a.out.display(), tables.len());
     Ok(())
+}
+
+/// `I/N` as the user wrote it.
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s.split_once('/').with_context(|| format!("--shard {s:?}: expected I/N or slurm"))?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().with_context(|| format!("--shard {s:?}: I"))?,
+        n.trim().parse().with_context(|| format!("--shard {s:?}: N"))?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard {s:?}: need 0 <= I < N");
+    }
+    Ok((i, n))
+}
+
+/// The shard of a Slurm job array task, from its environment (`var`).
+fn slurm_shard(var: &dyn Fn(&str) -> Option<String>) -> Result<(usize, usize)> {
+    let get = |k: &str| -> Result<usize> {
+        let v = var(k).with_context(|| {
+            format!("--shard slurm: {k} is not set (submit the sweep as a job array, e.g. sbatch --array=0-3)")
+        })?;
+        v.trim().parse().with_context(|| format!("--shard slurm: {k}={v:?} is not a number"))
+    };
+    let (id, count) = (get("SLURM_ARRAY_TASK_ID")?, get("SLURM_ARRAY_TASK_COUNT")?);
+    let min = if var("SLURM_ARRAY_TASK_MIN").is_some() { get("SLURM_ARRAY_TASK_MIN")? } else { 0 };
+    if var("SLURM_ARRAY_TASK_STEP").is_some() && get("SLURM_ARRAY_TASK_STEP")? != 1 {
+        bail!("--shard slurm: the array must be contiguous (--array=0-{}, no :step)", count.saturating_sub(1));
+    }
+    if id < min || id - min >= count {
+        bail!("--shard slurm: task {id} is outside the array of {count} tasks from {min}");
+    }
+    Ok((id - min, count))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slurm_shards_come_from_the_array_environment() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string())
+        };
+        let ok = env(&[("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "0")]);
+        assert_eq!(slurm_shard(&ok).unwrap(), (2, 4));
+        let offset =
+            env(&[("SLURM_ARRAY_TASK_ID", "11"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "10")]);
+        assert_eq!(slurm_shard(&offset).unwrap(), (1, 4));
+        let none = env(&[]);
+        assert!(format!("{:#}", slurm_shard(&none).unwrap_err()).contains("SLURM_ARRAY_TASK_ID is not set"));
+        let stepped =
+            env(&[("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_COUNT", "2"), ("SLURM_ARRAY_TASK_STEP", "2")]);
+        assert!(format!("{:#}", slurm_shard(&stepped).unwrap_err()).contains("contiguous"));
+        assert!(parse_shard("4/4").is_err() && parse_shard("1/4").unwrap() == (1, 4));
+    }
 }

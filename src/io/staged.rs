@@ -26,7 +26,7 @@ impl Staged {
         }
         let name = target.file_name().context("output path has no file name")?.to_string_lossy();
         clean_stale(dir, &name);
-        let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
+        let tmp = dir.join(format!(".{name}.partial-{}-{}", host(), std::process::id()));
         Ok(Self { tmp, target: target.to_path_buf(), done: false })
     }
 
@@ -52,12 +52,26 @@ impl Drop for Staged {
     }
 }
 
+/// This machine's name, as partial files carry it: on a file system shared by many machines (a
+/// cluster's), a process number means something only on the machine that wrote it.
+pub fn host() -> String {
+    let name = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    let name: String =
+        name.trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect();
+    if name.is_empty() {
+        "localhost".into()
+    } else {
+        name
+    }
+}
+
 /// Removes the partial files of `name` in `dir` left by runs that died without cleaning up (a
-/// `kill -9`, a power cut): `.<name>.partial-<pid>` whose process no longer exists. One of a
-/// process still alive, whatever it is, is left alone. Where processes cannot be looked up (no
-/// `/proc`), the stale files are only named in a warning.
+/// `kill -9`, a power cut): `.<name>.partial-<host>-<pid>` written on this machine whose process
+/// no longer exists. One of a process still alive, whatever it is, or of another machine is left
+/// alone. Where processes cannot be looked up (no `/proc`), the stale files are only named in a
+/// warning.
 fn clean_stale(dir: &Path, name: &str) {
-    let prefix = format!(".{name}.partial-");
+    let prefix = format!(".{name}.partial-{}-", host());
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     let can_look = Path::new("/proc/self").exists();
     for e in entries.flatten() {

@@ -1,7 +1,8 @@
 //! Sweep tables: CSV at full precision (a merged table equals the unsharded one), Markdown for
-//! reading, and the merge of shard tables.
+//! reading, and the merge of shard tables, each with the manifest that says which shard it is.
 
 use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
 
 use super::sweep::Row;
 use crate::closed_loop::metrics::COLUMNS;
@@ -97,6 +98,99 @@ fn split_csv_line(line: &str) -> Vec<String> {
     }
     out.push(cur);
     out
+}
+
+/// What a shard table is: written beside it (`sweep.shard-I-of-N.json`) so that the merge can
+/// tell a missing, repeated or foreign shard from a complete set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardManifest {
+    /// This shard's number, 0..shards.
+    pub shard: usize,
+    /// How many shards the sweep was cut into.
+    pub shards: usize,
+    /// Points in the whole sweep.
+    pub points: usize,
+    /// The points this shard ran (index mod shards == shard).
+    pub indices: Vec<usize>,
+    /// The sweep's definition (scenario and its text's fingerprint, axes, Monte Carlo draws): every
+    /// shard of one sweep has the same.
+    pub sweep: String,
+}
+
+/// A 64-bit FNV-1a fingerprint of `bytes`, as hex: stable across machines and builds.
+pub fn fingerprint(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Checks that `shards` (table name, manifest, the indices its rows carry) are one complete sweep:
+/// the same sweep and shard count in every manifest, each shard exactly once, each table holding
+/// exactly the points its manifest names, and together every point of the sweep.
+pub fn check_shards(shards: &[(String, ShardManifest, Vec<usize>)]) -> Result<()> {
+    let Some((first_name, first, _)) = shards.first() else { bail!("no shard tables") };
+    let mut seen: Vec<Option<&str>> = vec![None; first.shards];
+    for (name, m, rows) in shards {
+        if m.sweep != first.sweep || m.shards != first.shards || m.points != first.points {
+            bail!(
+                "{name} is from another sweep than {first_name} ({} of {} shards, {} points, sweep {}; \
+                 against {} of {}, {} points, sweep {})",
+                m.shard,
+                m.shards,
+                m.points,
+                m.sweep,
+                first.shard,
+                first.shards,
+                first.points,
+                first.sweep
+            );
+        }
+        if m.shard >= m.shards {
+            bail!("{name}: shard {} of {} is out of range", m.shard, m.shards);
+        }
+        if let Some(other) = seen[m.shard] {
+            bail!("shard {} of {} is given twice: {other} and {name}", m.shard, m.shards);
+        }
+        seen[m.shard] = Some(name);
+        let want: Vec<usize> = (m.shard..m.points).step_by(m.shards).collect();
+        if m.indices != want {
+            bail!(
+                "{name}: its manifest lists points {:?}, shard {} of {} has {:?}",
+                m.indices,
+                m.shard,
+                m.shards,
+                want
+            );
+        }
+        if *rows != m.indices {
+            bail!("{name}: the table holds points {rows:?}, its manifest {:?}", m.indices);
+        }
+    }
+    let missing: Vec<String> =
+        seen.iter().enumerate().filter(|(_, s)| s.is_none()).map(|(i, _)| i.to_string()).collect();
+    if !missing.is_empty() {
+        bail!(
+            "shard{} {} of {} missing (sweep.shard-I-of-{}.csv with its .json); the merge needs every shard",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", "),
+            first.shards,
+            first.shards
+        );
+    }
+    Ok(())
+}
+
+/// The point indices of a table's rows, in order.
+pub fn row_indices(name: &str, text: &str) -> Result<Vec<usize>> {
+    text.lines()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, l)| !l.is_empty())
+        .map(|(n, l)| split_csv_line(l)[0].parse().with_context(|| format!("{name}:{}: no point index", n + 1)))
+        .collect()
 }
 
 /// Joins shard tables (CSV text, each with its header) into one, sorted by point index; refuses
