@@ -70,3 +70,75 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 13, test 4. `calibrate --out` edits the user's scenario in place of its values: the
+/// written file is the note the calibration adds on top, then the source line for line, the lines
+/// of the fitted keys differing only in their value (comments, order, inline tables kept).
+#[test]
+fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
+    let dir = std::env::temp_dir().join(format!("flexlink-cal-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The logged rig (the truth: R = 2.6 ohm, Coulomb 0.03 N m) and the user's file, which
+    // believes otherwise, with comments and an inline table.
+    let truth = dir.join("truth.toml");
+    std::fs::write(&truth, RIG).unwrap();
+    let log = dir.join("log.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("run")
+        .arg(&truth)
+        .args(["--no-mcap", "--csv"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let source = RIG
+        .replace("duration_secs = 4.0", "# my rig, as I believe it is\nduration_secs = 4.0 # seconds")
+        .replace("resistance_ohm = 2.6", "resistance_ohm = 2.0")
+        .replace("coulomb_nm = 0.03", "# from the datasheet\ncoulomb_nm = 0.045 # N m");
+    let mine = dir.join("mine.toml");
+    std::fs::write(&mine, &source).unwrap();
+    let out = dir.join("calibrated.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("calibrate")
+        .arg("--target")
+        .arg(format!("{},{}", mine.display(), log.display()))
+        .args(["--fit", "actuator.drive.resistance_ohm=1.5..4.0", "--fit", "actuator.friction.coulomb_nm=0.01..0.05"])
+        .args(["--cost", "closed-loop", "--starts", "2", "--max-evals", "80", "--draws", "0", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = std::fs::read_to_string(&out).unwrap();
+    // The note: a header and one line per fitted value, with the value it replaces.
+    let lines: Vec<&str> = written.lines().collect();
+    assert!(lines[0].starts_with("# flexlink calibrate (closed-loop cost"), "{written}");
+    assert!(lines[1].starts_with("#   actuator.drive.resistance_ohm = ") && lines[1].ends_with("(was 2.0)"), "{written}");
+    assert!(lines[2].starts_with("#   actuator.friction.coulomb_nm = ") && lines[2].ends_with("(was 0.045)"), "{written}");
+    let body = &lines[3..];
+    let src: Vec<&str> = source.lines().collect();
+    assert_eq!(body.len(), src.len(), "{written}");
+    let value = |l: &str, key: &str| -> f64 {
+        let rest = &l[l.find(&format!("{key} = ")).unwrap() + key.len() + 3..];
+        rest.split([',', ' ', '}']).next().unwrap().parse().unwrap()
+    };
+    let mut changed = 0;
+    for (s, w) in src.iter().zip(body) {
+        if s == w {
+            continue;
+        }
+        changed += 1;
+        let key = ["resistance_ohm", "coulomb_nm"].into_iter().find(|k| s.contains(&format!("{k} = "))).unwrap_or_else(
+            || panic!("a line that holds no fitted value changed:\n  {s}\n  {w}"),
+        );
+        // The line is the source line with its old value replaced by the fitted one.
+        let (old, new) = (value(s, key), value(w, key));
+        assert_eq!(*w, s.replacen(&format!("{key} = {old:?}"), &format!("{key} = {new:?}"), 1), "{key}");
+        assert!(written.contains(&format!("= {new:?} (was {old:?})")), "the note names {key}");
+    }
+    assert_eq!(changed, 2, "{written}");
+    // The fit found the truth the log came from.
+    let cal: toml::Table = toml::from_str(&written).unwrap();
+    let r = cal["actuator"]["drive"]["resistance_ohm"].as_float().unwrap();
+    assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
