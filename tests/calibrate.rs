@@ -112,8 +112,14 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
     // The note: a header and one line per fitted value, with the value it replaces.
     let lines: Vec<&str> = written.lines().collect();
     assert!(lines[0].starts_with("# flexlink calibrate (closed-loop cost"), "{written}");
-    assert!(lines[1].starts_with("#   actuator.drive.resistance_ohm = ") && lines[1].ends_with("(was 2.0)"), "{written}");
-    assert!(lines[2].starts_with("#   actuator.friction.coulomb_nm = ") && lines[2].ends_with("(was 0.045)"), "{written}");
+    assert!(
+        lines[1].starts_with("#   actuator.drive.resistance_ohm = ") && lines[1].ends_with("(was 2.0)"),
+        "{written}"
+    );
+    assert!(
+        lines[2].starts_with("#   actuator.friction.coulomb_nm = ") && lines[2].ends_with("(was 0.045)"),
+        "{written}"
+    );
     let body = &lines[3..];
     let src: Vec<&str> = source.lines().collect();
     assert_eq!(body.len(), src.len(), "{written}");
@@ -127,9 +133,10 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
             continue;
         }
         changed += 1;
-        let key = ["resistance_ohm", "coulomb_nm"].into_iter().find(|k| s.contains(&format!("{k} = "))).unwrap_or_else(
-            || panic!("a line that holds no fitted value changed:\n  {s}\n  {w}"),
-        );
+        let key = ["resistance_ohm", "coulomb_nm"]
+            .into_iter()
+            .find(|k| s.contains(&format!("{k} = ")))
+            .unwrap_or_else(|| panic!("a line that holds no fitted value changed:\n  {s}\n  {w}"));
         // The line is the source line with its old value replaced by the fitted one.
         let (old, new) = (value(s, key), value(w, key));
         assert_eq!(*w, s.replacen(&format!("{key} = {old:?}"), &format!("{key} = {new:?}"), 1), "{key}");

@@ -75,22 +75,62 @@ pub fn read_run(path: &Path) -> Result<RunLog> {
     }
 }
 
-fn read_mcap(data: &[u8]) -> Result<RunLog> {
+/// The longest record, and the largest chunk uncompressed, a run MCAP is read with (or the file's
+/// own size, if larger). The mcap crate's `MessageStream` (0.26) sets no such bound inside chunks:
+/// a corrupt record length there makes it reserve that many bytes, and the failed allocation
+/// aborts the process. flexlink writes 1 MiB chunks of messages under 2 KiB.
+const RECORD_LIMIT_BYTES: usize = 1 << 28;
+
+/// Every message of a run MCAP, in file order, as (topic, message encoding, log time, bytes):
+/// the mcap crate's sans-io reader with a record-length limit, chunk CRCs checked before any of a
+/// chunk's messages is handed out.
+fn mcap_messages(data: &[u8], mut each: impl FnMut(&str, &str, u64, &[u8]) -> Result<()>) -> Result<()> {
+    use mcap::records::Record;
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let options = LinearReaderOptions::default()
+        .with_record_length_limit(data.len().max(RECORD_LIMIT_BYTES))
+        .with_prevalidate_chunk_crcs(true);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut channels: std::collections::HashMap<u16, (String, String)> = Default::default();
+    let mut at = 0;
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(n) => {
+                let n = n.min(data.len() - at);
+                reader.insert(n).copy_from_slice(&data[at..at + n]);
+                reader.notify_read(n);
+                at += n;
+            }
+            LinearReadEvent::Record { opcode, data: body } => match mcap::parse_record(opcode, body)? {
+                Record::Channel(c) => {
+                    channels.insert(c.id, (c.topic, c.message_encoding));
+                }
+                Record::Message { header, data } => {
+                    let (topic, encoding) =
+                        channels.get(&header.channel_id).context("a message on a channel the file never announced")?;
+                    each(topic, encoding, header.log_time, &data)?;
+                }
+                _ => {}
+            },
+        }
+    }
+    Ok(())
+}
+
+/// Reads a run MCAP from its bytes (CRCs checked): the loop's columns from its JSON topics.
+pub fn read_mcap(data: &[u8]) -> Result<RunLog> {
     let mut log = RunLog::default();
     let mut truth: [Vec<f64>; 4] = Default::default();
     let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
-    for m in
-        mcap::MessageStream::new_with_options(data, enumset::EnumSet::only(mcap::read::Options::ValidateChunkCrcs))?
-    {
-        let m = m?;
+    mcap_messages(data, |topic, encoding, log_time, bytes| {
         // flexlink's own topics are JSON; the 3D ones (Foxglove's protobuf messages) are not read.
-        if m.channel.message_encoding != "json" {
-            continue;
+        if encoding != "json" {
+            return Ok(());
         }
-        let v: serde_json::Value = serde_json::from_slice(&m.data)?;
-        match m.channel.topic.as_str() {
+        let v: serde_json::Value = serde_json::from_slice(bytes)?;
+        match topic {
             "/reference" => {
-                log.t.push(m.log_time as f64 * 1e-9);
+                log.t.push(log_time as f64 * 1e-9);
                 log.theta_d.push(f(&v, "theta_d_rad"));
                 log.vel_d.push(f(&v, "theta_d_dot_radps"));
                 log.acc_d.push(f(&v, "theta_d_ddot_radps2"));
@@ -111,7 +151,8 @@ fn read_mcap(data: &[u8]) -> Result<RunLog> {
             }
             _ => {}
         }
-    }
+        Ok(())
+    })?;
     let n = log.t.len();
     if n == 0 || [log.theta.len(), log.u.len(), truth[0].len()].iter().any(|&l| l != n) {
         bail!("not a complete flexlink run MCAP (topics /reference, /state, /control)");

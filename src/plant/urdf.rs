@@ -247,11 +247,17 @@ fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
 }
 
+/// The largest magnitude any number of a link model may have (kg, m, kg m^2, N m/rad, N m s/rad):
+/// far beyond any bench-top link, and small enough that the model's products stay finite.
+const MAX_MAGNITUDE: f64 = 1e6;
+
 fn check_finite(file: &str, element: &str, what: &str, vals: &[f64]) -> Result<(), ModelError> {
-    if vals.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
+    if !vals.iter().all(|v| v.is_finite()) {
         Err(invalid(file, element, format!("{what} has a non-finite number: {vals:?}")))
+    } else if vals.iter().any(|v| v.abs() > MAX_MAGNITUDE) {
+        Err(invalid(file, element, format!("{what} has a number beyond +-{MAX_MAGNITUDE:e}: {vals:?}")))
+    } else {
+        Ok(())
     }
 }
 
@@ -273,7 +279,18 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<LinkModel, ModelError> {
         .map_err(|e| ModelError::Urdf { file: file.to_string(), reason: e.to_string() })?;
     let chain = serial_chain(&robot, file)?;
     let walked = walk_chain(&robot, &chain, &extras, file)?;
-    walked.into_plane_frame(robot.name.clone(), extras.beam, file)
+    let model = walked.into_plane_frame(robot.name.clone(), extras.beam, file)?;
+    // Each number in range does not make the whole well posed: masses 1e12 apart give a mass
+    // matrix no factorisation can use.
+    let lumped = crate::plant::lumped::LumpedModel::from_model(&model);
+    if lumped.mass.clone().cholesky().is_none() {
+        return Err(invalid(
+            file,
+            "robot",
+            "the link's mass matrix is not positive definite (masses or inertias too far apart to model)",
+        ));
+    }
+    Ok(model)
 }
 
 /// The joints of the one serial chain, from the root outwards: every link a child of at most one
