@@ -215,7 +215,7 @@ fn mutated_logs_read_or_fail_clearly() {
     runner(2000, 3)
         .run(&edits(), |e| {
             let mutated: String = {
-                let spaced = text.replace(|c: char| c == ' ' || c == '\t', "=");
+                let spaced = text.replace([' ', '\t'], "=");
                 apply(&spaced, &e, false).replace('=', " ")
             };
             match flexlink::closed_loop::runlog::read_log(&mutated, "results_int.txt") {
