@@ -113,11 +113,13 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
     let lines: Vec<&str> = written.lines().collect();
     assert!(lines[0].starts_with("# flexlink calibrate (closed-loop cost"), "{written}");
     assert!(
-        lines[1].starts_with("#   actuator.drive.resistance_ohm = ") && lines[1].ends_with("(was 2.0)"),
+        lines[1].starts_with("#   actuator.drive.resistance_ohm = ")
+            && lines[1].ends_with("(was 2.0; fitted within 1.5..4.0)"),
         "{written}"
     );
     assert!(
-        lines[2].starts_with("#   actuator.friction.coulomb_nm = ") && lines[2].ends_with("(was 0.045)"),
+        lines[2].starts_with("#   actuator.friction.coulomb_nm = ")
+            && lines[2].ends_with("(was 0.045; fitted within 0.01..0.05)"),
         "{written}"
     );
     let body = &lines[3..];
@@ -140,12 +142,64 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
         // The line is the source line with its old value replaced by the fitted one.
         let (old, new) = (value(s, key), value(w, key));
         assert_eq!(*w, s.replacen(&format!("{key} = {old:?}"), &format!("{key} = {new:?}"), 1), "{key}");
-        assert!(written.contains(&format!("= {new:?} (was {old:?})")), "the note names {key}");
+        assert!(written.contains(&format!("= {new:?} (was {old:?};")), "the note names {key}");
     }
     assert_eq!(changed, 2, "{written}");
     // The fit found the truth the log came from.
     let cal: toml::Table = toml::from_str(&written).unwrap();
     let r = cal["actuator"]["drive"]["resistance_ohm"].as_float().unwrap();
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 12, test 4. The windows cost recovers the rig from a log flexlink made of it: the as-run
+/// intelligent experiment (the facts' rig as the truth, noise on, the real log's clock, 6 s), all six
+/// actuator parameters fitted from the README's box, whose centre is 2-6% off the truth (the case
+/// the closed-loop cost failed: it stopped 4-9% off, in a local minimum). The logs determine the
+/// combinations the hub's motion feels (the drive's velocity gain, each friction level and the dead
+/// band in units of the drive gain, the saturation) and those come back within 1%; the single
+/// values move 3-7% along the valleys between them, and the test does not claim them. The default
+/// search is needed: with 2 starts and 900 evaluations the stiction combination came back 1.3% low
+/// and the saturation 5% high (a 6-s log: the drive's velocity gain 1.5% low).
+#[test]
+fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("flexlink-cal-windows-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let source = root.join("scenarios/paper-as-run-intelligent-facts.toml");
+    let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
+    let truth = dir.join("truth.toml");
+    std::fs::write(&truth, &text).unwrap();
+    let log = dir.join("made.csv");
+    let loaded = flexlink::closed_loop::scenario::load(&truth).unwrap();
+    let mut csv = CsvRecorder::create(&log, true).unwrap();
+    run(&loaded, &mut [&mut csv], &mut |_| {}).unwrap();
+    csv.finish().unwrap();
+
+    let target = Target::load(&truth, &log).unwrap();
+    let fit: Vec<FitParam> = [
+        "actuator.drive.gain_nm_per_u=7.5..12",
+        "actuator.drive.damping_nms_per_rad=2.8..4.8",
+        "actuator.friction.coulomb_nm=7..13",
+        "actuator.friction.stiction_nm=14..22",
+        "actuator.dead_band_u=0.3..0.6",
+        "actuator.saturation_u=3..4.4",
+    ]
+    .iter()
+    .map(|f| FitParam::parse(f).unwrap())
+    .collect();
+    let options = Options { cost: CostKind::Windows(0.5), draws: 0, ..Options::default() };
+    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
+    let p: Vec<f64> = c.params.iter().map(|(_, v)| *v).collect();
+    let (g, d, fc, fs, db, sat) = (p[0], p[1], p[2], p[3], p[4], p[5]);
+    let (g0, d0, fc0, fs0, db0, sat0) = (9.2405, 3.5845, 9.5177, 17.6078, 0.43, 3.6);
+    for (name, got, want) in [
+        ("gain / damping", g / d, g0 / d0),
+        ("Coulomb / gain + dead band", fc / g + db, fc0 / g0 + db0),
+        ("stiction / gain + dead band", fs / g + db, fs0 / g0 + db0),
+        ("saturation", sat, sat0),
+    ] {
+        assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want} ({p:?})");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

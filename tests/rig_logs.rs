@@ -52,3 +52,67 @@ fn a_scenario_replays_a_logs_clock() {
     let e = from_text(&bad, Path::new("replay.toml"), &dir).unwrap_err().to_string();
     assert!(e.contains("timing.replay_log") && e.contains("nope.txt"), "{e}");
 }
+
+/// Issue 12, test 4: the shipped as-run scenarios (calibrated jointly on both logs, README "The
+/// rig model, calibrated") run on the logs' own clocks and stay within the trace errors measured
+/// when they were fitted: hub angle 0.0279 / 0.0195 rad RMS, ITAE as logged -5.4% / -3.5%.
+#[test]
+fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
+    use flexlink::closed_loop::runlog::RunLog;
+    use flexlink::closed_loop::scenario::load;
+    for (k, log, rms_max, itae_tol) in
+        [("intelligent", "results_int.txt", 0.030, 0.07), ("adaptive", "results_ada.txt", 0.021, 0.05)]
+    {
+        let l = load(&root().join(format!("scenarios/paper-as-run-{k}.toml"))).unwrap();
+        assert!(l.sample_times_secs.is_some(), "{k}: the shipped scenario replays its log's clock");
+        let mut rec = RunLog::default();
+        run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+        let logged = read_run(&root().join("data/paper-logs").join(log)).unwrap();
+        let c = flexlink::studies::compare::compare(&rec, &logged, k, log).unwrap();
+        assert!(c.hub_angle_rms_diff_rad < rms_max, "{k}: hub angle RMS {} rad", c.hub_angle_rms_diff_rad);
+        assert!((c.itae_a / c.itae_b - 1.0).abs() < itae_tol, "{k}: ITAE {} against {}", c.itae_a, c.itae_b);
+    }
+}
+
+/// Issue 12, test 4: a short cross-validation on the real logs. The drive gain and Coulomb
+/// friction fitted by the windows cost on the first 5 s of the adaptive log (the other values from
+/// the facts), then the intelligent experiment predicted, closed loop, over its whole log.
+/// Measured: gain 8.50, Coulomb 7.00 (the box's lower end: the plant-alone windows want less
+/// friction than the closed loop shows, README "What the residuals say"); the intelligent log
+/// predicted within 0.120 rad RMS closed loop (0.037 rad plant alone in windows), ITAE 2.90 against
+/// 3.44. The bounds below are those figures with a margin: a prediction that gets worse fails.
+#[test]
+fn a_short_cross_validation_on_the_real_logs() {
+    use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Span, Target};
+    let s = |k: &str, log: &str| {
+        Target::load(
+            &root().join(format!("scenarios/paper-as-run-{k}-facts.toml")),
+            &root().join("data/paper-logs").join(log),
+        )
+        .unwrap()
+    };
+    let fit = vec![
+        FitParam::parse("actuator.drive.gain_nm_per_u=7.5..12").unwrap(),
+        FitParam::parse("actuator.friction.coulomb_nm=7..13").unwrap(),
+    ];
+    let options = Options {
+        cost: CostKind::Windows(0.5),
+        starts: 3,
+        max_evals: 200,
+        fit_span: Span::parse("..5", "--fit-span").unwrap(),
+        draws: 0,
+        ..Options::default()
+    };
+    let c = calibrate(
+        &[s("adaptive", "results_ada.txt")],
+        &fit,
+        &[s("intelligent", "results_int.txt")],
+        &options,
+        &|_, _| {},
+    )
+    .unwrap();
+    let v = &c.validations[0];
+    assert!(v.hub_angle_rms_rad < 0.14, "{:?} {v:?}", c.params);
+    assert!(v.windows_hub_angle_rms_rad < 0.042, "{:?} {v:?}", c.params);
+    assert!((v.itae_sim / v.itae_log - 1.0).abs() < 0.22, "{:?} {v:?}", c.params);
+}

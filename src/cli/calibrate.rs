@@ -149,7 +149,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
     for (out, t) in a.outs.iter().zip(&targets) {
         let overrides: Vec<(String, String)> = c.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))).collect();
         let text = apply(&t.text, &overrides)?;
-        write_atomically(out, (calibration_note(&t.text, &c, a) + &text).as_bytes(), true)?;
+        write_atomically(out, (calibration_note(&t.text, &c, &fit, a) + &text).as_bytes(), true)?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())
@@ -157,12 +157,12 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
 
 /// The comment put at the top of a calibrated scenario: what was fitted to what, and each value
 /// changed with the one it replaces.
-fn calibration_note(source: &str, c: &Calibration, a: &CalibrateArgs) -> String {
+fn calibration_note(source: &str, c: &Calibration, fit: &[FitParam], a: &CalibrateArgs) -> String {
     let doc: Option<toml::Table> = toml::from_str(source).ok();
     let mut note = format!("# flexlink calibrate ({} cost, {:.5}) on {}:\n", a.cost, c.cost, a.targets.join(" "));
-    for (k, v) in &c.params {
+    for ((k, v), f) in c.params.iter().zip(fit) {
         let was = doc.as_ref().and_then(|d| number_at(d, k)).map_or("unset".to_string(), |w| format!("{w:?}"));
-        note += &format!("#   {k} = {v:?} (was {was})\n");
+        note += &format!("#   {k} = {v:?} (was {was}; fitted within {:?}..{:?})\n", f.lo, f.hi);
     }
     note
 }

@@ -146,7 +146,7 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
         println!("{v}");
     } else {
         println!(
-            "{file}: {} controller, {} elements, {} s, seed {}",
+            "{file}: {} controller, {} elements, {:.3} s, seed {}",
             sc.controller.kind(),
             loaded.model.elements(),
             sc.duration_secs,
