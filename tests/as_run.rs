@@ -1,13 +1,13 @@
-//! The paper's experiment as it ran: the as-run law on the rig the published logs' analysis
-//! identified (scenarios/paper-as-run-*.toml, every value from those facts, nothing fitted here).
+//! The paper's experiment as it ran: the as-run law on the rig calibrated jointly on both
+//! published logs (scenarios/paper-as-run-*.toml; their trace errors against the logs are pinned in
+//! tests/rig_logs.rs).
 //!
 //! A log's ITAE is computed from the hub angle its controller used, which on the paper's rig passed
-//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1: intelligent 2.58,
-//! adaptive 7.16 (paper, hardware: 3.44 and 8.20, ratio 0.42; the facts' two-DOF fit 3.59 and
-//! 8.45); from the true hub angle 3.99 and 5.41. The intelligent figure is 25% below its log, the
-//! adaptive one 13% below, so this test claims the ordering, the ratio within 0.3-0.6, and each
-//! within 30% of its log. It also pins what the paper describes: the intelligent controller's
-//! error settles after about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
+//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1 on the logs' clocks:
+//! intelligent 3.26, adaptive 7.91 (hardware 3.44 and 8.20, ratio 0.42; here 0.41); from the true
+//! hub angle 4.63 and 5.86. This test claims the ordering, the ratio within 0.3-0.6, each within
+//! 30% of its log, and what the paper describes: the intelligent controller's error settles after
+//! about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
 
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
