@@ -123,7 +123,10 @@ def main():
     print(f"MuJoCo {mujoco.__version__}; flexlink {a.flexlink}; medians of {a.repeats}")
     print("| N | numerical zeta mode 1: flexlink / MuJoCo | MuJoCo 10 s at 0.417 ms (s) | at 1 ms (s) | flexlink rapier + MCAP (s) | ratio | rapier, no output (s) | ratio | lumped (s) | ratio |")
     print("|---|---|---|---|---|---|---|---|---|---|")
+    a.flexlink = os.path.abspath(a.flexlink)
     with tempfile.TemporaryDirectory() as tmp:
+        # MuJoCo writes MUJOCO_LOG.TXT into the working folder when a probed step is unstable.
+        os.chdir(tmp)
         for n in [int(x) for x in a.elements.split(",")]:
             urdf = os.path.join(tmp, f"n{n}.urdf")
             subprocess.run(
