@@ -5,13 +5,13 @@ For each N, MuJoCo (the `mujoco` package from PyPI) loads flexlink's own URDF of
 device (`flexlink model beam --elements N --damping-ratio 0.01`), with the Gazebo springs that
 MuJoCo's URDF reader drops set on its joints, gravity off and a motor on the hub joint, and steps
 at flexlink's physics step in the paper scenario (two steps per 1/1200 s loop period). The script
-measures the numerical damping of mode 1 on both sides from free vibration without physical damping
-(log decrement of the modal coordinate): flexlink's rapier chain damps it by zeta = beta omega h / 2
-over a substep h (README, "Physics step and numerical damping"), MuJoCo's integrators (implicitfast,
-implicit, Euler: springs are stepped semi-implicitly) do not damp it at all at any stable step, so
-"equal numerical damping" cannot be met by choosing MuJoCo's step; equal steps can. MuJoCo then
-rolls out 10 s in C (`mujoco.rollout`) under a hub torque like the scenario's, also at 1 ms (its
-coarsest stable step on these chains with their 1% physical damping), and flexlink runs the paper
+measures the numerical damping of mode 1 on both sides: flexlink's rapier chain damps it by
+zeta = beta omega h / 2 over a substep h (README, "Physics step and numerical damping"); MuJoCo's is
+measured from free vibration (log decrement of the modal coordinate, less the physical damping
+ratio of mode 1) and is nil: its implicitfast integrator steps springs semi-implicitly, so "equal
+numerical damping" cannot be met by choosing MuJoCo's step; equal steps can. MuJoCo then
+rolls out 10 s in C (`mujoco.rollout`) under a hub torque like the scenario's, also at 1 ms (stable
+up to N = 16 with the chains' 1% physical damping; a diverged rollout is reported), and flexlink runs the paper
 scenario on the same model (rapier, with and without the MCAP) and on the lumped backend. Each
 figure is the median of --repeats runs; ratios are flexlink over MuJoCo at the same step.
 
@@ -57,23 +57,29 @@ def mujoco_model(urdf_text, dt, physical_damping=True):
 
 
 def first_mode(m):
-    """Mode 1's shape and angular frequency from MuJoCo's own mass matrix at rest."""
+    """Mode 1's shape, angular frequency and physical damping ratio from MuJoCo's own mass matrix
+    at rest and the joints' stiffness and damping."""
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     mass = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, mass)
     k = np.diag(m.jnt_stiffness[:, 0] if m.jnt_stiffness.ndim == 2 else m.jnt_stiffness)
+    c = np.diag(m.dof_damping)
     w2, vecs = np.linalg.eig(np.linalg.solve(mass, k))
     order = np.argsort(w2.real)
     i = order[1]  # order[0] is the rigid hub mode
-    return vecs[:, i].real, np.sqrt(w2[i].real)
+    phi, w = vecs[:, i].real, np.sqrt(w2[i].real)
+    zeta = (phi @ c @ phi) / (2.0 * w * (phi @ mass @ phi))
+    return phi, w, zeta
 
 
 def mujoco_zeta(urdf_text, dt):
-    """Numerical damping of mode 1 at step dt: free vibration from the mode shape, no physical
-    damping, log decrement of the modal coordinate's peaks over 2 s."""
-    m = mujoco_model(urdf_text, dt, physical_damping=False)
-    shape, w = first_mode(m)
+    """Numerical damping of mode 1 at step dt: free vibration from the mode shape with the model's
+    physical damping (without it MuJoCo's explicit springs make the stiff higher modes of N >= 16
+    unstable at this step), log decrement of the modal coordinate's peaks over 2 s, less the
+    physical damping ratio of mode 1. None if the step diverges."""
+    m = mujoco_model(urdf_text, dt)
+    shape, w, zeta_phys = first_mode(m)
     d = mujoco.MjData(m)
     d.qpos[:] = 1e-3 * shape / np.max(np.abs(shape[1:]))
     steps = int(2.0 / dt)
@@ -81,13 +87,16 @@ def mujoco_zeta(urdf_text, dt):
     for s in range(steps):
         mujoco.mj_step(m, d)
         x[s] = d.qpos[1:] @ shape[1:]
+    if not np.all(np.isfinite(x)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        return None, w
     peaks = [i for i in range(1, steps - 1) if x[i] > x[i - 1] and x[i] >= x[i + 1] and x[i] > 0]
     a0, a1 = x[peaks[0]], x[peaks[-1]]
     cycles = len(peaks) - 1
-    return np.log(a0 / a1) / (2 * np.pi * cycles), w
+    return np.log(a0 / a1) / (2 * np.pi * cycles) - zeta_phys, w
 
 
 def time_mujoco(m, repeats):
+    """Median wall time of a 10-s rollout, or None when the rollout diverges."""
     d = mujoco.MjData(m)
     steps = int(round(10.0 / m.opt.timestep))
     t = np.arange(steps) * m.opt.timestep
@@ -98,8 +107,11 @@ def time_mujoco(m, repeats):
     walls = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        rollout.rollout(m, d, state, control)
+        out, _ = rollout.rollout(m, d, state, control)
         walls.append(time.perf_counter() - t0)
+        # MuJoCo resets a diverging simulation and counts it as a warning in the data it was given.
+        if not np.all(np.isfinite(out)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            return None, steps
     return statistics.median(walls), steps
 
 
@@ -148,9 +160,13 @@ def main():
             lumped = os.path.join(tmp, f"paper-n{n}-lumped.toml")
             open(lumped, "w").write(open(scen).read() + '\n[physics]\nbackend = "lumped"\n')
             fl_l = time_flexlink(a.flexlink, lumped, a.repeats)
+            zeta_mj = "diverges" if zeta_mj is None else f"{zeta_mj:.0e}"
+            mj_1ms = "diverges" if mj_1ms is None else f"{mj_1ms:.3f}"
             print(
-                f"| {n} | {zeta_fl:.1e} / {zeta_mj:.0e} | {mj:.3f} | {mj_1ms:.3f} | {fl_mcap:.3f} | "
+                f"| {n} | {zeta_fl:.1e} / {zeta_mj} | {mj:.3f} | {mj_1ms} | {fl_mcap:.3f} | "
                 f"{fl_mcap / mj:.2f} | {fl:.3f} | {fl / mj:.2f} | {fl_l:.4f} | {fl_l / mj:.3f} |"
+                if mj is not None
+                else f"| {n} | {zeta_fl:.1e} / {zeta_mj} | diverges | {mj_1ms} | {fl_mcap:.3f} | - | {fl:.3f} | - | {fl_l:.4f} | - |"
             )
             sys.stdout.flush()
 

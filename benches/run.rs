@@ -115,8 +115,12 @@ fn as_run_replay(c: &mut Criterion) {
     let base = std::fs::read_to_string(dir.join("paper-as-run-intelligent.toml")).unwrap();
     let mut g = c.benchmark_group("as_run_intelligent_10s_n16");
     g.sample_size(20);
-    let lumped = base + "\n[physics]\nbackend = \"lumped\"\n";
-    let replayed = lumped.replace("[timing]\n", "[timing]\nreplay_log = \"../data/paper-logs/results_int.txt\"\n");
+    // The shipped scenario runs on the lumped backend and replays its log's clock; the regular
+    // clock is the same file without `timing.replay_log` (its 1 kHz period, no stalls).
+    assert!(base.contains("backend = \"lumped\""), "the as-run scenario runs on the lumped backend");
+    let replayed = base.clone();
+    let lumped: String = base.lines().filter(|l| !l.starts_with("replay_log")).map(|l| format!("{l}\n")).collect();
+    assert!(lumped.len() < replayed.len(), "the as-run scenario replays a log");
     for (name, text) in [("lumped_regular_clock", &lumped), ("lumped_replayed_log_clock", &replayed)] {
         let l = from_text(text, &dir.join("as-run.toml"), &dir).unwrap();
         g.bench_function(name, |b| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
