@@ -18,7 +18,7 @@
 //! - Planar motion only: every joint turns about one common axis, gravity is off (a horizontal link).
 //! - The lumped model is linearised about the straight link (no centrifugal stiffening); the rapier
 //!   chain is fully nonlinear.
-//! - The rapier chain has numerical damping from its implicit spring integration; see [`chain`].
+//! - The rapier chain has numerical damping from its implicit spring integration; see [`plant::chain`].
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -130,8 +130,8 @@ fn network_update_matches_eq_12_exactly() {
         let got = net.update(s, dt);
         assert!((got - d).abs() <= 1e-12 * d.abs().max(1e-12), "step {k}: {got} vs {d}");
     }
-    for i in 0..7 {
-        assert!((net.weights[i] - weights[i]).abs() <= 1e-12 * weights[i].abs().max(1e-12));
+    for (got, want) in net.weights.iter().zip(&weights) {
+        assert!((got - want).abs() <= 1e-12 * want.abs().max(1e-12));
     }
 }
 

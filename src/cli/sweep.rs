@@ -28,7 +28,7 @@ pub struct SweepArgs {
     /// Also print the table as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Folder for the tables (default: sweep-<scenario name>).
+    /// Folder for the tables (default: `sweep-<scenario name>`).
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
     /// Also write one MCAP per point into the folder.
