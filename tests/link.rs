@@ -337,3 +337,57 @@ fn engine_poses_agree_with_planar_kinematics() {
         assert!(d.abs() < 1e-9, "body {b} angle {} vs {}", r[2], k.angle_rad);
     }
 }
+
+/// The run loop does not split a physics step at a sensor update; the rapier chain's sample inside
+/// a step is interpolated (cubic Hermite in q between the step's ends, q'' the step's mean). What
+/// that costs, against stepping to the sample (the first version's way: the step split there), on
+/// the closed-loop step (two of 1/2400 s per 1/1200 s period) of the default device at N = 8 with
+/// 1% damping, under a torque with 3 Hz and 21 Hz parts (mode 2), 1 s, a sample at a different
+/// sixteenth of every step: both against a reference stepped at h/16 (numerical damping 16 times
+/// smaller), read at the same instants. Measured, RMS of the difference over RMS of the reference:
+/// hub angle 7.3e-4 interpolated, 4.6e-4 stepped to; tip acceleration 9.0% interpolated, 6.3%
+/// stepped to. Both are dominated by the integrator at h (its numerical damping of the modes the
+/// accelerometer sees); the interpolation adds about half again. Tried and worse: the cubic's own
+/// q'' (77%), q'' linear between the step's ends (9.9%). The bounds below guard those figures.
+#[test]
+fn samples_inside_a_rapier_step_cost_little_against_stepping_to_them() {
+    use flexlink::plant::backend::Axis;
+    use flexlink::plant::Plant;
+    let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
+    let h = 1.0 / 2400.0;
+    let p = ChainParams { dt_secs: h, ..ChainParams::default() };
+    let mut inside = Plant::rapier(&model, p, 0.0).unwrap();
+    let mut split = Plant::rapier(&model, p, 0.0).unwrap();
+    let mut fine = Plant::rapier(&model, p, 0.0).unwrap();
+    let golden = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut th, mut a) = (vec![], vec![]);
+    for k in 0..2400 {
+        let t = k as f64 * h;
+        let w = 2.0 * std::f64::consts::PI;
+        let tau = 0.05 * (w * 3.0 * t).sin() + 0.01 * (w * 21.0 * t).sin();
+        let j = 1 + ((k as f64 * golden) % 1.0 * 15.0) as usize; // 1..=15 sixteenths
+        let o = h * j as f64 / 16.0;
+        inside.step(tau, h, true);
+        let (th_i, a_i) = inside.sample_in_step(o, Axis::Tangential);
+        split.step(tau, o, false);
+        let (th_s, a_s) = (split.hub_angle_rad(), split.accel_mps2(Axis::Tangential));
+        split.step(tau, h - o, false);
+        let mut at = (0.0, 0.0);
+        for m in 1..=16 {
+            fine.step(tau, h / 16.0, false);
+            if m == j {
+                at = (fine.hub_angle_rad(), fine.accel_mps2(Axis::Tangential));
+            }
+        }
+        th.push((th_i, th_s, at.0));
+        a.push((a_i, a_s, at.1));
+    }
+    let rel = |v: &[(f64, f64, f64)], pick: fn(&(f64, f64, f64)) -> f64| {
+        rms(v.iter().map(|x| pick(x) - x.2)) / rms(v.iter().map(|x| x.2))
+    };
+    let (th_i, th_s) = (rel(&th, |x| x.0), rel(&th, |x| x.1));
+    let (a_i, a_s) = (rel(&a, |x| x.0), rel(&a, |x| x.1));
+    println!("against h/16: hub interpolated {th_i:.3e}, stepped to {th_s:.3e}; tip accel interpolated {a_i:.3e}, stepped to {a_s:.3e}");
+    assert!(th_i < 1.5e-3 && a_i < 0.12, "interpolated: hub {th_i:e}, tip accel {a_i:e}");
+    assert!(th_i < 2.0 * th_s && a_i < 2.0 * a_s, "interpolated against stepped to");
+}
