@@ -1,6 +1,8 @@
 //! Calibration recovers known plant parameters from logs that flexlink itself wrote (noise on),
 //! and says which ones the logs cannot pin down.
 
+mod common;
+
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
@@ -34,6 +36,7 @@ kind = "pid"
 #[test]
 fn calibration_recovers_known_parameters_and_flags_the_rest() {
     let dir = std::env::temp_dir().join(format!("flexlink-cal-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join("rig.toml");
     std::fs::write(&scenario, RIG).unwrap();
@@ -77,6 +80,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
 #[test]
 fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
     let dir = std::env::temp_dir().join(format!("flexlink-cal-out-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     // The logged rig (the truth: R = 2.6 ohm, Coulomb 0.03 N m) and the user's file, which
     // believes otherwise, with comments and an inline table.
@@ -165,6 +169,7 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
 fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("flexlink-cal-windows-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let source = root.join("scenarios/paper-as-run-intelligent-facts.toml");
     let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));

@@ -1,5 +1,7 @@
 //! The `flexlink` binary as a user meets it.
 
+mod common;
+
 use std::process::Command;
 
 fn flexlink() -> Command {
@@ -48,6 +50,7 @@ fn bad_model_is_a_clear_error_and_no_panic() {
 #[test]
 fn model_beam_never_overwrites_or_half_writes() {
     let dir = std::env::temp_dir().join(format!("flexlink-cli-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("m.urdf");
     std::fs::write(&path, "keep me").unwrap();
@@ -79,6 +82,7 @@ fn model_beam_never_overwrites_or_half_writes() {
 #[test]
 fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
     let dir = std::env::temp_dir().join(format!("flexlink-cli-fail-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join("diverges.toml");
     std::fs::write(
@@ -120,6 +124,7 @@ fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
 #[test]
 fn live_view_leaves_the_mcap_unchanged_and_stops_by_itself() {
     let dir = std::env::temp_dir().join(format!("flexlink-cli-live-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join("short.toml");
     std::fs::write(

@@ -1,6 +1,8 @@
 //! Closed-loop runs from scenario files: the paper's experiment, what the controller sees, sensor
 //! statistics, stiction, MCAP output, and bad scenarios.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::actuator::{Actuator, ActuatorParams};
@@ -220,6 +222,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
 #[test]
 fn mcap_reads_back_and_is_reproducible() {
     let dir = std::env::temp_dir().join(format!("flexlink-mcap-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let text = PD.replacen("duration_secs = 4.0", "duration_secs = 2.0", 1);
     let a = dir.join("a.mcap");
@@ -336,6 +339,7 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every file in the corpus is covered");
     // Through the binary: exit 1, a clear message, no MCAP written.
     let out_dir = std::env::temp_dir().join(format!("flexlink-bad-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&out_dir);
     std::fs::create_dir_all(&out_dir).unwrap();
     let out = out_dir.join("run.mcap");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))

@@ -5,6 +5,8 @@
 //!
 //! Seeded (ChaCha, fixed seeds) and without failure persistence: the same cases on every machine.
 
+mod common;
+
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -247,6 +249,7 @@ fn mutated_logs_read_or_fail_clearly() {
 #[test]
 fn mutated_mcaps_read_or_fail_clearly() {
     let dir = std::env::temp_dir().join(format!("flexlink-fuzz-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join("short.toml");
     std::fs::write(

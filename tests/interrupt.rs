@@ -1,6 +1,8 @@
 //! Interrupted and absurd runs: a signal leaves nothing partial and keeps what was there, a dead
 //! run's leftovers are cleaned by the next, and no scenario value can make a run hang.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -61,6 +63,7 @@ fn signal(child: &Child, sig: &str) {
 fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
     for (sig, code) in [("-INT", 130), ("-TERM", 143)] {
         let d = temp(&format!("run{code}"));
+        let _scratch = common::Scratch::adopt(&d);
         let sc = long_scenario(&d);
         let (mcap, csv) = (d.join("keep.mcap"), d.join("keep.csv"));
         std::fs::write(&mcap, b"the user's old file").unwrap();
@@ -97,6 +100,7 @@ fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
 #[test]
 fn an_interrupted_live_run_stops_its_server() {
     let d = temp("live");
+    let _scratch = common::Scratch::adopt(&d);
     let sc = long_scenario(&d);
     let mcap = d.join("live.mcap");
     let mut child = flexlink()
@@ -138,6 +142,7 @@ fn an_interrupted_live_run_stops_its_server() {
 #[test]
 fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
     let d = temp("sweep");
+    let _scratch = common::Scratch::adopt(&d);
     let sc = long_scenario(&d);
     let out_dir = d.join("out");
     let child = flexlink()
@@ -175,6 +180,7 @@ fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
 #[test]
 fn stale_partials_of_dead_runs_are_cleaned_and_live_ones_kept() {
     let d = temp("stale");
+    let _scratch = common::Scratch::adopt(&d);
     // A process that has ended: its pid is dead.
     let mut gone = Command::new("true").spawn().unwrap();
     gone.wait().unwrap();

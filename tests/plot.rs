@@ -1,5 +1,7 @@
 //! Plots and comparisons: files written and non-empty, their data ranges those of the run.
 
+mod common;
+
 use std::path::PathBuf;
 
 use flexlink::closed_loop::run::run;
@@ -42,6 +44,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
 #[test]
 fn run_plot_is_written_and_spans_the_run() {
     let d = dir("run");
+    let _scratch = common::Scratch::adopt(&d);
     let (m, _, max_u) = run_files(&d);
     let log = read_run(&m).unwrap();
     let fig = run_figure(&log);
@@ -75,6 +78,7 @@ fn sweep_plot_spans_the_table() {
 2,8,8,2.4,1,1,1,1,1,1,1,1,5.30,21.2,58.6,5.28,20.9,57.4,\n";
     let fig = sweep_figure(csv, &["itae"]).unwrap();
     let d = dir("sweep");
+    let _scratch = common::Scratch::adopt(&d);
     let ranges = write_svg(&fig, &d.join("s.svg"), false).unwrap();
     assert_eq!(ranges[0], ((2.0, 8.0), (2.4, 3.0)));
     assert!(fig.panels[1].log);
@@ -88,6 +92,7 @@ fn sweep_plot_spans_the_table() {
 #[test]
 fn compare_a_run_with_its_own_log() {
     let d = dir("cmp");
+    let _scratch = common::Scratch::adopt(&d);
     let (m, c, _) = run_files(&d);
     let (a, b) = (read_run(&m).unwrap(), read_run(&c).unwrap());
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();

@@ -1,6 +1,8 @@
 //! Sweeps: a table is the single runs it is made of; its modes converge at the layout's order;
 //! shards merge back into the full table.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::overrides::apply;
@@ -35,6 +37,7 @@ fn base_file(name: &str) -> PathBuf {
 #[test]
 fn a_sweep_table_equals_its_single_runs() {
     let file = base_file("single");
+    let _scratch = common::Scratch::adopt(file.parent().unwrap());
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["1".into(), "3".into()] },
         Axis::parse("controller.kp=4,8,-1").unwrap(),
@@ -80,6 +83,7 @@ fn a_sweep_table_equals_its_single_runs() {
 #[test]
 fn sweep_frequency_error_converges_at_second_order() {
     let file = base_file("order");
+    let _scratch = common::Scratch::adopt(file.parent().unwrap());
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["8".into(), "16".into()] },
         Axis::parse("duration_secs=0.01").unwrap(),
@@ -101,6 +105,7 @@ fn sweep_frequency_error_converges_at_second_order() {
 #[test]
 fn sharded_sweeps_merge_into_the_unsharded_one() {
     let file = base_file("shards");
+    let _scratch = common::Scratch::adopt(file.parent().unwrap());
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["1".into(), "2".into()] },
         Axis::parse("controller.kd=0.2,0.4").unwrap(),
@@ -173,6 +178,7 @@ fn monte_carlo_draws_and_distributions() {
 #[test]
 fn shards_from_the_binary_merge_and_incomplete_sets_are_refused() {
     let file = base_file("cli-shards");
+    let _scratch = common::Scratch::adopt(file.parent().unwrap());
     let dir = file.parent().unwrap().to_path_buf();
     let bin = env!("CARGO_BIN_EXE_flexlink");
     let sweep = |out: &Path, extra: &[&str], env: &[(&str, &str)]| {
