@@ -425,12 +425,17 @@ impl<'a, F: Real> Loop<'a, F> {
         let (first, rest) = self.plant.modal_energies_j();
         self.metrics.push_modal(first, rest);
         if !recorders.is_empty() {
-            let tip = self.plant.tip(true);
-            let (q, qd, qdd) = self.plant.state();
+            let truth = if recorders.iter().any(|r| r.reads_truth()) {
+                let tip = self.plant.tip(true);
+                let (q, qd, qdd) = self.plant.state();
+                Truth { q: q.to_vec(), qd: qd.to_vec(), qdd: qdd.to_vec(), tip }
+            } else {
+                Truth::default()
+            };
             let sample = LoopSample {
                 t_secs: t,
                 reference,
-                truth: Truth { q: q.to_vec(), qd: qd.to_vec(), qdd: qdd.to_vec(), tip },
+                truth,
                 sensors: sensor,
                 command: cast_command(&cmd),
                 weights: controller.weights().iter().map(|w| w.to_f64()).collect(),

@@ -45,8 +45,8 @@ impl RunLog {
     }
 }
 
-/// A run's record as it runs: the columns of its 10-column log (and the ground truth), sample by
-/// sample, the same as reading back the log it writes.
+/// A run's record as it runs: the columns of its 10-column log, sample by sample, the same as
+/// reading back the log it writes (the ground truth comes only from a run MCAP).
 impl Recorder for RunLog {
     fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
         let e = &s.command.terms.estimates;
@@ -60,6 +60,10 @@ impl Recorder for RunLog {
         self.tip_accel.push(e.tip_accel_mps2);
         self.u.push(s.command.u);
         Ok(())
+    }
+
+    fn reads_truth(&self) -> bool {
+        false
     }
 }
 

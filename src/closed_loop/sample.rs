@@ -23,7 +23,7 @@ pub struct SensorSample {
     pub tip_accel_mps2: f64,
 }
 
-/// Ground truth at one sample (for recorders and metrics only).
+/// Ground truth at one sample (for recorders only; empty when no recorder reads it).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Truth {
     /// `[theta, phi_1..]` (rad).
@@ -59,4 +59,11 @@ pub struct LoopSample {
 pub trait Recorder {
     /// Called once per control sample, in time order.
     fn record(&mut self, s: &LoopSample) -> anyhow::Result<()>;
+
+    /// Whether this recorder reads [`LoopSample::truth`]: the full state is formed for it at every
+    /// sample (O(N^2) on the lumped backend, three vectors allocated), so a recorder that reads
+    /// only what the controller saw and did says no. (default: yes)
+    fn reads_truth(&self) -> bool {
+        true
+    }
 }

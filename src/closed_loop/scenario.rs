@@ -487,14 +487,27 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
     from_text(&text, path, path.parent().unwrap_or(Path::new(".")))
 }
 
-/// Checks and resolves scenario text; `path` names it in errors, `dir` resolves a relative URDF.
+/// Checks and resolves scenario text; `path` names it in errors, `dir` resolves a relative URDF
+/// and `timing.replay_log`.
 pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, ScenarioError> {
+    let mut loaded = from_text_without_replay(text, path, dir)?;
+    if let Some(log) = loaded.scenario.timing.replay_log.clone() {
+        let run = super::runlog::read_run(&dir.join(&log))
+            .map_err(|e| invalid(&path.display().to_string(), "timing.replay_log", format!("{e:#}")))?;
+        loaded.replay(&run.t);
+    }
+    Ok(loaded)
+}
+
+/// [`from_text`] without reading `timing.replay_log`: for a caller that replays a clock of its
+/// own (calibration, which has the log already and runs it hundreds of times).
+pub fn from_text_without_replay(text: &str, path: &Path, dir: &Path) -> Result<Loaded, ScenarioError> {
     let file = path.display().to_string();
     let scenario = Scenario::parse(text, &file)?;
     scenario.validate(&file)?;
     let (mut model, urdf_text) = resolve_model(&scenario.model, &file, dir)?;
     model.bodies[0].mass.inertia_kgm2[2][2] += scenario.actuator.reflected_inertia_kgm2();
-    let mut loaded = Loaded {
+    Ok(Loaded {
         scenario,
         file: path.to_path_buf(),
         text: text.to_string(),
@@ -502,11 +515,5 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
         urdf_text,
         sample_times_secs: None,
         start: None,
-    };
-    if let Some(log) = loaded.scenario.timing.replay_log.clone() {
-        let run = super::runlog::read_run(&dir.join(&log))
-            .map_err(|e| invalid(&file, "timing.replay_log", format!("{e:#}")))?;
-        loaded.replay(&run.t);
-    }
-    Ok(loaded)
+    })
 }

@@ -63,4 +63,8 @@ impl Recorder for CsvRecorder {
         )?;
         Ok(())
     }
+
+    fn reads_truth(&self) -> bool {
+        false
+    }
 }

@@ -53,7 +53,7 @@ use crate::closed_loop::overrides::apply;
 use crate::closed_loop::run::{run, run_with, stop};
 use crate::closed_loop::runlog::{read_run, RunLog};
 use crate::closed_loop::sample::{LoopSample, Recorder};
-use crate::closed_loop::scenario::{from_text, Loaded, Start};
+use crate::closed_loop::scenario::{from_text, from_text_without_replay, Loaded, Start};
 use crate::plant::lumped::LumpedModel;
 
 /// A parameter to fit: a dotted scenario key and its bounds.
@@ -142,9 +142,11 @@ pub struct Target {
 }
 
 impl Target {
-    /// Reads a scenario and a log.
+    /// Reads a scenario and a log; the scenario is checked whole here, once (its own
+    /// `timing.replay_log` included, though every run of the fit replays the target's log).
     pub fn load(scenario: &Path, log: &Path) -> Result<Target> {
         let text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+        from_text(&text, scenario, scenario.parent().unwrap_or(Path::new(".")))?;
         Ok(Target {
             scenario: scenario.to_path_buf(),
             text,
@@ -163,7 +165,8 @@ impl Target {
     fn loaded(&self, overrides: &[(String, String)]) -> Result<Loaded> {
         let text = apply(&apply(&self.text, &self.fixed)?, overrides)?;
         let dir = self.scenario.parent().unwrap_or(Path::new("."));
-        Ok(from_text(&text, &self.scenario, dir)?)
+        // The fit replays the target's log itself: the scenario's own replay_log is not read again.
+        Ok(from_text_without_replay(&text, &self.scenario, dir)?)
     }
 
     fn t0(&self) -> f64 {
@@ -317,6 +320,10 @@ impl Recorder for Traces {
         self.angle.push(s.command.terms.estimates.theta_rad);
         self.u.push(s.command.u);
         Ok(())
+    }
+
+    fn reads_truth(&self) -> bool {
+        false
     }
 }
 
