@@ -116,3 +116,55 @@ fn a_short_cross_validation_on_the_real_logs() {
     assert!(v.windows_hub_angle_rms_rad < 0.042, "{:?} {v:?}", c.params);
     assert!((v.itae_sim / v.itae_log - 1.0).abs() < 0.22, "{:?} {v:?}", c.params);
 }
+
+/// The logs' columns are aligned in time: the as-run laws, fed each log's own angle and tip
+/// acceleration (the inputs after the rig's filters, so with flexlink's input filters off),
+/// reproduce its command best at no shift (adaptive) or a few samples (intelligent: 6, about 6 ms),
+/// and its velocity estimate within 5 samples; shifts of up to 200 samples either way were tried.
+/// So the 45-60 ms command-to-angle lag the plant-alone (windows) residuals ask for is in the rig,
+/// not in how the log was written. Measured RMS differences at the best shift: command 0.66 / 1.05
+/// against a spread of 1.9 (the switching law's sign is sensitive near `s = 0`), velocity 0.14 /
+/// 0.19 rad/s against 1.5 / 2.1.
+#[test]
+fn the_logged_command_follows_the_logged_angle_without_a_shift() {
+    use flexlink::closed_loop::controllers::{build_controller, ControllerSpec};
+    use flexlink::closed_loop::scenario::load;
+    use flexlink_controller::Measurement;
+    for (name, log, most) in [("intelligent", "results_int.txt", 10), ("adaptive", "results_ada.txt", 10)] {
+        let l = load(&root().join(format!("scenarios/paper-as-run-{name}.toml"))).unwrap();
+        let mut spec = l.scenario.controller;
+        if let ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) = &mut spec {
+            p.estimator.hub_filter_secs = 0.0;
+            p.estimator.accel_filter_secs = 0.0;
+        }
+        let mut c = build_controller::<f64>(&spec).unwrap();
+        let r = read_run(&root().join("data/paper-logs").join(log)).unwrap();
+        let (mut u, mut vel) = (vec![], vec![]);
+        for i in 0..r.t.len() {
+            let t = r.t[i] - r.t[0];
+            let m = Measurement {
+                timestamp_us: (t * 1e6).round() as u64,
+                hub_angle_rad: r.theta[i],
+                tip_accel_mps2: r.tip_accel[i],
+            };
+            let cmd = c.step(&m, &l.scenario.reference.sample::<f64>(t));
+            u.push(cmd.u);
+            vel.push(cmd.terms.estimates.theta_dot_radps);
+        }
+        // RMS difference with the log shifted by `lag` samples, over the samples 1 s in from either end.
+        let n = u.len();
+        let diff = |a: &[f64], b: &[f64], lag: i64| {
+            let range = 1000..n - 1000;
+            let k = range.len() as f64;
+            (range.map(|i| (a[i] - b[(i as i64 + lag) as usize]).powi(2)).sum::<f64>() / k).sqrt()
+        };
+        let best = |a: &[f64], b: &[f64]| {
+            (-200i64..=200).map(|lag| (lag, diff(a, b, lag))).min_by(|x, y| x.1.total_cmp(&y.1)).unwrap()
+        };
+        let (lag_u, e_u) = best(&u, &r.u);
+        let (lag_v, e_v) = best(&vel, &r.vel_est);
+        println!("{name}: command best at {lag_u} samples ({e_u:.3}), velocity at {lag_v} ({e_v:.3})");
+        assert!(lag_u.abs() <= most && lag_v.abs() <= most, "{name}: command {lag_u}, velocity {lag_v} samples");
+        assert!(e_u < 0.6 * 1.9 && e_v < 0.2 * 1.45, "{name}: {e_u}, {e_v}");
+    }
+}
