@@ -121,10 +121,13 @@ fn a_short_cross_validation_on_the_real_logs() {
 /// acceleration (the inputs after the rig's filters, so with flexlink's input filters off),
 /// reproduce its command best at no shift (adaptive) or a few samples (intelligent: 6, about 6 ms),
 /// and its velocity estimate within 5 samples; shifts of up to 200 samples either way were tried.
-/// So the 45-60 ms command-to-angle lag the plant-alone (windows) residuals ask for is in the rig,
+/// So the 45-68 ms command-to-angle lag the plant-alone (windows) residuals ask for is in the rig,
 /// not in how the log was written. Measured RMS differences at the best shift: command 0.66 / 1.05
-/// against a spread of 1.9 (the switching law's sign is sensitive near `s = 0`), velocity 0.14 /
-/// 0.19 rad/s against 1.5 / 2.1.
+/// against a spread of 1.9, velocity 0.14 / 0.19 rad/s against 1.5 / 2.1. The law gives the logged
+/// command only in part (printed with `--nocapture`): the logged command is 0.86 times the law's
+/// (intelligent, correlation 0.94) and 0.76 times it less an offset that grows to about -0.9 over
+/// the run, alternating with the reference's period (adaptive, correlation 0.92): a term of the
+/// real adaptive law that the as-run law lacks.
 #[test]
 fn the_logged_command_follows_the_logged_angle_without_a_shift() {
     use flexlink::closed_loop::controllers::{build_controller, ControllerSpec};
@@ -163,7 +166,28 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
         };
         let (lag_u, e_u) = best(&u, &r.u);
         let (lag_v, e_v) = best(&vel, &r.vel_est);
-        println!("{name}: command best at {lag_u} samples ({e_u:.3}), velocity at {lag_v} ({e_v:.3})");
+        // How much of the logged command the law gives: the logged command against the law's by least
+        // squares over 1-9 s (slope, offset), and the mean difference over each second.
+        let range: Vec<usize> = (0..n).filter(|&i| r.t[i] - r.t[0] > 1.0 && r.t[i] - r.t[0] < 9.0).collect();
+        let k = range.len() as f64;
+        let (mx, my) = (range.iter().map(|&i| u[i]).sum::<f64>() / k, range.iter().map(|&i| r.u[i]).sum::<f64>() / k);
+        let sxy: f64 = range.iter().map(|&i| (u[i] - mx) * (r.u[i] - my)).sum();
+        let sxx: f64 = range.iter().map(|&i| (u[i] - mx).powi(2)).sum();
+        let syy: f64 = range.iter().map(|&i| (r.u[i] - my).powi(2)).sum();
+        let slope = sxy / sxx;
+        let per_second: Vec<String> = (0..10)
+            .map(|sec| {
+                let idx: Vec<usize> = (0..n).filter(|&i| ((r.t[i] - r.t[0]) as usize) == sec).collect();
+                format!("{:+.2}", idx.iter().map(|&i| r.u[i] - u[i]).sum::<f64>() / idx.len().max(1) as f64)
+            })
+            .collect();
+        println!(
+            "{name}: command best at {lag_u} samples ({e_u:.3}), velocity at {lag_v} ({e_v:.3}); logged = {slope:.3} law {:+.3}, \
+             correlation {:.3}; logged - law per second: {}",
+            my - slope * mx,
+            sxy / (sxx * syy).sqrt(),
+            per_second.join(" ")
+        );
         assert!(lag_u.abs() <= most && lag_v.abs() <= most, "{name}: command {lag_u}, velocity {lag_v} samples");
         assert!(e_u < 0.6 * 1.9 && e_v < 0.2 * 1.45, "{name}: {e_u}, {e_v}");
     }
