@@ -156,6 +156,23 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A log flexlink writes from a shipped scenario (its values the truth, noise on), in `dir`, as
+/// a calibration target with that scenario.
+fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    std::fs::create_dir_all(dir).unwrap();
+    let source = root.join("scenarios").join(scenario);
+    let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
+    let truth = dir.join("truth.toml");
+    std::fs::write(&truth, &text).unwrap();
+    let log = dir.join("made.csv");
+    let loaded = flexlink::closed_loop::scenario::load(&truth).unwrap();
+    let mut csv = CsvRecorder::create(&log, true).unwrap();
+    run(&loaded, &mut [&mut csv], &mut |_| {}).unwrap();
+    csv.finish().unwrap();
+    Target::load(&truth, &log).unwrap()
+}
+
 /// Issue 12, test 4. The windows cost recovers the rig from a log flexlink made of it: the as-run
 /// intelligent experiment (the facts' rig as the truth, noise on, the real log's clock, 6 s), all six
 /// actuator parameters fitted from the README's box, whose centre is 2-6% off the truth (the case
@@ -167,21 +184,9 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
 /// and the saturation 5% high (a 6-s log: the drive's velocity gain 1.5% low).
 #[test]
 fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("flexlink-cal-windows-{}", std::process::id()));
     let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let source = root.join("scenarios/paper-as-run-intelligent-facts.toml");
-    let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
-    let truth = dir.join("truth.toml");
-    std::fs::write(&truth, &text).unwrap();
-    let log = dir.join("made.csv");
-    let loaded = flexlink::closed_loop::scenario::load(&truth).unwrap();
-    let mut csv = CsvRecorder::create(&log, true).unwrap();
-    run(&loaded, &mut [&mut csv], &mut |_| {}).unwrap();
-    csv.finish().unwrap();
-
-    let target = Target::load(&truth, &log).unwrap();
+    let target = flexlink_log(&dir, "paper-as-run-intelligent-facts.toml");
     let fit: Vec<FitParam> = [
         "actuator.drive.gain_nm_per_u=7.5..12",
         "actuator.drive.damping_nms_per_rad=2.8..4.8",
@@ -207,4 +212,25 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want} ({p:?})");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The law cost (`--cost law`: the controller alone, fed a log's own angle and acceleration, its
+/// command against the logged one) recovers the law's own gains from a log flexlink wrote with the
+/// as-run adaptive law (noise on, the controller in f32 as the scenario has it, the fit in f64):
+/// `ms_hat`, `nu` and `kappa` from a box whose centre is 4-8% off the truth, within 1% (no plant:
+/// the fit takes about a second).
+#[test]
+fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
+    let dir = std::env::temp_dir().join(format!("flexlink-cal-law-{}", std::process::id()));
+    let _scratch = common::Scratch::adopt(&dir);
+    let target = flexlink_log(&dir, "paper-as-run-adaptive-facts.toml");
+    let fit: Vec<FitParam> = ["controller.ms_hat=10..16", "controller.nu=80..150", "controller.kappa=15..28"]
+        .iter()
+        .map(|f| FitParam::parse(f).unwrap())
+        .collect();
+    let options = Options { cost: CostKind::Law, draws: 0, ..Options::default() };
+    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
+    for ((name, got), want) in c.params.iter().zip([12.5, 109.0, 20.0]) {
+        assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want}");
+    }
 }

@@ -25,7 +25,9 @@ pub struct CalibrateArgs {
     #[arg(long = "fit", required = true)]
     pub fits: Vec<String>,
     /// The cost: `windows` (the plant driven by the logged command over windows restarted from the
-    /// logged hub state), `closed-loop` (the whole experiment with its controller) or `both`.
+    /// logged hub state), `closed-loop` (the whole experiment with its controller), `both`, or
+    /// `law` (the controller alone fed the log's own angle and acceleration, its command against
+    /// the logged one: for the law's own parameters).
     #[arg(long, default_value = "windows")]
     pub cost: String,
     /// Window length of the `windows` cost (s).
@@ -97,7 +99,8 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
         "windows" => CostKind::Windows(a.window_secs),
         "closed-loop" => CostKind::ClosedLoop,
         "both" => CostKind::Both(a.window_secs),
-        other => bail!("--cost {other:?}: expected windows, closed-loop or both"),
+        "law" => CostKind::Law,
+        other => bail!("--cost {other:?}: expected windows, closed-loop, both or law"),
     };
     if a.outs.len() > a.targets.len() {
         bail!("{} --out for {} --target: one scenario is written per target", a.outs.len(), a.targets.len());

@@ -48,7 +48,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use crate::closed_loop::controllers::ControllerSpec;
+use crate::closed_loop::controllers::{build_controller, ControllerSpec};
 use crate::closed_loop::overrides::apply;
 use crate::closed_loop::run::{run, run_with, stop};
 use crate::closed_loop::runlog::{read_run, RunLog};
@@ -183,6 +183,9 @@ pub enum CostKind {
     ClosedLoop,
     /// Both: the closed-loop error plus the windows' hub-angle RMS over the logged angle's spread.
     Both(f64),
+    /// The controller alone, fed the log's own angle and tip acceleration: its command against the
+    /// logged one, for fitting the law's own parameters (no plant is simulated).
+    Law,
 }
 
 /// How to fit.
@@ -336,6 +339,38 @@ pub fn simulate(t: &Target, overrides: &[(String, String)]) -> Result<(Vec<f64>,
     let mut rec = Traces { angle: Vec::with_capacity(t.log.t.len()), u: Vec::with_capacity(t.log.t.len()) };
     run(&loaded, &mut [&mut rec], &mut |_| {})?;
     Ok((rec.angle, rec.u))
+}
+
+/// The law alone on a log: the scenario's controller (with the overrides, in f64) fed the log's own
+/// angle and tip acceleration at its sample times. Those are the inputs after the rig's filters, so
+/// the scenario's input filters (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the
+/// law's command at each logged sample.
+pub fn law_commands(t: &Target, overrides: &[(String, String)]) -> Result<Vec<f64>> {
+    let loaded = t.loaded(overrides)?;
+    let mut spec = loaded.scenario.controller;
+    match &mut spec {
+        ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => {
+            p.estimator.hub_filter_secs = 0.0;
+            p.estimator.accel_filter_secs = 0.0;
+        }
+        ControllerSpec::Pid(p) => {
+            p.estimator.hub_filter_secs = 0.0;
+            p.estimator.accel_filter_secs = 0.0;
+        }
+    }
+    let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
+    let t0 = t.t0();
+    Ok((0..t.log.t.len())
+        .map(|i| {
+            let time = t.log.t[i] - t0;
+            let m = Measurement {
+                timestamp_us: (time * 1e6).round() as u64,
+                hub_angle_rad: t.log.theta[i],
+                tip_accel_mps2: t.log.tip_accel[i],
+            };
+            c.step(&m, &loaded.scenario.reference.sample::<f64>(time)).u
+        })
+        .collect())
 }
 
 /// The rig's own filter on the simulated encoder, and the logged command in place of the law: the
@@ -640,6 +675,13 @@ impl Problem<'_> {
                 let (s, l) = simulate_windows(t, o, span, secs)?;
                 closed_loop_error(t, &a, &u, span) + rms_diff(&s, &l) / spread(&l)
             }
+            CostKind::Law => {
+                let u = law_commands(t, o)?;
+                let idx = in_span(t, span);
+                let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+                let (s, l) = (pick(&u), pick(&t.log.u));
+                rms_diff(&s, &l) / spread(&l)
+            }
         })
     }
 
@@ -792,7 +834,7 @@ pub fn calibrate(
     let o = report.overrides(&best);
     let window = match options.cost {
         CostKind::Windows(s) | CostKind::Both(s) => s,
-        CostKind::ClosedLoop => 0.5,
+        CostKind::ClosedLoop | CostKind::Law => 0.5,
     };
     let fits = targets.par_iter().map(|t| assess(t, &o, options.fit_span, window)).collect::<Result<Vec<_>>>()?;
     let validations =
