@@ -48,7 +48,7 @@ pub enum Command {
     Plot(PlotArgs),
     /// Compare two runs (MCAP or 10-column logs): ITAE of each, RMS difference of the hub angle.
     Compare(CompareArgs),
-    /// Fit plant parameters to logged experiments by simulation (the plant alone in windows, or the closed loop).
+    /// Fit scenario parameters to logged experiments: the plant alone in windows, the closed loop, or the law alone.
     Calibrate(CalibrateArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
