@@ -21,43 +21,32 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// One run of the paper scenario writing its MCAP to `out`.
+fn run_with_mcap(loaded: &Loaded, out: &Path) {
+    let info = RunInfo {
+        scenario_file: "paper-intelligent.toml",
+        scenario_text: &loaded.text,
+        urdf_text: &loaded.urdf_text,
+        seed: 1,
+    };
+    let mut rec = McapRecorder::create(out, true, &loaded.model, &info, 60.0).unwrap();
+    run(loaded, &mut [&mut rec], &mut |_| {}).unwrap();
+    rec.finish().unwrap();
+}
+
 fn paper(c: &mut Criterion) {
     let loaded = load(&root().join("scenarios/paper-intelligent.toml")).unwrap();
     let mut g = c.benchmark_group("paper_intelligent_10s_n8");
     g.sample_size(10);
     g.bench_function("no_output", |b| b.iter(|| run(&loaded, &mut [], &mut |_| {}).unwrap()));
     let out = std::env::temp_dir().join(format!("flexlink-bench-{}.mcap", std::process::id()));
-    g.bench_function("with_mcap", |b| {
-        b.iter(|| {
-            let info = RunInfo {
-                scenario_file: "paper-intelligent.toml",
-                scenario_text: &loaded.text,
-                urdf_text: &loaded.urdf_text,
-                seed: 1,
-            };
-            let mut rec = McapRecorder::create(&out, true, &loaded.model, &info, 60.0).unwrap();
-            run(&loaded, &mut [&mut rec], &mut |_| {}).unwrap();
-            rec.finish().unwrap();
-        })
-    });
+    g.bench_function("with_mcap", |b| b.iter(|| run_with_mcap(&loaded, &out)));
     eprintln!("MCAP of the rapier run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     let mut lumped = loaded.clone();
     lumped.scenario.physics.backend = Backend::Lumped;
     g.bench_function("lumped_backend", |b| b.iter(|| run(&lumped, &mut [], &mut |_| {}).unwrap()));
     // Where the physics is cheap, the recorders' own cost shows.
-    g.bench_function("lumped_with_mcap", |b| {
-        b.iter(|| {
-            let info = RunInfo {
-                scenario_file: "paper-intelligent.toml",
-                scenario_text: &lumped.text,
-                urdf_text: &lumped.urdf_text,
-                seed: 1,
-            };
-            let mut rec = McapRecorder::create(&out, true, &lumped.model, &info, 60.0).unwrap();
-            run(&lumped, &mut [&mut rec], &mut |_| {}).unwrap();
-            rec.finish().unwrap();
-        })
-    });
+    g.bench_function("lumped_with_mcap", |b| b.iter(|| run_with_mcap(&lumped, &out)));
     eprintln!("MCAP of the lumped run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     // The live view with no client, unpaced: the server's start and stop and the publishing.
     let live = LiveOptions { host: "127.0.0.1".into(), port: 0, speed: 1e9, wait_secs: 0.0, scene_hz: 60.0 };

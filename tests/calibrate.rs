@@ -35,9 +35,7 @@ kind = "pid"
 /// The note reports it; this test does not pretend otherwise.)
 #[test]
 fn calibration_recovers_known_parameters_and_flags_the_rest() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cal-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("cal");
     let scenario = dir.join("rig.toml");
     std::fs::write(&scenario, RIG).unwrap();
     let log = dir.join("log.csv");
@@ -71,7 +69,6 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     if c.curvature[2] == 0.0 {
         assert_eq!(c.weakest_combination[2], 0.0);
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Issue 13, test 4. `calibrate --out` edits the user's scenario in place of its values: the
@@ -79,9 +76,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
 /// of the fitted keys differing only in their value (comments, order, inline tables kept).
 #[test]
 fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cal-out-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("cal-out");
     // The logged rig (the truth: R = 2.6 ohm, Coulomb 0.03 N m) and the user's file, which
     // believes otherwise, with comments and an inline table.
     let truth = dir.join("truth.toml");
@@ -153,14 +148,12 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
     let cal: toml::Table = toml::from_str(&written).unwrap();
     let r = cal["actuator"]["drive"]["resistance_ohm"].as_float().unwrap();
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A log flexlink writes from a shipped scenario (its values the truth, noise on), in `dir`, as
 /// a calibration target with that scenario.
 fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    std::fs::create_dir_all(dir).unwrap();
     let source = root.join("scenarios").join(scenario);
     let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
     let truth = dir.join("truth.toml");
@@ -184,8 +177,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
 /// and the saturation 5% high (a 6-s log: the drive's velocity gain 1.5% low).
 #[test]
 fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cal-windows-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
+    let (_scratch, dir) = common::scratch("cal-windows");
     let target = flexlink_log(&dir, "paper-as-run-intelligent-facts.toml");
     let fit: Vec<FitParam> = [
         "actuator.drive.gain_nm_per_u=7.5..12",
@@ -211,7 +203,6 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
     ] {
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want} ({p:?})");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The law cost (`--cost law`: the controller alone, fed a log's own angle and acceleration, its
@@ -221,8 +212,7 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
 /// the fit takes about a second).
 #[test]
 fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cal-law-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
+    let (_scratch, dir) = common::scratch("cal-law");
     let target = flexlink_log(&dir, "paper-as-run-adaptive-facts.toml");
     let fit: Vec<FitParam> = ["controller.ms_hat=10..16", "controller.nu=80..150", "controller.kappa=15..28"]
         .iter()

@@ -49,9 +49,7 @@ fn bad_model_is_a_clear_error_and_no_panic() {
 
 #[test]
 fn model_beam_never_overwrites_or_half_writes() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cli-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("cli");
     let path = dir.join("m.urdf");
     std::fs::write(&path, "keep me").unwrap();
     let out = flexlink().args(["model", "beam", "--elements", "2", "--out"]).arg(&path).output().unwrap();
@@ -73,7 +71,6 @@ fn model_beam_never_overwrites_or_half_writes() {
         .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
         .collect();
     assert!(leftovers.is_empty());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A run that fails part-way (here it diverges after a few steps) exits non-zero with the reason,
@@ -81,9 +78,7 @@ fn model_beam_never_overwrites_or_half_writes() {
 /// survives (with `--force` the old one is replaced only by a complete run).
 #[test]
 fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cli-fail-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("cli-fail");
     let scenario = dir.join("diverges.toml");
     std::fs::write(
         &scenario,
@@ -115,7 +110,6 @@ fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
     let names: Vec<String> =
         std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "partial files left: {names:?}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The live view does not change the MCAP: a run served with `--live` (no client, any free port,
@@ -123,9 +117,7 @@ fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
 /// and a bad address or speed is a clear error before anything runs.
 #[test]
 fn live_view_leaves_the_mcap_unchanged_and_stops_by_itself() {
-    let dir = std::env::temp_dir().join(format!("flexlink-cli-live-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("cli-live");
     let scenario = dir.join("short.toml");
     std::fs::write(
         &scenario,
@@ -153,5 +145,4 @@ fn live_view_leaves_the_mcap_unchanged_and_stops_by_itself() {
         let e = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && e.contains(want) && !e.contains("panicked"), "{args:?}: {e}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }

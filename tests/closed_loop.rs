@@ -221,9 +221,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
 /// nothing else (same reference, same clock, different accelerometer samples).
 #[test]
 fn mcap_reads_back_and_is_reproducible() {
-    let dir = std::env::temp_dir().join(format!("flexlink-mcap-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("mcap");
     let text = PD.replacen("duration_secs = 4.0", "duration_secs = 2.0", 1);
     let a = dir.join("a.mcap");
     let s = run_to_mcap(&text, &a);
@@ -299,7 +297,6 @@ fn mcap_reads_back_and_is_reproducible() {
     assert_eq!(sa.iter().map(|m| m.0).collect::<Vec<_>>(), sc.iter().map(|m| m.0).collect::<Vec<_>>());
     let differing = sa.iter().zip(&sc).filter(|(x, y)| x.1["accel_counts"] != y.1["accel_counts"]).count();
     assert!(differing > sa.len() / 2, "the noise should differ: {differing} of {}", sa.len());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Test 6. The corpus of bad scenarios under tests/bad_scenarios: each gives its own error naming
@@ -338,9 +335,7 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     }
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), cases.len(), "every file in the corpus is covered");
     // Through the binary: exit 1, a clear message, no MCAP written.
-    let out_dir = std::env::temp_dir().join(format!("flexlink-bad-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&out_dir);
-    std::fs::create_dir_all(&out_dir).unwrap();
+    let (_scratch, out_dir) = common::scratch("bad");
     let out = out_dir.join("run.mcap");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
         .arg("run")
@@ -353,7 +348,6 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.starts_with("error: ") && err.contains("range_g") && !err.contains("panicked"), "{err}");
     assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0, "no output, not even a partial one");
-    std::fs::remove_dir_all(&out_dir).unwrap();
 }
 
 /// A runaway loop (a first-order drive of 1e4 N m per unit behind a PD with kp = 1e6) stops with an

@@ -248,9 +248,7 @@ fn mutated_logs_read_or_fail_clearly() {
 /// chunk CRCs checked.
 #[test]
 fn mutated_mcaps_read_or_fail_clearly() {
-    let dir = std::env::temp_dir().join(format!("flexlink-fuzz-{}", std::process::id()));
-    let _scratch = common::Scratch::adopt(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let (_scratch, dir) = common::scratch("fuzz");
     let scenario = dir.join("short.toml");
     std::fs::write(
         &scenario,
@@ -270,7 +268,6 @@ fn mutated_mcaps_read_or_fail_clearly() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(&path).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
     assert!(flexlink::closed_loop::runlog::read_mcap(&bytes).is_ok());
     #[derive(Clone, Debug)]
     enum ByteEdit {

@@ -15,13 +15,6 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-int-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// A long rapier run (the paper scenario for 100 s, about 8 s of wall time), so there is time to
 /// interrupt it.
 fn long_scenario(dir: &Path) -> PathBuf {
@@ -62,8 +55,7 @@ fn signal(child: &Child, sig: &str) {
 #[test]
 fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
     for (sig, code) in [("-INT", 130), ("-TERM", 143)] {
-        let d = temp(&format!("run{code}"));
-        let _scratch = common::Scratch::adopt(&d);
+        let (_scratch, d) = common::scratch(&format!("int-run{code}"));
         let sc = long_scenario(&d);
         let (mcap, csv) = (d.join("keep.mcap"), d.join("keep.csv"));
         std::fs::write(&mcap, b"the user's old file").unwrap();
@@ -91,7 +83,6 @@ fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
         assert!(partials(&d).is_empty(), "left behind: {:?}", partials(&d));
         assert_eq!(std::fs::read(&mcap).unwrap(), b"the user's old file");
         assert_eq!(std::fs::read(&csv).unwrap(), b"the user's old log");
-        std::fs::remove_dir_all(&d).unwrap();
     }
 }
 
@@ -99,8 +90,7 @@ fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
 /// a client that never comes) ends it with 130 within a bound, the server closed, nothing partial.
 #[test]
 fn an_interrupted_live_run_stops_its_server() {
-    let d = temp("live");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("int-live");
     let sc = long_scenario(&d);
     let mcap = d.join("live.mcap");
     let mut child = flexlink()
@@ -134,15 +124,13 @@ fn an_interrupted_live_run_stops_its_server() {
     std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
     assert!(rest.contains("interrupted") && !rest.contains("panicked"), "{rest}");
     assert!(partials(&d).is_empty() && !mcap.exists(), "left behind: {:?}", partials(&d));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Test 1 for a sweep with `--mcap`: SIGINT stops its workers, exit 130, every point's MCAP is
 /// either complete (it finished before) or absent, no partial file, no table.
 #[test]
 fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
-    let d = temp("sweep");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("int-sweep");
     let sc = long_scenario(&d);
     let out_dir = d.join("out");
     let child = flexlink()
@@ -171,7 +159,6 @@ fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
         let data = std::fs::read(e.path()).unwrap();
         assert!(mcap::Summary::read(&data).unwrap().is_some(), "{name} is not a complete MCAP");
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Test 2. A partial file of a dead process is removed by the next run writing the same output;
@@ -179,8 +166,7 @@ fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
 /// a shared file system its process number means nothing here).
 #[test]
 fn stale_partials_of_dead_runs_are_cleaned_and_live_ones_kept() {
-    let d = temp("stale");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("int-stale");
     // A process that has ended: its pid is dead.
     let mut gone = Command::new("true").spawn().unwrap();
     gone.wait().unwrap();
@@ -198,7 +184,6 @@ fn stale_partials_of_dead_runs_are_cleaned_and_live_ones_kept() {
     assert!(live.exists(), "a live run's partial file was removed");
     assert!(elsewhere.exists(), "another machine's partial file was removed");
     assert!(String::from_utf8_lossy(&out.stderr).contains("left by an interrupted run"));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Test 3. Values that once hung a run (an encoder at 1e308 Hz) and a scenario implying 1e10

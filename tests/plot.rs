@@ -20,12 +20,6 @@ urdf = "models/steel-strip-n4.urdf"
 kind = "pid"
 "#;
 
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexlink-plot-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let l = from_text(PD, &root.join("pd.toml"), &root).unwrap();
@@ -43,8 +37,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
 /// panel from min u to max u (max |u| is the summary's), the angle panel covering the reference.
 #[test]
 fn run_plot_is_written_and_spans_the_run() {
-    let d = dir("run");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("plot-run");
     let (m, _, max_u) = run_files(&d);
     let log = read_run(&m).unwrap();
     let fig = run_figure(&log);
@@ -66,7 +59,6 @@ fn run_plot_is_written_and_spans_the_run() {
     // Refuses to overwrite, and PNG is refused with a clear reason.
     assert!(write_svg(&fig, &out, false).unwrap_err().to_string().contains("--force"));
     assert!(write_svg(&fig, &d.join("run.png"), false).unwrap_err().to_string().contains("only SVG"));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// A sweep table plots metric vs N and frequency error vs N (log-log) over the table's N range.
@@ -77,13 +69,11 @@ fn sweep_plot_spans_the_table() {
 1,4,4,2.5,1,1,1,1,1,1,1,1,5.34,22,61.7,5.28,20.9,57.4,\n\
 2,8,8,2.4,1,1,1,1,1,1,1,1,5.30,21.2,58.6,5.28,20.9,57.4,\n";
     let fig = sweep_figure(csv, &["itae"]).unwrap();
-    let d = dir("sweep");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("plot-sweep");
     let ranges = write_svg(&fig, &d.join("s.svg"), false).unwrap();
     assert_eq!(ranges[0], ((2.0, 8.0), (2.4, 3.0)));
     assert!(fig.panels[1].log);
     assert_eq!(ranges[1].0, (2.0, 8.0));
-    std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// `compare`: a run against its own 10-column log gives the same ITAE and hub angles that differ by
@@ -91,8 +81,7 @@ fn sweep_plot_spans_the_table() {
 /// steps of 1.5e-3 rad now and then); the log reader names the line of a bad row.
 #[test]
 fn compare_a_run_with_its_own_log() {
-    let d = dir("cmp");
-    let _scratch = common::Scratch::adopt(&d);
+    let (_scratch, d) = common::scratch("plot-cmp");
     let (m, c, _) = run_files(&d);
     let (a, b) = (read_run(&m).unwrap(), read_run(&c).unwrap());
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();
@@ -120,5 +109,4 @@ fn compare_a_run_with_its_own_log() {
         let e = read_log(text, "log.csv").unwrap_err().to_string();
         assert!(e.contains(want), "{e}");
     }
-    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -130,16 +130,14 @@ fn a_short_cross_validation_on_the_real_logs() {
 /// real adaptive law that the as-run law lacks.
 #[test]
 fn the_logged_command_follows_the_logged_angle_without_a_shift() {
-    use flexlink::closed_loop::controllers::{build_controller, ControllerSpec};
+    use flexlink::closed_loop::controllers::build_controller;
     use flexlink::closed_loop::scenario::load;
     use flexlink_controller::Measurement;
     for (name, log, most) in [("intelligent", "results_int.txt", 10), ("adaptive", "results_ada.txt", 10)] {
         let l = load(&root().join(format!("scenarios/paper-as-run-{name}.toml"))).unwrap();
         let mut spec = l.scenario.controller;
-        if let ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) = &mut spec {
-            p.estimator.hub_filter_secs = 0.0;
-            p.estimator.accel_filter_secs = 0.0;
-        }
+        spec.estimator_mut().hub_filter_secs = 0.0;
+        spec.estimator_mut().accel_filter_secs = 0.0;
         let mut c = build_controller::<f64>(&spec).unwrap();
         let r = read_run(&root().join("data/paper-logs").join(log)).unwrap();
         let (mut u, mut vel) = (vec![], vec![]);

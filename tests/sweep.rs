@@ -24,20 +24,19 @@ damping_ratio = 0.01
 kind = "pid"
 "#;
 
-fn base_file(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("flexlink-sweep-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// The base scenario written into a fresh scratch folder (removed with the guard).
+fn base_file(name: &str) -> (common::Scratch, PathBuf) {
+    let (scratch, dir) = common::scratch(&format!("sweep-{name}"));
     let p = dir.join("base.toml");
     std::fs::write(&p, BASE).unwrap();
-    p
+    (scratch, p)
 }
 
 /// Test 1. Every row equals the single run of the scenario it names (same seed, same numbers,
 /// bit for bit), and a bad value fails its own point only.
 #[test]
 fn a_sweep_table_equals_its_single_runs() {
-    let file = base_file("single");
-    let _scratch = common::Scratch::adopt(file.parent().unwrap());
+    let (_scratch, file) = base_file("single");
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["1".into(), "3".into()] },
         Axis::parse("controller.kp=4,8,-1").unwrap(),
@@ -75,15 +74,13 @@ fn a_sweep_table_equals_its_single_runs() {
             assert_eq!(cell(name), value, "point {} column {name}", r.index);
         }
     }
-    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
 
 /// Test 2. The sweep's modes against the beam's (same hub, reflected rotor included): the midpoint
 /// layout's error falls as 1/N^2, observed order 1.8-2.2 for modes 1-3 from N = 8 to 16.
 #[test]
 fn sweep_frequency_error_converges_at_second_order() {
-    let file = base_file("order");
-    let _scratch = common::Scratch::adopt(file.parent().unwrap());
+    let (_scratch, file) = base_file("order");
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["8".into(), "16".into()] },
         Axis::parse("duration_secs=0.01").unwrap(),
@@ -98,14 +95,12 @@ fn sweep_frequency_error_converges_at_second_order() {
         let order = (e8[m] / e16[m]).log2();
         assert!((1.8..=2.2).contains(&order), "mode {}: order {order}", m + 1);
     }
-    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
 
 /// Test 5. Shards 0/3, 1/3, 2/3 merged equal the unsharded table; a point in two shards is refused.
 #[test]
 fn sharded_sweeps_merge_into_the_unsharded_one() {
-    let file = base_file("shards");
-    let _scratch = common::Scratch::adopt(file.parent().unwrap());
+    let (_scratch, file) = base_file("shards");
     let axes = vec![
         Axis { key: "model.elements".into(), values: vec!["1".into(), "2".into()] },
         Axis::parse("controller.kd=0.2,0.4").unwrap(),
@@ -118,7 +113,6 @@ fn sharded_sweeps_merge_into_the_unsharded_one() {
     assert_eq!(merge(&shards).unwrap(), full);
     let twice = vec![shards[0].clone(), shards[0].clone()];
     assert!(merge(&twice).unwrap_err().to_string().contains("appears in two tables"));
-    std::fs::remove_dir_all(file.parent().unwrap()).unwrap();
 }
 
 /// A URDF scenario cannot take --elements: a clear error for every point.
@@ -177,8 +171,7 @@ fn monte_carlo_draws_and_distributions() {
 /// byte; a missing shard, a shard given twice and a shard of another sweep are refused by name.
 #[test]
 fn shards_from_the_binary_merge_and_incomplete_sets_are_refused() {
-    let file = base_file("cli-shards");
-    let _scratch = common::Scratch::adopt(file.parent().unwrap());
+    let (_scratch, file) = base_file("cli-shards");
     let dir = file.parent().unwrap().to_path_buf();
     let bin = env!("CARGO_BIN_EXE_flexlink");
     let sweep = |out: &Path, extra: &[&str], env: &[(&str, &str)]| {
@@ -237,5 +230,4 @@ fn shards_from_the_binary_merge_and_incomplete_sets_are_refused() {
     let o1 = other.join("sweep.shard-1-of-3.csv");
     let (ok, err) = merge(&[&s0, &o1, &shards.join("sweep.shard-2-of-3.csv")], &dir.join("m3.csv"));
     assert!(!ok && err.contains("another sweep"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

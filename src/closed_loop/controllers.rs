@@ -3,6 +3,7 @@
 //! The simulator never looks inside a controller: it builds one from its parameters and converts the
 //! command it returns to f64 for the recorders.
 
+use flexlink_controller::estimators::EstimatorParams;
 use flexlink_controller::pid::{HubPid, PidParams};
 use flexlink_controller::smc::{AdaptiveSmc, Intelligent, SmcParams};
 use flexlink_controller::{Command, Controller, ParamError, Real, Terms};
@@ -50,6 +51,22 @@ impl ControllerSpec {
             }
             ControllerSpec::Adaptive(p) => p.validate().map_err(param),
             ControllerSpec::Pid(p) => p.validate().map_err(param),
+        }
+    }
+
+    /// The estimators in front of the law (every kind has them).
+    pub fn estimator(&self) -> &EstimatorParams {
+        match self {
+            ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => &p.estimator,
+            ControllerSpec::Pid(p) => &p.estimator,
+        }
+    }
+
+    /// The same, to change.
+    pub fn estimator_mut(&mut self) -> &mut EstimatorParams {
+        match self {
+            ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => &mut p.estimator,
+            ControllerSpec::Pid(p) => &mut p.estimator,
         }
     }
 

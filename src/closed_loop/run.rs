@@ -279,6 +279,7 @@ impl<'a, F: Real> Loop<'a, F> {
         progress: &mut dyn FnMut(f64),
     ) -> Result<(), RunError> {
         let mut last_progress = 0.0;
+        let truth_read = recorders.iter().any(|r| r.reads_truth());
         // Sensor updates due at the start, from the state at rest.
         while self.clock.next_sensor().0 == 0 {
             self.sensor_update(None);
@@ -290,7 +291,7 @@ impl<'a, F: Real> Loop<'a, F> {
                 if stop::requested().is_some() {
                     return Err(RunError::Interrupted { time_secs: t as f64 * 1e-9 });
                 }
-                self.control_sample(controller, recorders)?;
+                self.control_sample(controller, recorders, truth_read)?;
                 let frac = t as f64 * 1e-9 / self.sc.duration_secs;
                 if frac - last_progress >= 0.01 {
                     last_progress = frac;
@@ -382,11 +383,13 @@ impl<'a, F: Real> Loop<'a, F> {
     }
 
     /// One control sample: what the sensors hold goes to the controller, its command to the
-    /// actuator (now or after the latency), the truth to the metrics and the recorders.
+    /// actuator (now or after the latency), the truth to the metrics and the recorders (the full
+    /// state only when one of them reads it: `truth_read`).
     fn control_sample(
         &mut self,
         controller: &mut dyn Controller<F>,
         recorders: &mut [&mut dyn Recorder],
+        truth_read: bool,
     ) -> Result<(), RunError> {
         let sc = self.sc;
         let t_ns = self.clock.t_ns;
@@ -425,7 +428,7 @@ impl<'a, F: Real> Loop<'a, F> {
         let (first, rest) = self.plant.modal_energies_j();
         self.metrics.push_modal(first, rest);
         if !recorders.is_empty() {
-            let truth = if recorders.iter().any(|r| r.reads_truth()) {
+            let truth = if truth_read {
                 let tip = self.plant.tip(true);
                 let (q, qd, qdd) = self.plant.state();
                 Truth { q: q.to_vec(), qd: qd.to_vec(), qdd: qdd.to_vec(), tip }

@@ -48,7 +48,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use crate::closed_loop::controllers::{build_controller, ControllerSpec};
+use crate::closed_loop::controllers::build_controller;
 use crate::closed_loop::overrides::apply;
 use crate::closed_loop::run::{run, run_with, stop};
 use crate::closed_loop::runlog::{read_run, RunLog};
@@ -139,6 +139,9 @@ pub struct Target {
     pub log_file: PathBuf,
     /// Overrides applied to the scenario before the fitted values (e.g. `physics.backend`).
     pub fixed: Vec<(String, String)>,
+    /// The logged angle's second and third derivatives at every sample, from the log alone
+    /// (formed on first use, then shared by every evaluation of the windows cost).
+    angle_derivatives: std::sync::OnceLock<Vec<(f64, f64)>>,
 }
 
 impl Target {
@@ -153,6 +156,7 @@ impl Target {
             log: read_run(log)?,
             log_file: log.to_path_buf(),
             fixed: Vec::new(),
+            angle_derivatives: std::sync::OnceLock::new(),
         })
     }
 
@@ -171,6 +175,19 @@ impl Target {
 
     fn t0(&self) -> f64 {
         self.log.t[0]
+    }
+
+    /// Second and third derivatives of the logged angle at each sample (a cubic over 15 ms either
+    /// side).
+    fn angle_derivatives(&self) -> &[(f64, f64)] {
+        self.angle_derivatives.get_or_init(|| {
+            (0..self.log.t.len())
+                .map(|i| {
+                    let [_, _, d2, d3] = local_derivatives::<4>(&self.log.t, &self.log.theta, i, 0.015, 6);
+                    (d2, d3)
+                })
+                .collect()
+        })
     }
 }
 
@@ -348,16 +365,9 @@ pub fn simulate(t: &Target, overrides: &[(String, String)]) -> Result<(Vec<f64>,
 pub fn law_commands(t: &Target, overrides: &[(String, String)]) -> Result<Vec<f64>> {
     let loaded = t.loaded(overrides)?;
     let mut spec = loaded.scenario.controller;
-    match &mut spec {
-        ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => {
-            p.estimator.hub_filter_secs = 0.0;
-            p.estimator.accel_filter_secs = 0.0;
-        }
-        ControllerSpec::Pid(p) => {
-            p.estimator.hub_filter_secs = 0.0;
-            p.estimator.accel_filter_secs = 0.0;
-        }
-    }
+    let estimator = spec.estimator_mut();
+    estimator.hub_filter_secs = 0.0;
+    estimator.accel_filter_secs = 0.0;
     let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
     let t0 = t.t0();
     Ok((0..t.log.t.len())
@@ -410,56 +420,46 @@ impl Controller<f64> for LoggedCommand {
 /// The rig's hub filter and accelerometer filter time constants and link length, from the
 /// scenario's controller.
 fn filters(loaded: &Loaded) -> (f64, f64, f64) {
-    let p = match loaded.scenario.controller {
-        ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => p.estimator,
-        ControllerSpec::Pid(p) => p.estimator,
-    };
+    let p = loaded.scenario.controller.estimator();
     (p.hub_filter_secs, p.accel_filter_secs, p.link_length_m)
 }
 
-/// Slope and curvature of the logged angle at sample `i` from a least-squares quadratic over the
-/// samples within 8 ms either side.
-fn local_derivatives(t: &[f64], y: &[f64], i: usize) -> (f64, f64) {
-    let (lo, hi) = (t[i] - 0.008, t[i] + 0.008);
+/// Derivatives 1 to `D - 1` of the logged angle at sample `i` from a least-squares polynomial of
+/// degree `D - 1` over the samples within `half_secs` either side; zeros where fewer than
+/// `min_samples` fall there or the fit is singular.
+fn local_derivatives<const D: usize>(t: &[f64], y: &[f64], i: usize, half_secs: f64, min_samples: usize) -> [f64; D] {
+    let (lo, hi) = (t[i] - half_secs, t[i] + half_secs);
     let (a, b) = (t.partition_point(|&x| x < lo), t.partition_point(|&x| x <= hi));
-    // Normal equations of y = c0 + c1 s + c2 s^2, s = t - t_i.
-    let mut m = nalgebra::Matrix3::<f64>::zeros();
-    let mut r = nalgebra::Vector3::<f64>::zeros();
+    // Normal equations of y = sum c_j s^j, s = t - t_i.
+    let mut m = nalgebra::SMatrix::<f64, D, D>::zeros();
+    let mut r = nalgebra::SVector::<f64, D>::zeros();
     for k in a..b {
         let s = t[k] - t[i];
-        let p = nalgebra::Vector3::new(1.0, s, s * s);
+        let mut p = nalgebra::SVector::<f64, D>::zeros();
+        let mut sj = 1.0;
+        for j in 0..D {
+            p[j] = sj;
+            sj *= s;
+        }
         m += p * p.transpose();
         r += p * y[k];
     }
-    match m.try_inverse() {
-        Some(inv) if b - a >= 4 => {
-            let c = inv * r;
-            (c[1], 2.0 * c[2])
+    let mut out = [0.0; D];
+    if let Some(inv) = m.try_inverse().filter(|_| b - a >= min_samples) {
+        let c = inv * r;
+        let mut factorial = 1.0;
+        for j in 1..D {
+            factorial *= j as f64;
+            out[j] = factorial * c[j];
         }
-        _ => (0.0, 0.0),
     }
+    out
 }
 
-/// Slope, curvature and third derivative of the logged angle at sample `i` from a least-squares
-/// cubic over the samples within 15 ms either side.
-fn local_cubic(t: &[f64], y: &[f64], i: usize) -> (f64, f64, f64) {
-    let (lo, hi) = (t[i] - 0.015, t[i] + 0.015);
-    let (a, b) = (t.partition_point(|&x| x < lo), t.partition_point(|&x| x <= hi));
-    let mut m = nalgebra::Matrix4::<f64>::zeros();
-    let mut r = nalgebra::Vector4::<f64>::zeros();
-    for k in a..b {
-        let s = t[k] - t[i];
-        let p = nalgebra::Vector4::new(1.0, s, s * s, s * s * s);
-        m += p * p.transpose();
-        r += p * y[k];
-    }
-    match m.try_inverse() {
-        Some(inv) if b - a >= 6 => {
-            let c = inv * r;
-            (c[1], 2.0 * c[2], 6.0 * c[3])
-        }
-        _ => (0.0, 0.0, 0.0),
-    }
+/// Slope and curvature of the logged angle at sample `i` (a quadratic over 8 ms either side).
+fn local_slope_curvature(t: &[f64], y: &[f64], i: usize) -> (f64, f64) {
+    let [_, d1, d2] = local_derivatives::<3>(t, y, i, 0.008, 4);
+    (d1, d2)
 }
 
 /// Link modes above this are left out of the link's state at a window's start (Hz).
@@ -492,26 +492,28 @@ fn windows(t: &Target, span: Span, secs: f64) -> Vec<(usize, usize)> {
     out
 }
 
-/// The filtered hub angle of the plant driven by the logged command, window by window: per window
-/// its first sample and the simulated angles.
-fn window_runs(t: &Target, overrides: &[(String, String)], span: Span, secs: f64) -> Result<Vec<(usize, Vec<f64>)>> {
+/// The plant driven by the logged command, window by window.
+struct WindowRuns {
+    /// The rig's filter on the angle (s), as the scenario gives it.
+    tau: f64,
+    /// Per window its first sample and the simulated filtered hub angles.
+    runs: Vec<(usize, Vec<f64>)>,
+}
+
+/// The filtered hub angle of the plant driven by the logged command, window by window.
+fn window_runs(t: &Target, overrides: &[(String, String)], span: Span, secs: f64) -> Result<WindowRuns> {
     let base = t.loaded(overrides)?;
     let (tau, tau_a, link) = filters(&base);
     // The link's state at each window's start, from its response to the logged hub motion since the
     // log began (at rest): a smoother of sorts that needs no friction or drive parameter.
-    let theta_ddot: Vec<f64> = (0..t.log.t.len())
-        .map(|i| {
-            let (_, d2, d3) = local_cubic(&t.log.t, &t.log.theta, i);
-            d2 + tau * d3
-        })
-        .collect();
+    let theta_ddot: Vec<f64> = t.angle_derivatives().iter().map(|(d2, d3)| d2 + tau * d3).collect();
     let elastic = LumpedModel::from_model(&base.model).elastic_response(&t.log.t, &theta_ddot, ELASTIC_MAX_HZ);
     let mut out = Vec::new();
     for (i0, i1) in windows(t, span, secs) {
         let mut l = base.clone();
         l.scenario.duration_secs = f64::INFINITY;
         l.replay(&t.log.t[i0..i1]);
-        let (d1, d2) = local_derivatives(&t.log.t, &t.log.theta, i0);
+        let (d1, d2) = local_slope_curvature(&t.log.t, &t.log.theta, i0);
         // The commands logged before the window that act in it, the loop's latency after they
         // were sampled; the one in effect at its start.
         let latency = l.scenario.timing.latency_secs;
@@ -542,7 +544,7 @@ fn window_runs(t: &Target, overrides: &[(String, String)], span: Span, secs: f64
         run_with::<f64>(&l, &mut c, &mut [&mut rec], &mut |_| {})?;
         out.push((i0, rec.angle));
     }
-    Ok(out)
+    Ok(WindowRuns { tau, runs: out })
 }
 
 /// The simulated and logged filtered hub angles of every sample the windows score. The hub angle at
@@ -551,9 +553,9 @@ fn window_runs(t: &Target, overrides: &[(String, String)], span: Span, secs: f64
 /// is fitted per window in closed form and taken out of the simulated angle (the window's start
 /// angle is a nuisance parameter fitted with it).
 fn simulate_windows(t: &Target, overrides: &[(String, String)], span: Span, secs: f64) -> Result<(Vec<f64>, Vec<f64>)> {
-    let tau = filters(&t.loaded(overrides)?).0;
+    let WindowRuns { tau, runs } = window_runs(t, overrides, span, secs)?;
     let (mut sim, mut log) = (Vec::new(), Vec::new());
-    for (i0, a) in window_runs(t, overrides, span, secs)? {
+    for (i0, a) in runs {
         let l = &t.log.theta[i0..i0 + a.len()];
         let g: Vec<f64> = (0..a.len())
             .map(|j| {
@@ -578,7 +580,7 @@ fn simulate_windows(t: &Target, overrides: &[(String, String)], span: Span, secs
 /// the window's number, the logged and simulated filtered hub angle, and the logged command.
 pub fn window_residuals(t: &Target, overrides: &[(String, String)], secs: f64) -> Result<String> {
     let mut out = String::from("time_s,window,theta_log_rad,theta_sim_rad,u\n");
-    for (w, (i0, sim)) in window_runs(t, overrides, Span::ALL, secs)?.into_iter().enumerate() {
+    for (w, (i0, sim)) in window_runs(t, overrides, Span::ALL, secs)?.runs.into_iter().enumerate() {
         for (j, s) in sim.iter().enumerate() {
             let i = i0 + j;
             out += &format!("{},{w},{},{s},{}\n", t.log.t[i], t.log.theta[i], t.log.u[i]);
