@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use crate::closed_loop::run::run;
-use crate::closed_loop::runlog::{read_run, RunLog};
+use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::Recorder;
 use crate::closed_loop::scenario::load;
 use crate::io::csv::CsvRecorder;
@@ -87,14 +87,8 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
     if let Some(c) = csv.as_mut() {
         recorders.push(c);
     }
-    // A run on a logged clock is compared with that log.
-    let logged = match &sc.timing.replay_log {
-        Some(p) => {
-            let dir = a.scenario.parent().unwrap_or(std::path::Path::new("."));
-            Some((dir.join(p), read_run(&dir.join(p))?))
-        }
-        None => None,
-    };
+    // A run on a logged clock is compared with that log (read once, by the loading).
+    let logged = loaded.replayed_log.clone();
     let mut record = RunLog::default();
     if logged.is_some() {
         recorders.push(&mut record);

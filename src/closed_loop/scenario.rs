@@ -211,6 +211,8 @@ pub struct Loaded {
     /// Control sample times (s) to replay instead of the `[timing]` clock (a logged experiment's,
     /// from `timing.replay_log` or set by `calibrate`).
     pub sample_times_secs: Option<Vec<f64>>,
+    /// The log `timing.replay_log` named, as read (its path resolved), for comparing a run with it.
+    pub replayed_log: Option<(PathBuf, std::sync::Arc<super::runlog::RunLog>)>,
     /// Where the run starts, when not at rest: hub angle (rad), hub rate (rad/s) and the command
     /// the rig was holding (a logged experiment's, for a window of it); the lumped backend only.
     pub start: Option<Start>,
@@ -492,9 +494,11 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
 pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, ScenarioError> {
     let mut loaded = from_text_without_replay(text, path, dir)?;
     if let Some(log) = loaded.scenario.timing.replay_log.clone() {
-        let run = super::runlog::read_run(&dir.join(&log))
+        let log = dir.join(log);
+        let run = super::runlog::read_run(&log)
             .map_err(|e| invalid(&path.display().to_string(), "timing.replay_log", format!("{e:#}")))?;
         loaded.replay(&run.t);
+        loaded.replayed_log = Some((log, std::sync::Arc::new(run)));
     }
     Ok(loaded)
 }
@@ -514,6 +518,7 @@ pub fn from_text_without_replay(text: &str, path: &Path, dir: &Path) -> Result<L
         model,
         urdf_text,
         sample_times_secs: None,
+        replayed_log: None,
         start: None,
     })
 }

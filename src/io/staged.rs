@@ -54,15 +54,22 @@ impl Drop for Staged {
 
 /// This machine's name, as partial files carry it: on a file system shared by many machines (a
 /// cluster's), a process number means something only on the machine that wrote it.
-pub fn host() -> String {
-    let name = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
-    let name: String =
-        name.trim().chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect();
-    if name.is_empty() {
-        "localhost".into()
-    } else {
-        name
-    }
+/// (Read once per process.)
+pub fn host() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        let name = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+        let name: String = name
+            .trim()
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
+            .collect();
+        if name.is_empty() {
+            "localhost".into()
+        } else {
+            name
+        }
+    })
 }
 
 /// Removes the partial files of `name` in `dir` left by runs that died without cleaning up (a
