@@ -5,7 +5,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexlink::plant::beam::BeamSpec;
 use flexlink::plant::chain::{ChainParams, RapierChain};
 use flexlink::plant::lumped::LumpedModel;
-use flexlink::plant::modal::LumpedSim;
+use flexlink::plant::modal::ModalStepper;
 
 fn steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("physics_step");
@@ -19,7 +19,7 @@ fn steps(c: &mut Criterion) {
                 chain.step(1e-3 * ((k % 1000) as f64 * 6.283e-3).sin());
             })
         });
-        let mut sim = LumpedSim::new(LumpedModel::from_model(&model), 1e-3).unwrap();
+        let mut sim = ModalStepper::new(LumpedModel::from_model(&model), 1e-3).unwrap();
         g.bench_with_input(BenchmarkId::new("lumped", n), &n, |b, _| {
             b.iter(|| {
                 k += 1;

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::scenario::{from_text, load, Backend, Loaded};
 use flexlink::io::live::{LiveOptions, LiveView};
 use flexlink::io::mcap::{McapRecorder, RunInfo};
@@ -30,7 +31,7 @@ fn run_with_mcap(loaded: &Loaded, out: &Path) {
         seed: 1,
     };
     let mut rec = McapRecorder::create(out, true, &loaded.model, &info, 60.0).unwrap();
-    run(loaded, &mut [&mut rec], &mut |_| {}).unwrap();
+    run(loaded, &mut [&mut rec], Hooks::default()).unwrap();
     rec.finish().unwrap();
 }
 
@@ -38,22 +39,29 @@ fn paper(c: &mut Criterion) {
     let loaded = load(&root().join("scenarios/paper-intelligent.toml")).unwrap();
     let mut g = c.benchmark_group("paper_intelligent_10s_n8");
     g.sample_size(10);
-    g.bench_function("no_output", |b| b.iter(|| run(&loaded, &mut [], &mut |_| {}).unwrap()));
+    g.bench_function("no_output", |b| b.iter(|| run(&loaded, &mut [], Hooks::default()).unwrap()));
     let out = std::env::temp_dir().join(format!("flexlink-bench-{}.mcap", std::process::id()));
     g.bench_function("with_mcap", |b| b.iter(|| run_with_mcap(&loaded, &out)));
     eprintln!("MCAP of the rapier run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     let mut lumped = loaded.clone();
     lumped.scenario.physics.backend = Backend::Lumped;
-    g.bench_function("lumped_backend", |b| b.iter(|| run(&lumped, &mut [], &mut |_| {}).unwrap()));
+    g.bench_function("lumped_backend", |b| b.iter(|| run(&lumped, &mut [], Hooks::default()).unwrap()));
     // Where the physics is cheap, the recorders' own cost shows.
     g.bench_function("lumped_with_mcap", |b| b.iter(|| run_with_mcap(&lumped, &out)));
     eprintln!("MCAP of the lumped run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     // The live view with no client, unpaced: the server's start and stop and the publishing.
-    let live = LiveOptions { host: "127.0.0.1".into(), port: 0, speed: 1e9, wait_secs: 0.0, scene_hz: 60.0 };
+    let live = LiveOptions {
+        host: "127.0.0.1".into(),
+        port: 0,
+        speed: 1e9,
+        wait_secs: 0.0,
+        scene_hz: 60.0,
+        interrupt: Default::default(),
+    };
     g.bench_function("lumped_with_live", |b| {
         b.iter(|| {
             let mut view = LiveView::start(&lumped.model, &live).unwrap();
-            run(&lumped, &mut [&mut view], &mut |_| {}).unwrap();
+            run(&lumped, &mut [&mut view], Hooks::default()).unwrap();
             view.finish();
         })
     });
@@ -76,11 +84,15 @@ fn against_n(c: &mut Criterion) {
     g.sample_size(10);
     for n in [1usize, 2, 4, 8, 16, 32, 64, 128] {
         let l = pd(n, "lumped", 1.0 / 1200.0);
-        g.bench_with_input(BenchmarkId::new("lumped", n), &n, |b, _| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+        g.bench_with_input(BenchmarkId::new("lumped", n), &n, |b, _| {
+            b.iter(|| run(&l, &mut [], Hooks::default()).unwrap())
+        });
     }
     for n in [1usize, 2, 4, 8, 16, 32] {
         let l = pd(n, "rapier", 1.0 / 1200.0);
-        g.bench_with_input(BenchmarkId::new("rapier", n), &n, |b, _| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+        g.bench_with_input(BenchmarkId::new("rapier", n), &n, |b, _| {
+            b.iter(|| run(&l, &mut [], Hooks::default()).unwrap())
+        });
     }
     g.finish();
 }
@@ -92,7 +104,7 @@ fn against_rate(c: &mut Criterion) {
         for backend in ["lumped", "rapier"] {
             let l = pd(8, backend, 1.0 / hz as f64);
             g.bench_with_input(BenchmarkId::new(backend, hz), &hz, |b, _| {
-                b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap())
+                b.iter(|| run(&l, &mut [], Hooks::default()).unwrap())
             });
         }
     }
@@ -112,7 +124,7 @@ fn as_run_replay(c: &mut Criterion) {
     assert!(lumped.len() < replayed.len(), "the as-run scenario replays a log");
     for (name, text) in [("lumped_regular_clock", &lumped), ("lumped_replayed_log_clock", &replayed)] {
         let l = from_text(text, &dir.join("as-run.toml"), &dir).unwrap();
-        g.bench_function(name, |b| b.iter(|| run(&l, &mut [], &mut |_| {}).unwrap()));
+        g.bench_function(name, |b| b.iter(|| run(&l, &mut [], Hooks::default()).unwrap()));
     }
     g.finish();
 }

@@ -23,18 +23,26 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// `(folder, module)`: `src/plant/model.rs` is `("plant", "model")`, `src/plant/mod.rs` is
-/// `("plant", "")`, `src/spectral.rs` is `("spectral", "")`.
-fn module_of(src: &Path, file: &Path) -> Option<(String, String)> {
-    let rel: Vec<String> =
+/// A source file's module path: `src/plant/model.rs` is `[plant, model]`, `src/plant/mod.rs` is
+/// `[plant]`, `src/plant/modal/form.rs` is `[plant, modal, form]`, `src/spectral.rs` is
+/// `[spectral]`; `lib.rs` and `main.rs` have none.
+fn module_path(src: &Path, file: &Path) -> Option<Vec<String>> {
+    let mut rel: Vec<String> =
         file.strip_prefix(src).ok()?.iter().map(|c| c.to_string_lossy().trim_end_matches(".rs").to_string()).collect();
-    match rel.as_slice() {
-        [top] if top == "lib" || top == "main" => None,
-        [top] => Some((top.clone(), String::new())),
-        [folder, m] if m == "mod" => Some((folder.clone(), String::new())),
-        [folder, m] => Some((folder.clone(), m.clone())),
-        _ => panic!("{}: folders nest one level deep", file.display()),
+    if rel.len() == 1 && (rel[0] == "lib" || rel[0] == "main") {
+        return None;
     }
+    if rel.last().is_some_and(|m| m == "mod") {
+        rel.pop();
+    }
+    Some(rel)
+}
+
+/// The unit the rules speak of, `(folder, module)`: a folder's first-level module with everything
+/// nested in it (`plant/modal/form.rs` belongs to `("plant", "modal")`), `module` empty for a
+/// folder's own `mod.rs` or a top-level file.
+fn unit(path: &[String]) -> (String, String) {
+    (path.first().cloned().unwrap_or_default(), path.get(1).cloned().unwrap_or_default())
 }
 
 /// The code of a file without comments and without its unit-test module (tests may build what
@@ -47,9 +55,9 @@ fn code(text: &str) -> String {
     body.lines().map(|l| l.find("//").map_or(l, |i| &l[..i])).collect::<Vec<_>>().join("\n")
 }
 
-/// Every `crate::a::b` and `super::b` the code names: `(folder, module)` pairs (`module` empty when
-/// only the folder is named).
-fn references(code: &str, own_folder: &str) -> BTreeSet<(String, String)> {
+/// Every module the code names through `crate::a::b` or `super::b` (any number of `super::`),
+/// as units: `own` is the file's own module path.
+fn references(code: &str, own: &[String]) -> BTreeSet<(String, String)> {
     let mut out = BTreeSet::new();
     let idents = |s: &str| -> Vec<String> {
         s.split("::")
@@ -59,35 +67,56 @@ fn references(code: &str, own_folder: &str) -> BTreeSet<(String, String)> {
     };
     for (i, _) in code.match_indices("crate::") {
         let path = idents(&code[i + "crate::".len()..]);
-        if let Some(folder) = path.first() {
-            out.insert((folder.clone(), path.get(1).cloned().unwrap_or_default()));
+        if !path.is_empty() {
+            out.insert(unit(&path));
         }
     }
     for (i, _) in code.match_indices("super::") {
         if code[..i].ends_with("::") {
             continue;
         }
-        let path = idents(&code[i + "super::".len()..]);
-        if let Some(m) = path.first() {
-            out.insert((own_folder.to_string(), m.clone()));
+        let mut rest = &code[i..];
+        let mut base = own.to_vec();
+        while let Some(r) = rest.strip_prefix("super::") {
+            base.pop();
+            rest = r;
+        }
+        base.extend(idents(rest));
+        if !base.is_empty() {
+            out.insert(unit(&base));
         }
     }
     out
 }
 
-fn sources() -> BTreeMap<(String, String), String> {
+/// Every source file as `(module path, code)`.
+fn files() -> Vec<(Vec<String>, String)> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
-    files.iter().filter_map(|f| module_of(&src, f).map(|m| (m, code(&std::fs::read_to_string(f).unwrap())))).collect()
+    files.iter().filter_map(|f| module_path(&src, f).map(|m| (m, code(&std::fs::read_to_string(f).unwrap())))).collect()
+}
+
+/// The code of every unit, its nested files together.
+fn sources() -> BTreeMap<(String, String), Vec<(Vec<String>, String)>> {
+    let mut out: BTreeMap<(String, String), Vec<(Vec<String>, String)>> = BTreeMap::new();
+    for (path, code) in files() {
+        out.entry(unit(&path)).or_default().push((path, code));
+    }
+    out
+}
+
+/// The units a unit's files name.
+fn unit_references(files: &[(Vec<String>, String)]) -> BTreeSet<(String, String)> {
+    files.iter().flat_map(|(path, code)| references(code, path)).collect()
 }
 
 #[test]
 fn every_folder_imports_only_from_the_folders_before_it() {
     let mut wrong = Vec::new();
-    for ((folder, module), code) in sources() {
+    for ((folder, module), files) in sources() {
         let own = layer(&folder).unwrap_or_else(|| panic!("src/{folder} is not in LAYERS: place it in the loop"));
-        for (to, _) in references(&code, &folder) {
+        for (to, _) in unit_references(&files) {
             let Some(l) = layer(&to) else { continue };
             if l > own {
                 wrong.push(format!("{folder}/{module} imports {to}, which comes after it"));
@@ -102,9 +131,9 @@ fn no_two_modules_import_each_other() {
     // Module-level import graph over the whole crate; a cycle of any length is refused.
     let srcs = sources();
     let mut edges: BTreeMap<(String, String), BTreeSet<(String, String)>> = BTreeMap::new();
-    for ((folder, module), code) in &srcs {
+    for ((folder, module), files) in &srcs {
         let me = (folder.clone(), module.clone());
-        for (f, m) in references(code, folder) {
+        for (f, m) in unit_references(files) {
             let to = (f, m);
             // Naming a folder's re-export (`crate::plant::Plant`) is an edge to its mod.rs.
             let to = if srcs.contains_key(&to) { to } else { (to.0, String::new()) };
@@ -160,8 +189,14 @@ fn the_readme_architecture_names_every_folder() {
 #[test]
 fn the_checker_sees_a_sideways_import() {
     // The checks above must be able to fail: a plant module naming the run loop is caught.
-    let refs = references("use crate::closed_loop::run::run;\nuse super::model::LinkModel;", "plant");
+    let own = |p: &str| p.split('/').map(String::from).collect::<Vec<_>>();
+    let refs = references("use crate::closed_loop::run::run;\nuse super::model::LinkModel;", &own("plant/backend"));
     assert!(refs.contains(&("closed_loop".into(), "run".into())));
     assert!(refs.contains(&("plant".into(), "model".into())));
+    // From a nested file, `super::` stays in its module and `super::super::` climbs out of it.
+    let nested =
+        references("use super::numerics::C64;\nuse super::super::lumped::LumpedModel;", &own("plant/modal/form"));
+    assert!(nested.contains(&("plant".into(), "modal".into())));
+    assert!(nested.contains(&("plant".into(), "lumped".into())));
     assert!(code("a // crate::io\n#[cfg(test)]\nmod tests { crate::cli }").find("crate::").is_none());
 }

@@ -10,6 +10,7 @@
 //! about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
 
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
 use flexlink::closed_loop::scenario::load;
 
@@ -36,7 +37,7 @@ fn as_run_scenarios_show_the_papers_ordering() {
     for k in ["intelligent", "adaptive"] {
         let l = load(&root.join(format!("scenarios/paper-as-run-{k}.toml"))).unwrap();
         let mut e = Errors(Vec::new(), 0.0, 0.0);
-        let s = run(&l, &mut [&mut e], &mut |_| {}).unwrap().summary;
+        let s = run(&l, &mut [&mut e], Hooks::default()).unwrap().summary;
         out.push((s, peak_after(&e.0, 5.0), (e.1, e.2)));
     }
     let ((si, pi, (ui_min, ui_max)), (sa, pa, _)) = (out[0], out[1]);

@@ -4,6 +4,7 @@
 mod common;
 
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
 use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Target};
@@ -41,7 +42,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     let log = dir.join("log.csv");
     let loaded = from_text(RIG, &scenario, &dir).unwrap();
     let mut csv = CsvRecorder::create(&log, true).unwrap();
-    run(&loaded, &mut [&mut csv], &mut |_| {}).unwrap();
+    run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();
 
     let target = Target::load(&scenario, &log).unwrap();
@@ -51,7 +52,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
         FitParam::parse("sensors.accel.offset_g=0.0..0.05").unwrap(),
     ];
     let options = Options { cost: CostKind::ClosedLoop, draws: 0, ..Options::default() };
-    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
+    let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
     let (r, coulomb) = (c.params[0].1, c.params[1].1);
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
     assert!((coulomb / 0.03 - 1.0).abs() < 0.05, "Coulomb = {coulomb}");
@@ -161,7 +162,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
     let log = dir.join("made.csv");
     let loaded = flexlink::closed_loop::scenario::load(&truth).unwrap();
     let mut csv = CsvRecorder::create(&log, true).unwrap();
-    run(&loaded, &mut [&mut csv], &mut |_| {}).unwrap();
+    run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();
     Target::load(&truth, &log).unwrap()
 }
@@ -191,7 +192,7 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
     .map(|f| FitParam::parse(f).unwrap())
     .collect();
     let options = Options { cost: CostKind::Windows(0.5), draws: 0, ..Options::default() };
-    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
+    let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
     let p: Vec<f64> = c.params.iter().map(|(_, v)| *v).collect();
     let (g, d, fc, fs, db, sat) = (p[0], p[1], p[2], p[3], p[4], p[5]);
     let (g0, d0, fc0, fs0, db0, sat0) = (9.2405, 3.5845, 9.5177, 17.6078, 0.43, 3.6);
@@ -219,7 +220,7 @@ fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
         .map(|f| FitParam::parse(f).unwrap())
         .collect();
     let options = Options { cost: CostKind::Law, draws: 0, ..Options::default() };
-    let c = calibrate(&[target], &fit, &[], &options, &|_, _| {}).unwrap();
+    let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
     for ((name, got), want) in c.params.iter().zip([12.5, 109.0, 20.0]) {
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want}");
     }

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use flexlink::closed_loop::actuator::{Actuator, ActuatorParams};
 use flexlink::closed_loop::metrics::Summary;
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
 use flexlink::closed_loop::scenario::{from_text, load, Loaded};
 use flexlink::closed_loop::sensors::{AccelParams, TimingParams};
@@ -26,7 +27,7 @@ fn scenario(text: &str) -> Loaded {
 }
 
 fn summary(l: &Loaded) -> Summary {
-    run(l, &mut [], &mut |_| {}).unwrap().summary
+    run(l, &mut [], Hooks::default()).unwrap().summary
 }
 
 /// Collects every sample.
@@ -118,7 +119,7 @@ fn accelerometer_noise_offset_and_quantisation() {
 fn hold_encoder_step_and_jitter_in_a_run() {
     let l = scenario(&format!("{PD}\n[timing]\njitter_secs = 2e-4\n"));
     let mut rec = Samples::default();
-    run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+    run(&l, &mut [&mut rec], Hooks::default()).unwrap();
     let s = &rec.0;
     let changes = s.windows(2).filter(|w| w[0].sensors.tip_accel_mps2 != w[1].sensors.tip_accel_mps2).count();
     let secs = s.last().unwrap().t_secs;
@@ -157,7 +158,7 @@ fn stiction_holds_below_break_away_and_releases_above() {
         let mut plant = Plant::rapier(&model, ChainParams { dt_secs: 5e-4, ..ChainParams::default() }, 0.0).unwrap();
         for _ in 0..2000 {
             let out = act.step(volts, plant.hub_rate_radps(), 5e-4);
-            plant.step(out.hub_torque_nm, 5e-4, false);
+            plant.step(out.hub_torque_nm, 5e-4, flexlink::plant::backend::StepStart::Forget);
         }
         let theta = plant.hub_angle_rad();
         if moves {
@@ -210,7 +211,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
         seed: l.scenario.seed,
     };
     let mut rec = flexlink::io::mcap::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
-    let s = run(&l, &mut [&mut rec], &mut |_| {}).unwrap().summary;
+    let s = run(&l, &mut [&mut rec], Hooks::default()).unwrap().summary;
     rec.finish().unwrap();
     s
 }
@@ -368,7 +369,7 @@ kind = "pid"
 kp = 1e6
 kd = 0.0
 "#;
-    let err = run(&scenario(text), &mut [], &mut |_| {}).expect_err("must diverge").to_string();
+    let err = run(&scenario(text), &mut [], Hooks::default()).expect_err("must diverge").to_string();
     assert!(err.contains("diverged at t = ") && err.contains("smaller physics.dt_max_secs"), "{err}");
 }
 
@@ -385,7 +386,7 @@ fn measured_itae_and_the_log_use_the_angle_the_controller_used() {
     let l =
         scenario(&format!("controller_precision = \"f64\"\n{PD}\n[controller.estimator]\nhub_filter_secs = 0.065\n"));
     let mut s = Samples::default();
-    let filtered = run(&l, &mut [&mut s], &mut |_| {}).unwrap().summary;
+    let filtered = run(&l, &mut [&mut s], Hooks::default()).unwrap().summary;
     assert!((filtered.itae_measured / filtered.itae - 1.0).abs() > 0.01, "{filtered:?}");
     // The exact discretisation for a reading held over dt: y += (1 - exp(-dt / tau)) (x - y),
     // started at the first reading.
@@ -417,7 +418,7 @@ fn rapier_and_lumped_backends_agree_on_a_small_move() {
     let mut traces = Vec::new();
     for backend in ["rapier", "lumped"] {
         let mut s = Samples::default();
-        let summary = run(&scenario(&text(backend)), &mut [&mut s], &mut |_| {}).unwrap().summary;
+        let summary = run(&scenario(&text(backend)), &mut [&mut s], Hooks::default()).unwrap().summary;
         traces.push((summary, s.0));
     }
     let ((sr, tr), (sl, tl)) = (&traces[0], &traces[1]);
@@ -441,7 +442,7 @@ fn rapier_and_lumped_backends_agree_on_a_small_move() {
 fn loop_stalls_follow_their_configuration() {
     let l = scenario(&format!("{PD}\n[timing]\nstall_every_secs = 0.05\nstall_max_secs = 0.012\n"));
     let mut rec = Samples::default();
-    run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+    run(&l, &mut [&mut rec], Hooks::default()).unwrap();
     let period_us = 1e6 / 1200.0;
     let extra: Vec<f64> = rec
         .0

@@ -154,7 +154,12 @@ fn mutated_scenarios_load_or_fail_clearly_and_never_hang() {
                         loaded.scenario.duration_secs = loaded.scenario.duration_secs.min(0.05);
                         let what = format!("{e:?}");
                         let _ = within(20.0, what, move || {
-                            flexlink::closed_loop::run::run(&loaded, &mut [], &mut |_| {}).map(|o| o.summary.itae)
+                            flexlink::closed_loop::run::run(
+                                &loaded,
+                                &mut [],
+                                flexlink::closed_loop::run::Hooks::default(),
+                            )
+                            .map(|o| o.summary.itae)
                         });
                     }
                 }

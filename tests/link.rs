@@ -5,7 +5,7 @@ use flexlink::plant::beam::{BeamSpec, Damping, Layout};
 use flexlink::plant::chain::{ChainParams, RapierChain};
 use flexlink::plant::continuum::{EulerBernoulli, HubCondition};
 use flexlink::plant::lumped::{LumpedModel, StiffnessRule, TwoDof};
-use flexlink::plant::modal::LumpedSim;
+use flexlink::plant::modal::ModalStepper;
 use flexlink::plant::model::{BeamProperties, LinkModel};
 use flexlink::plant::modes::{engine_damping_ratios, rapier_frequencies_hz, MeasureParams};
 
@@ -40,7 +40,7 @@ fn one_element_chain_follows_the_two_dof_model() {
 
     let p = fine(false);
     let mut chain = RapierChain::new(&model, p).unwrap();
-    let mut sim = LumpedSim::new(two.lumped(), p.dt_secs).unwrap();
+    let mut sim = ModalStepper::new(two.lumped(), p.dt_secs).unwrap();
     let steps = (2.0 / p.dt_secs) as usize;
     let (mut th_c, mut th_l, mut ph_c, mut ph_l) = (vec![], vec![], vec![], vec![]);
     for s in 0..steps {
@@ -352,6 +352,7 @@ fn engine_poses_agree_with_planar_kinematics() {
 #[test]
 fn samples_inside_a_rapier_step_cost_little_against_stepping_to_them() {
     use flexlink::plant::backend::Axis;
+    use flexlink::plant::backend::StepStart;
     use flexlink::plant::Plant;
     let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
     let h = 1.0 / 2400.0;
@@ -367,14 +368,15 @@ fn samples_inside_a_rapier_step_cost_little_against_stepping_to_them() {
         let tau = 0.05 * (w * 3.0 * t).sin() + 0.01 * (w * 21.0 * t).sin();
         let j = 1 + ((k as f64 * golden) % 1.0 * 15.0) as usize; // 1..=15 sixteenths
         let o = h * j as f64 / 16.0;
-        inside.step(tau, h, true);
-        let (th_i, a_i) = inside.sample_in_step(o, Axis::Tangential);
-        split.step(tau, o, false);
+        inside.step(tau, h, StepStart::Keep);
+        let read = inside.sample_in_step(o, Axis::Tangential);
+        let (th_i, a_i) = (read.hub_angle_rad, read.accel_mps2);
+        split.step(tau, o, StepStart::Forget);
         let (th_s, a_s) = (split.hub_angle_rad(), split.accel_mps2(Axis::Tangential));
-        split.step(tau, h - o, false);
+        split.step(tau, h - o, StepStart::Forget);
         let mut at = (0.0, 0.0);
         for m in 1..=16 {
-            fine.step(tau, h / 16.0, false);
+            fine.step(tau, h / 16.0, StepStart::Forget);
             if m == j {
                 at = (fine.hub_angle_rad(), fine.accel_mps2(Axis::Tangential));
             }

@@ -5,6 +5,7 @@ mod common;
 use std::path::PathBuf;
 
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::runlog::{read_log, read_run};
 use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
@@ -27,7 +28,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     let info = RunInfo { scenario_file: "pd.toml", scenario_text: PD, urdf_text: &l.urdf_text, seed: 1 };
     let mut rec = McapRecorder::create(&m, true, &l.model, &info, 60.0).unwrap();
     let mut csv = CsvRecorder::create(&c, true).unwrap();
-    let s = run(&l, &mut [&mut rec, &mut csv], &mut |_| {}).unwrap().summary;
+    let s = run(&l, &mut [&mut rec, &mut csv], Hooks::default()).unwrap().summary;
     rec.finish().unwrap();
     csv.finish().unwrap();
     (m, c, s.max_abs_u)

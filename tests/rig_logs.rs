@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::run::run;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::runlog::read_run;
 use flexlink::closed_loop::scenario::from_text;
 use sha2::{Digest, Sha256};
@@ -44,7 +45,7 @@ fn a_scenario_replays_a_logs_clock() {
     assert_eq!(times.len(), log.t.len());
     assert_eq!(times[0], 0.0);
     assert!((loaded.scenario.duration_secs - (log.t[log.t.len() - 1] - log.t[0])).abs() < 1e-12);
-    let s = run(&loaded, &mut [], &mut |_| {}).unwrap().summary;
+    let s = run(&loaded, &mut [], Hooks::default()).unwrap().summary;
     assert_eq!(s.samples as usize, log.t.len());
     assert!((s.sim_secs - loaded.scenario.duration_secs).abs() < 1e-6, "{}", s.sim_secs);
     // A missing log is refused at load, naming the key.
@@ -66,7 +67,7 @@ fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
         let l = load(&root().join(format!("scenarios/paper-as-run-{k}.toml"))).unwrap();
         assert!(l.sample_times_secs.is_some(), "{k}: the shipped scenario replays its log's clock");
         let mut rec = RunLog::default();
-        run(&l, &mut [&mut rec], &mut |_| {}).unwrap();
+        run(&l, &mut [&mut rec], Hooks::default()).unwrap();
         let logged = read_run(&root().join("data/paper-logs").join(log)).unwrap();
         let c = flexlink::studies::compare::compare(&rec, &logged, k, log).unwrap();
         assert!(c.hub_angle_rms_diff_rad < rms_max, "{k}: hub angle RMS {} rad", c.hub_angle_rms_diff_rad);
@@ -108,6 +109,7 @@ fn a_short_cross_validation_on_the_real_logs() {
         &fit,
         &[s("intelligent", "results_int.txt")],
         &options,
+        &Default::default(),
         &|_, _| {},
     )
     .unwrap();

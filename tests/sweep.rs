@@ -6,6 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::overrides::apply;
+use flexlink::closed_loop::run::Hooks;
 use flexlink::studies::sweep::{grid, run_sweep, Axis};
 use flexlink::studies::table::{merge, to_csv};
 
@@ -41,7 +42,7 @@ fn a_sweep_table_equals_its_single_runs() {
         Axis { key: "model.elements".into(), values: vec!["1".into(), "3".into()] },
         Axis::parse("controller.kp=4,8,-1").unwrap(),
     ];
-    let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
+    let rows = run_sweep(&file, &axes, None, 2, None, &Default::default(), &|| {}).unwrap();
     assert_eq!(rows.len(), 6);
     let table = to_csv(&rows);
     let mut lines = table.lines();
@@ -55,7 +56,7 @@ fn a_sweep_table_equals_its_single_runs() {
         }
         let text = apply(BASE, &r.overrides).unwrap();
         let loaded = flexlink::closed_loop::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
-        let mut single = flexlink::closed_loop::run::run(&loaded, &mut [], &mut |_| {}).unwrap().summary;
+        let mut single = flexlink::closed_loop::run::run(&loaded, &mut [], Hooks::default()).unwrap().summary;
         single.wall_secs = 0.0;
         single.realtime_factor = 0.0;
         assert_eq!(r.summary.unwrap(), single, "point {}", r.index);
@@ -85,7 +86,7 @@ fn sweep_frequency_error_converges_at_second_order() {
         Axis { key: "model.elements".into(), values: vec!["8".into(), "16".into()] },
         Axis::parse("duration_secs=0.01").unwrap(),
     ];
-    let rows = run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap();
+    let rows = run_sweep(&file, &axes, None, 2, None, &Default::default(), &|| {}).unwrap();
     let err = |r: &flexlink::studies::sweep::Row| -> Vec<f64> {
         r.modes_hz.iter().zip(&r.beam_hz).map(|(a, b)| a / b - 1.0).collect()
     };
@@ -106,9 +107,14 @@ fn sharded_sweeps_merge_into_the_unsharded_one() {
         Axis::parse("controller.kd=0.2,0.4").unwrap(),
     ];
     assert_eq!(grid(&axes).len(), 4);
-    let full = to_csv(&run_sweep(&file, &axes, None, 2, None, &|| {}).unwrap());
+    let full = to_csv(&run_sweep(&file, &axes, None, 2, None, &Default::default(), &|| {}).unwrap());
     let shards: Vec<(String, String)> = (0..3)
-        .map(|i| (format!("shard{i}"), to_csv(&run_sweep(&file, &axes, Some((i, 3)), 1, None, &|| {}).unwrap())))
+        .map(|i| {
+            (
+                format!("shard{i}"),
+                to_csv(&run_sweep(&file, &axes, Some((i, 3)), 1, None, &Default::default(), &|| {}).unwrap()),
+            )
+        })
         .collect();
     assert_eq!(merge(&shards).unwrap(), full);
     let twice = vec![shards[0].clone(), shards[0].clone()];
@@ -120,7 +126,7 @@ fn sharded_sweeps_merge_into_the_unsharded_one() {
 fn elements_need_a_beam_model() {
     let file = root().join("scenarios/hub-pd.toml");
     let axes = vec![Axis { key: "model.elements".into(), values: vec!["4".into()] }];
-    let rows = run_sweep(Path::new(&file), &axes, None, 1, None, &|| {}).unwrap();
+    let rows = run_sweep(Path::new(&file), &axes, None, 1, None, &Default::default(), &|| {}).unwrap();
     assert!(
         rows[0].error.as_deref().unwrap().contains("--elements needs a scenario whose [model] is `beam"),
         "{:?}",

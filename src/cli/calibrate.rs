@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
+use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::overrides::{apply, number_at};
 use crate::io::staged::write_atomically;
 use crate::studies::calibrate::{
@@ -71,7 +72,7 @@ pub struct CalibrateArgs {
     pub json: bool,
 }
 
-pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
+pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<()> {
     let fixed: Vec<(String, String)> = a
         .sets
         .iter()
@@ -133,7 +134,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs) -> Result<()> {
         bar.set_message(format!("{n} evaluations, cost {c:.5}"));
         bar.tick();
     };
-    let c = calibrate(&targets, &fit, &held_out, &options, &tick)?;
+    let c = calibrate(&targets, &fit, &held_out, &options, interrupt, &tick)?;
     bar.finish_and_clear();
     if a.json {
         println!("{}", serde_json::to_string(&c)?);

@@ -3,6 +3,8 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+use crate::closed_loop::interrupt::Interrupt;
+
 mod calibrate;
 mod compare;
 mod model;
@@ -55,14 +57,14 @@ pub enum Command {
     Pulse(PulseArgs),
 }
 
-/// Runs a parsed command line.
-pub fn run(cli: &Cli) -> Result<()> {
+/// Runs a parsed command line; `interrupt` stops the runs it starts (the process's signals set it).
+pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
     match &cli.command {
         Command::Model(ModelCommand::Beam(a)) => model::model_beam(a),
-        Command::Run(a) => run::run_scenario(a),
-        Command::Sweep(a) => sweep::sweep(a),
+        Command::Run(a) => run::run_scenario(a, interrupt),
+        Command::Sweep(a) => sweep::sweep(a, interrupt),
         Command::Plot(a) => plot::plot(a),
-        Command::Calibrate(a) => calibrate::calibrate_cmd(a),
+        Command::Calibrate(a) => calibrate::calibrate_cmd(a, interrupt),
         Command::Compare(a) => compare::compare_runs(a),
         Command::SweepMerge(a) => sweep::sweep_merge(a),
         Command::Modes(a) => modes::modes(a),

@@ -7,7 +7,7 @@ use clap::Args;
 
 use crate::plant::chain::{ChainParams, RapierChain};
 use crate::plant::lumped::LumpedModel;
-use crate::plant::modal::LumpedSim;
+use crate::plant::modal::ModalStepper;
 use crate::plant::urdf::load_urdf;
 
 /// Arguments of `flexlink pulse`.
@@ -75,7 +75,7 @@ pub(super) fn pulse(a: &PulseArgs) -> Result<()> {
             }
         }
         "lumped" => {
-            let mut s = LumpedSim::new(LumpedModel::from_model(&model), a.dt_secs)?;
+            let mut s = ModalStepper::new(LumpedModel::from_model(&model), a.dt_secs)?;
             for k in 0..steps {
                 s.step(torque(k));
                 let t = s.time_secs();

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::closed_loop::run::run;
+use crate::closed_loop::interrupt::Interrupt;
+use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::Recorder;
 use crate::closed_loop::scenario::load;
@@ -46,7 +47,7 @@ pub struct RunArgs {
     pub live_wait: f64,
 }
 
-pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
+pub(super) fn run_scenario(a: &RunArgs, interrupt: &Interrupt) -> Result<()> {
     use std::io::IsTerminal as _;
     let loaded = load(&a.scenario)?;
     let sc = &loaded.scenario;
@@ -72,7 +73,14 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
     let mut live = match &a.live {
         Some(addr) => {
             let (host, port) = LiveOptions::parse_addr(addr)?;
-            let o = LiveOptions { host, port, speed: a.speed, wait_secs: a.live_wait, scene_hz: sc.output.scene_hz };
+            let o = LiveOptions {
+                host,
+                port,
+                speed: a.speed,
+                wait_secs: a.live_wait,
+                scene_hz: sc.output.scene_hz,
+                interrupt: interrupt.clone(),
+            };
             Some(LiveView::start(&loaded.model, &o)?)
         }
         None => None,
@@ -110,7 +118,8 @@ pub(super) fn run_scenario(a: &RunArgs) -> Result<()> {
             b.set_message(format!("{:.1} s", f * sc.duration_secs));
         }
     };
-    let outcome = run(&loaded, &mut recorders, &mut progress).with_context(|| format!("running {file}"))?;
+    let outcome = run(&loaded, &mut recorders, Hooks::interruptible(interrupt).with_progress(&mut progress))
+        .with_context(|| format!("running {file}"))?;
     drop(recorders);
     if let Some(l) = live {
         l.finish();

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
+use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::scenario::load;
 use crate::io::staged::write_atomically;
 use crate::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
@@ -69,7 +70,7 @@ pub struct MergeArgs {
     pub force: bool,
 }
 
-pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
+pub(super) fn sweep(a: &SweepArgs, interrupt: &Interrupt) -> Result<()> {
     let mut axes = Vec::new();
     if !a.elements.is_empty() {
         if a.elements.contains(&0) {
@@ -122,7 +123,7 @@ pub(super) fn sweep(a: &SweepArgs) -> Result<()> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mcap_dir = if a.mcap { Some(dir.as_path()) } else { None };
     let n_points = points.len();
-    let rows = run_points(&a.scenario, points, shard, jobs, mcap_dir, &|| bar.inc(1))?;
+    let rows = run_points(&a.scenario, points, shard, jobs, mcap_dir, interrupt, &|| bar.inc(1))?;
     bar.finish_and_clear();
     if let Some((i, n)) = shard {
         // The manifest first: a table is only ever seen with the manifest that says what it is.

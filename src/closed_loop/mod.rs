@@ -2,13 +2,16 @@
 //! actuator -> plant, on the loop's own clock.
 //!
 //! Owns the one scenario schema ([`scenario`], with its sections in [`sensors`], [`actuator`],
-//! [`controllers`]) and the overrides applied to it ([`overrides`]), the run loop ([`run`]), what a
-//! sample carries out of it ([`sample`]), the one set of metric definitions ([`metrics`]) and the one
-//! reader of a run's record, logged on a rig or by flexlink ([`runlog`]). It writes no files and
-//! never looks inside a controller.
+//! [`controllers`]) and the overrides applied to it ([`overrides`]), the loop's clock ([`clock`]),
+//! the loop itself, steppable from outside ([`sim`]), a whole run driven by a controller ([`run`]),
+//! stop requests ([`interrupt`]), what a sample carries out of it ([`sample`]), the one set of
+//! metric definitions ([`metrics`]) and the columns of a run's record ([`runlog`]). It reads and
+//! writes no files and never looks inside a controller.
 
 pub mod actuator;
+pub mod clock;
 pub mod controllers;
+pub mod interrupt;
 pub mod metrics;
 pub mod overrides;
 pub mod run;
@@ -16,3 +19,4 @@ pub mod runlog;
 pub mod sample;
 pub mod scenario;
 pub mod sensors;
+pub mod sim;

@@ -17,7 +17,7 @@ use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
 
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
-use crate::closed_loop::run::stop;
+use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::sample::{LoopSample, Recorder};
 use crate::plant::model::LinkModel;
 
@@ -34,6 +34,8 @@ pub struct LiveOptions {
     pub wait_secs: f64,
     /// 3D frames per simulated second.
     pub scene_hz: f64,
+    /// Stops the wait for a client.
+    pub interrupt: Interrupt,
 }
 
 impl LiveOptions {
@@ -115,7 +117,7 @@ impl LiveView {
         eprintln!("live view on ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)", o.host);
         if o.wait_secs > 0.0 {
             let until = Instant::now() + Duration::from_secs_f64(o.wait_secs);
-            while subs.0.load(Ordering::SeqCst) == 0 && Instant::now() < until && stop::requested().is_none() {
+            while subs.0.load(Ordering::SeqCst) == 0 && Instant::now() < until && !o.interrupt.is_requested() {
                 std::thread::sleep(Duration::from_millis(5));
             }
         }

@@ -12,7 +12,8 @@ use nalgebra::{DMatrix, DVector};
 use super::chain::{ChainError, ChainParams, RapierChain};
 use super::kinematics::{LinearTip, PlanarChain, TipReading};
 use super::lumped::LumpedModel;
-use super::modal::{LumpedSim, ModalError, Order, OutputRow};
+pub use super::modal::StepStart;
+use super::modal::{ModalError, ModalStepper, Order, OutputRow};
 use super::model::LinkModel;
 
 /// Why a plant could not be built.
@@ -38,7 +39,7 @@ pub enum Axis {
 
 enum Engine {
     Rapier(Box<RapierChain>),
-    Lumped(Box<LumpedSim>),
+    Lumped(Box<ModalStepper>),
 }
 
 /// The lumped engine's outputs as rows over its modes.
@@ -46,6 +47,34 @@ struct LumpedRows {
     tip: LinearTip,
     deflection: OutputRow,
     tangential: OutputRow,
+}
+
+/// Which tip accelerations [`Plant::tip`] forms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TipAxes {
+    /// The tangential one only (the radial one is NaN): on the lumped model the radial acceleration
+    /// needs the full state, O(N^2).
+    Tangential,
+    /// Both.
+    WithRadial,
+}
+
+/// The energy of the flexible modes, on the lumped model's undamped mode shapes (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ModalEnergies {
+    /// The first flexible mode's.
+    pub first_j: f64,
+    /// The sum of all the others'.
+    pub higher_j: f64,
+}
+
+/// A sensor sample read inside the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InStep {
+    /// Hub angle (rad).
+    pub hub_angle_rad: f64,
+    /// Acceleration along the sensor's axis (m/s^2).
+    pub accel_mps2: f64,
 }
 
 /// What a control sample reads of the plant, in one pass.
@@ -87,7 +116,7 @@ impl Plant {
 
     /// The lumped model of `model`, its usual step `dt_secs`.
     pub fn lumped(model: &LinkModel, dt_secs: f64, inset_m: f64) -> Result<Self, PlantError> {
-        let sim = LumpedSim::new(LumpedModel::from_model(model), dt_secs)?;
+        let sim = ModalStepper::new(LumpedModel::from_model(model), dt_secs)?;
         Ok(Self::with(model, Engine::Lumped(Box::new(sim)), inset_m))
     }
 
@@ -125,20 +154,19 @@ impl Plant {
         }
     }
 
-    /// Advances `dt_secs` with the hub torque held; with `keep_start`, the state at the step's start
-    /// is kept so that [`Plant::sample_in_step`] can read inside it.
-    pub fn step(&mut self, hub_torque_nm: f64, dt_secs: f64, keep_start: bool) {
+    /// Advances `dt_secs` with the hub torque held, keeping the state at the step's start if asked.
+    pub fn step(&mut self, hub_torque_nm: f64, dt_secs: f64, start: StepStart) {
         self.last_h = dt_secs;
         match &mut self.engine {
             Engine::Rapier(c) => {
-                if keep_start {
+                if start == StepStart::Keep {
                     self.start_q.copy_from_slice(&c.state().q);
                     self.start_qd.copy_from_slice(&c.state().qd);
                 }
                 c.set_dt(dt_secs);
                 c.step(hub_torque_nm);
             }
-            Engine::Lumped(l) => l.step_dt(hub_torque_nm, dt_secs, keep_start),
+            Engine::Lumped(l) => l.step_dt(hub_torque_nm, dt_secs, start),
         }
     }
 
@@ -193,16 +221,16 @@ impl Plant {
         }
     }
 
-    /// The tip now; the lumped model's radial acceleration needs its full state (O(N^2)), so it is
-    /// formed only with `radial`, and is NaN otherwise.
-    pub fn tip(&mut self, radial: bool) -> TipReading {
+    /// The tip now, with the accelerations asked for.
+    pub fn tip(&mut self, axes: TipAxes) -> TipReading {
         match (&mut self.engine, &self.lumped_rows) {
             (Engine::Rapier(c), _) => {
                 let s = c.state();
                 self.planar.tip_inset(&s.q, &s.qd, &s.qdd, self.inset_m).into()
             }
             (Engine::Lumped(l), Some(rows)) => {
-                let radial_mps2 = if radial { straight_radial(&rows.tip, l.state().1) } else { f64::NAN };
+                let radial_mps2 =
+                    if axes == TipAxes::WithRadial { straight_radial(&rows.tip, l.state().1) } else { f64::NAN };
                 TipReading {
                     deflection_m: rows.tip.deflection_rest_m + l.output(&rows.deflection),
                     tangential_mps2: l.output(&rows.tangential),
@@ -236,9 +264,9 @@ impl Plant {
         }
     }
 
-    /// `(hub angle, acceleration along axis)` at `offset_secs` into the last step (`0 <
-    /// offset_secs <= h`); the step must have been taken with `keep_start`.
-    pub fn sample_in_step(&mut self, offset_secs: f64, axis: Axis) -> (f64, f64) {
+    /// The hub angle and the acceleration along `axis` at `offset_secs` into the last step (`0 <
+    /// offset_secs <= h`); the step must have been taken with [`StepStart::Keep`].
+    pub fn sample_in_step(&mut self, offset_secs: f64, axis: Axis) -> InStep {
         let h = self.last_h;
         match (&mut self.engine, &self.lumped_rows) {
             (Engine::Rapier(c), _) => {
@@ -265,7 +293,7 @@ impl Plant {
                     Axis::Tangential => tip.tangential_mps2,
                     Axis::Radial => tip.radial_mps2,
                 };
-                (q[0] + self.hub_offset_rad, a)
+                InStep { hub_angle_rad: q[0] + self.hub_offset_rad, accel_mps2: a }
             }
             (Engine::Lumped(l), Some(rows)) => {
                 l.peek(offset_secs);
@@ -273,7 +301,7 @@ impl Plant {
                     Axis::Tangential => l.peeked_output(&rows.tangential),
                     Axis::Radial => straight_radial(&rows.tip, l.peeked_state().1),
                 };
-                (l.peeked_hub_angle_rad(), a)
+                InStep { hub_angle_rad: l.peeked_hub_angle_rad(), accel_mps2: a }
             }
             (Engine::Lumped(_), None) => unreachable!("a lumped plant has its rows"),
         }
@@ -282,29 +310,32 @@ impl Plant {
     /// The acceleration the sensor reads now along `axis`.
     pub fn accel_mps2(&mut self, axis: Axis) -> f64 {
         match axis {
-            Axis::Tangential => self.tip(false).tangential_mps2,
-            Axis::Radial => self.tip(true).radial_mps2,
+            Axis::Tangential => self.tip(TipAxes::Tangential).tangential_mps2,
+            Axis::Radial => self.tip(TipAxes::WithRadial).radial_mps2,
         }
     }
 
     /// Energy in the first flexible mode and in all the others (J): the state projected on the
     /// lumped model's undamped mode shapes, `(eta'^2 + omega^2 eta^2) / 2` each.
-    pub fn modal_energies_j(&mut self) -> (f64, f64) {
+    pub fn modal_energies_j(&mut self) -> ModalEnergies {
         let c = match &self.engine {
-            Engine::Lumped(l) => return l.modal_energies_j(),
+            Engine::Lumped(l) => {
+                let (first_j, higher_j) = l.modal_energies_j();
+                return ModalEnergies { first_j, higher_j };
+            }
             Engine::Rapier(c) => c,
         };
         let s = c.state();
-        let mut e = (0.0, 0.0);
+        let mut e = ModalEnergies::default();
         let (eta, ..) = &mut self.scratch;
         for (x, position) in [(&s.q, true), (&s.qd, false)] {
             eta.gemv(1.0, &self.projection, &nalgebra::DVectorView::from_slice(x, x.len()), 0.0);
             for (i, v) in eta.iter().enumerate() {
                 let w2 = if position { self.omega[i] * self.omega[i] } else { 1.0 };
                 if i == 0 {
-                    e.0 += 0.5 * w2 * v * v;
+                    e.first_j += 0.5 * w2 * v * v;
                 } else {
-                    e.1 += 0.5 * w2 * v * v;
+                    e.higher_j += 0.5 * w2 * v * v;
                 }
             }
         }

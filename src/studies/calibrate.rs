@@ -49,8 +49,9 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 use crate::closed_loop::controllers::build_controller;
+use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::overrides::apply;
-use crate::closed_loop::run::{run, run_with, stop};
+use crate::closed_loop::run::{run, run_with, Hooks};
 use crate::closed_loop::runlog::{read_run, RunLog};
 use crate::closed_loop::sample::{LoopSample, Recorder};
 use crate::closed_loop::scenario::{from_text, from_text_without_replay, Loaded, Start};
@@ -354,7 +355,7 @@ pub fn simulate(t: &Target, overrides: &[(String, String)]) -> Result<(Vec<f64>,
     loaded.scenario.duration_secs = f64::INFINITY;
     loaded.replay(&t.log.t);
     let mut rec = Traces { angle: Vec::with_capacity(t.log.t.len()), u: Vec::with_capacity(t.log.t.len()) };
-    run(&loaded, &mut [&mut rec], &mut |_| {})?;
+    run(&loaded, &mut [&mut rec], Hooks::default())?;
     Ok((rec.angle, rec.u))
 }
 
@@ -541,7 +542,7 @@ fn window_runs(t: &Target, overrides: &[(String, String)], span: Span, secs: f64
             last_us: None,
         };
         let mut rec = Traces { angle: Vec::with_capacity(i1 - i0), u: Vec::new() };
-        run_with::<f64>(&l, &mut c, &mut [&mut rec], &mut |_| {})?;
+        run_with::<f64>(&l, &mut c, &mut [&mut rec], Hooks::default())?;
         out.push((i0, rec.angle));
     }
     Ok(WindowRuns { tau, runs: out })
@@ -654,6 +655,7 @@ struct Problem<'a> {
     started: Instant,
     budget_secs: f64,
     tick: &'a (dyn Fn(usize, f64) + Sync),
+    interrupt: &'a Interrupt,
 }
 
 impl Problem<'_> {
@@ -723,7 +725,7 @@ impl CostFunction for Problem<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        if self.started.elapsed().as_secs_f64() > self.budget_secs || stop::requested().is_some() {
+        if self.started.elapsed().as_secs_f64() > self.budget_secs || self.interrupt.is_requested() {
             // Out of time: a flat high cost makes the simplex stop moving.
             return Ok(1e6);
         }
@@ -777,6 +779,7 @@ pub fn calibrate(
     fit: &[FitParam],
     held_out: &[Target],
     options: &Options,
+    interrupt: &Interrupt,
     tick: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<Calibration> {
     if fit.is_empty() || targets.is_empty() {
@@ -791,6 +794,7 @@ pub fn calibrate(
         started,
         budget_secs,
         tick,
+        interrupt,
     };
     let n = fit.len();
     // The starts: the centre, then Halton points over the box.
@@ -810,7 +814,7 @@ pub fn calibrate(
         search_evals += evals;
         results.push((s.clone(), to, cost));
     }
-    if stop::requested().is_some() {
+    if interrupt.is_requested() {
         bail!("the calibration was interrupted during its search");
     }
     let best_start = (0..results.len()).min_by(|&a, &b| results[a].2.total_cmp(&results[b].2)).unwrap_or(0);

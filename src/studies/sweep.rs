@@ -13,9 +13,10 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::apply;
-use crate::closed_loop::run::{run, stop};
+use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::scenario::{from_text, Loaded};
 use crate::io::mcap::{McapRecorder, RunInfo};
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
@@ -103,7 +104,14 @@ fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Runs one point: the single run it names; with `mcap_dir`, also writes `point-<index>.mcap` there.
-pub fn run_point(base: &str, file: &Path, dir: &Path, p: &Point, mcap_dir: Option<&Path>) -> Row {
+pub fn run_point(
+    base: &str,
+    file: &Path,
+    dir: &Path,
+    p: &Point,
+    mcap_dir: Option<&Path>,
+    interrupt: &Interrupt,
+) -> Row {
     let mut row = Row {
         index: p.index,
         overrides: p.overrides.clone(),
@@ -113,7 +121,7 @@ pub fn run_point(base: &str, file: &Path, dir: &Path, p: &Point, mcap_dir: Optio
         beam_hz: vec![],
         error: None,
     };
-    match simulate_point(base, file, dir, p, mcap_dir) {
+    match simulate_point(base, file, dir, p, mcap_dir, interrupt) {
         Ok((loaded, mut s)) => {
             s.wall_secs = 0.0;
             s.realtime_factor = 0.0;
@@ -133,11 +141,12 @@ fn simulate_point(
     dir: &Path,
     p: &Point,
     mcap_dir: Option<&Path>,
+    interrupt: &Interrupt,
 ) -> Result<(Loaded, Summary)> {
     let text = apply(base, &p.overrides)?;
     let loaded = from_text(&text, file, dir)?;
     let Some(d) = mcap_dir else {
-        let s = run(&loaded, &mut [], &mut |_| {})?.summary;
+        let s = run(&loaded, &mut [], Hooks::interruptible(interrupt))?.summary;
         return Ok((loaded, s));
     };
     let name = file.display().to_string();
@@ -149,7 +158,7 @@ fn simulate_point(
     };
     let path = d.join(format!("point-{}.mcap", p.index));
     let mut rec = McapRecorder::create(&path, true, &loaded.model, &info, loaded.scenario.output.scene_hz)?;
-    let s = run(&loaded, &mut [&mut rec], &mut |_| {})?.summary;
+    let s = run(&loaded, &mut [&mut rec], Hooks::interruptible(interrupt))?.summary;
     rec.finish()?;
     Ok((loaded, s))
 }
@@ -162,9 +171,10 @@ pub fn run_sweep(
     shard: Option<(usize, usize)>,
     jobs: usize,
     mcap_dir: Option<&Path>,
+    interrupt: &Interrupt,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>> {
-    run_points(scenario, grid(axes), shard, jobs, mcap_dir, tick)
+    run_points(scenario, grid(axes), shard, jobs, mcap_dir, interrupt, tick)
 }
 
 /// Runs the given points (those of `shard = (i, n)`) on `jobs` threads; rows sorted by index.
@@ -174,6 +184,7 @@ pub fn run_points(
     shard: Option<(usize, usize)>,
     jobs: usize,
     mcap_dir: Option<&Path>,
+    interrupt: &Interrupt,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>> {
     let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
@@ -183,9 +194,9 @@ pub fn run_points(
     let mut rows: Vec<Row> = pool.install(|| {
         points
             .par_iter()
-            .filter(|_| stop::requested().is_none())
+            .filter(|_| !interrupt.is_requested())
             .map(|p| {
-                let r = run_point(&base, scenario, dir, p, mcap_dir);
+                let r = run_point(&base, scenario, dir, p, mcap_dir, interrupt);
                 tick();
                 r
             })
@@ -193,7 +204,7 @@ pub fn run_points(
     });
     // An interrupted sweep writes no table: the points it finished keep their MCAPs, the others
     // left nothing.
-    if stop::requested().is_some() {
+    if interrupt.is_requested() {
         bail!(
             "the sweep was interrupted after {} of {} points",
             rows.iter().filter(|r| r.error.is_none()).count(),
