@@ -14,9 +14,10 @@ use std::path::{Path, PathBuf};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
-use flexlink::closed_loop::scenario::{from_text, load, Backend, Loaded};
+use flexlink::closed_loop::scenario::{Backend, Loaded};
 use flexlink::io::live::{LiveOptions, LiveView};
 use flexlink::io::mcap::{McapRecorder, RunInfo};
+use flexlink::io::scenario_file::{from_text, load};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

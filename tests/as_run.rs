@@ -12,7 +12,7 @@
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
-use flexlink::closed_loop::scenario::load;
+use flexlink::io::scenario_file::load;
 
 /// The true tracking error over time, and the command's range.
 struct Errors(Vec<(f64, f64)>, f64, f64);

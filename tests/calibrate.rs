@@ -5,8 +5,8 @@ mod common;
 
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
-use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
+use flexlink::io::scenario_file::from_text;
 use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Target};
 
 const RIG: &str = r#"
@@ -160,7 +160,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
     let truth = dir.join("truth.toml");
     std::fs::write(&truth, &text).unwrap();
     let log = dir.join("made.csv");
-    let loaded = flexlink::closed_loop::scenario::load(&truth).unwrap();
+    let loaded = flexlink::io::scenario_file::load(&truth).unwrap();
     let mut csv = CsvRecorder::create(&log, true).unwrap();
     run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();

@@ -10,8 +10,9 @@ use flexlink::closed_loop::metrics::Summary;
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
-use flexlink::closed_loop::scenario::{from_text, load, Loaded};
+use flexlink::closed_loop::scenario::Loaded;
 use flexlink::closed_loop::sensors::{AccelParams, TimingParams};
+use flexlink::io::scenario_file::{from_text, load};
 use flexlink::plant::chain::ChainParams;
 use flexlink::plant::lumped::LumpedModel;
 use flexlink::plant::Plant;
@@ -308,7 +309,7 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         ("unknown_key.toml", "unknown field `kp_gain`"),
         ("wrong_type.toml", "duration_secs"),
         ("negative_duration.toml", "`duration_secs`: -1 must be finite and > 0"),
-        ("bad_range.toml", "`sensors.accel.range_g`: 3 must be 2, 4 or 8"),
+        ("bad_range.toml", "line 6, column 11\n  |\n6 | range_g = 3\n  |           ^\ninvalid value: integer `3`, expected 2, 4 or 8"),
         ("odr_too_high.toml", "`sensors.accel.odr_hz`: 1600 exceeds"),
         ("nan_value.toml", "`controller.varphi`: must be finite"),
         ("missing_model.toml", "`model`: give `urdf"),
@@ -318,7 +319,7 @@ fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
         ("bad_neuron_count.toml", "`controller.neuron_count`: 8 is not one of"),
         ("bad_stiction.toml", "`actuator.friction.stiction_nm`: 0.01 must be >= friction.coulomb_nm"),
         ("jitter_too_large.toml", "`timing.jitter_secs`: must be smaller than timing.period_secs"),
-        ("bad_layout.toml", "`model.layout`: \"zigzag\""),
+        ("bad_layout.toml", "unknown variant `zigzag`, expected one of `midpoint`, `naive`, `root-2ei`"),
         ("not_toml.toml", "TOML parse error"),
         ("bad_command_limit.toml", "unknown field `uper`, expected `lower` or `upper`"),
         ("empty_command_limit.toml", "`controller.u_limit`: needs `lower < upper`"),

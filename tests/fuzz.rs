@@ -140,7 +140,7 @@ fn mutated_scenarios_load_or_fail_clearly_and_never_hang() {
     runner(2000, 1)
         .run(&edits(), |e| {
             let mutated = apply(&text, &e, false);
-            match flexlink::closed_loop::scenario::from_text(&mutated, &file, &dir) {
+            match flexlink::io::scenario_file::from_text(&mutated, &file, &dir) {
                 Err(err) => {
                     let msg = err.to_string();
                     prop_assert!(msg.contains("paper-as-run-intelligent.toml"), "{msg}");
@@ -225,7 +225,7 @@ fn mutated_logs_read_or_fail_clearly() {
                 let spaced = text.replace([' ', '\t'], "=");
                 apply(&spaced, &e, false).replace('=', " ")
             };
-            match flexlink::closed_loop::runlog::read_log(&mutated, "results_int.txt") {
+            match flexlink::io::runlog::read_log(&mutated, "results_int.txt") {
                 Err(err) => {
                     let msg = format!("{err:#}");
                     prop_assert!(msg.contains("results_int.txt"), "{msg}");
@@ -273,7 +273,7 @@ fn mutated_mcaps_read_or_fail_clearly() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(&path).unwrap();
-    assert!(flexlink::closed_loop::runlog::read_mcap(&bytes).is_ok());
+    assert!(flexlink::io::runlog::read_mcap(&bytes).is_ok());
     #[derive(Clone, Debug)]
     enum ByteEdit {
         Flip(usize, u8),
@@ -308,7 +308,7 @@ fn mutated_mcaps_read_or_fail_clearly() {
                     ByteEdit::Cut(i) => b.truncate(i % n),
                 }
             }
-            match flexlink::closed_loop::runlog::read_mcap(&b) {
+            match flexlink::io::runlog::read_mcap(&b) {
                 Ok(log) => {
                     bump(&valid);
                     prop_assert!(log.theta.len() == log.t.len() && log.u.len() == log.t.len(), "ragged columns");

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
-use flexlink::closed_loop::runlog::{read_log, read_run};
-use flexlink::closed_loop::scenario::from_text;
 use flexlink::io::csv::CsvRecorder;
 use flexlink::io::mcap::{McapRecorder, RunInfo};
 use flexlink::io::plot::{run_figure, sweep_figure, write_svg};
+use flexlink::io::runlog::{read_log, read_run};
+use flexlink::io::scenario_file::from_text;
 use flexlink::studies::compare::compare;
 
 const PD: &str = r#"

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
-use flexlink::closed_loop::runlog::read_run;
-use flexlink::closed_loop::scenario::from_text;
+use flexlink::io::runlog::read_run;
+use flexlink::io::scenario_file::from_text;
 use sha2::{Digest, Sha256};
 
 fn root() -> PathBuf {
@@ -60,7 +60,7 @@ fn a_scenario_replays_a_logs_clock() {
 #[test]
 fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
     use flexlink::closed_loop::runlog::RunLog;
-    use flexlink::closed_loop::scenario::load;
+    use flexlink::io::scenario_file::load;
     for (k, log, rms_max, itae_tol) in
         [("intelligent", "results_int.txt", 0.030, 0.07), ("adaptive", "results_ada.txt", 0.021, 0.05)]
     {
@@ -133,7 +133,7 @@ fn a_short_cross_validation_on_the_real_logs() {
 #[test]
 fn the_logged_command_follows_the_logged_angle_without_a_shift() {
     use flexlink::closed_loop::controllers::build_controller;
-    use flexlink::closed_loop::scenario::load;
+    use flexlink::io::scenario_file::load;
     use flexlink_controller::Measurement;
     for (name, log, most) in [("intelligent", "results_int.txt", 10), ("adaptive", "results_ada.txt", 10)] {
         let l = load(&root().join(format!("scenarios/paper-as-run-{name}.toml"))).unwrap();

@@ -55,7 +55,7 @@ fn a_sweep_table_equals_its_single_runs() {
             continue;
         }
         let text = apply(BASE, &r.overrides).unwrap();
-        let loaded = flexlink::closed_loop::scenario::from_text(&text, &file, file.parent().unwrap()).unwrap();
+        let loaded = flexlink::io::scenario_file::from_text(&text, &file, file.parent().unwrap()).unwrap();
         let mut single = flexlink::closed_loop::run::run(&loaded, &mut [], Hooks::default()).unwrap().summary;
         single.wall_secs = 0.0;
         single.realtime_factor = 0.0;

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use crate::closed_loop::runlog::read_run;
 use crate::io::plot::write_svg;
+use crate::io::runlog::read_run;
 use crate::studies::compare::compare;
 
 /// Arguments of `flexlink compare`.

@@ -32,8 +32,8 @@ pub struct BeamArgs {
     pub elements: usize,
     /// Segment layout: midpoint (springs at segment midpoints, 2nd order), naive (first spring at the
     /// root, 1st order), root-2ei (naive with a 2EI/d root spring, 2nd order).
-    #[arg(long, default_value = "midpoint")]
-    pub layout: String,
+    #[arg(long, value_enum, default_value_t = Layout::Midpoint)]
+    pub layout: Layout,
     /// Link length (m).
     #[arg(long, default_value_t = 0.5)]
     pub length_m: f64,
@@ -67,8 +67,7 @@ pub struct BeamArgs {
 }
 
 pub(super) fn model_beam(a: &BeamArgs) -> Result<()> {
-    let layout = Layout::from_name(&a.layout)
-        .with_context(|| format!("--layout {:?}: expected one of midpoint, naive, root-2ei", a.layout))?;
+    let layout = a.layout;
     let damping = match (a.damping_ratio, a.joint_damping_nms) {
         (Some(z), _) => Damping::FirstModeRatio(z),
         (_, Some(c)) => Damping::PerJoint(c),

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::closed_loop::runlog::read_run;
 use crate::io::plot::{histogram_figure, run_figure, sweep_figure, write_svg};
+use crate::io::runlog::read_run;
 
 /// Arguments of `flexlink plot`.
 #[derive(Debug, Args)]

@@ -9,10 +9,10 @@ use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::Recorder;
-use crate::closed_loop::scenario::load;
 use crate::io::csv::CsvRecorder;
 use crate::io::live::{LiveOptions, LiveView};
 use crate::io::mcap::{McapRecorder, RunInfo};
+use crate::io::scenario_file::load;
 use crate::studies::compare::compare;
 
 /// Arguments of `flexlink run`.

@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 
 use crate::closed_loop::interrupt::Interrupt;
-use crate::closed_loop::scenario::load;
+use crate::io::scenario_file::load;
 use crate::io::staged::write_atomically;
 use crate::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
 use crate::studies::sweep::{grid, run_points, Axis};

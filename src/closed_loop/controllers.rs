@@ -10,6 +10,8 @@ use flexlink_controller::{Command, Controller, ParamError, Real, Terms};
 
 use serde::{Deserialize, Serialize};
 
+use crate::plant::range::OutOfRange;
+
 /// The controller and its parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -22,30 +24,22 @@ pub enum ControllerSpec {
     Pid(PidParams),
 }
 
-/// Why a controller section was refused: the key below `controller` to blame (if one is) and why.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SpecError {
-    /// The key below `controller`, e.g. `neuron_count`.
-    pub key: Option<&'static str>,
-    /// Why.
-    pub reason: String,
-}
-
 impl ControllerSpec {
-    /// Checks the parameters, and that the simulator can instantiate the neuron count.
-    pub fn validate(&self) -> Result<(), SpecError> {
-        let param = |e: ParamError| SpecError {
-            key: e.field(),
-            reason: if e.field().is_some() { e.reason().to_string() } else { e.to_string() },
+    /// Checks the parameters, and that the simulator can instantiate the neuron count; keys are
+    /// below `controller`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        let param = |e: ParamError| match e.field() {
+            Some(key) => OutOfRange::new(key, e.reason()),
+            None => OutOfRange::new("", e.to_string()),
         };
         match self {
             ControllerSpec::Intelligent(p) => {
                 p.validate().map_err(param)?;
                 if !SUPPORTED_NEURON_COUNTS.contains(&p.neuron_count) {
-                    return Err(SpecError {
-                        key: Some("neuron_count"),
-                        reason: format!("{} is not one of {:?}", p.neuron_count, SUPPORTED_NEURON_COUNTS),
-                    });
+                    return Err(OutOfRange::new(
+                        "neuron_count",
+                        format!("{} is not one of {:?}", p.neuron_count, SUPPORTED_NEURON_COUNTS),
+                    ));
                 }
                 Ok(())
             }

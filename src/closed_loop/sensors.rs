@@ -1,10 +1,13 @@
 //! The only path from the plant to the controller: the hub encoder, the MMA8452Q at the tip, and
 //! the loop's timing. Every random draw comes from the run's one seeded generator.
 
+use flexlink_controller::driver::mma8452q::Range;
 use rand::RngExt as _;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+
+use crate::plant::range::{at_least, at_most, nonneg, positive, OutOfRange};
 
 /// Standard gravity (m/s^2).
 pub const G0: f64 = 9.80665;
@@ -53,8 +56,8 @@ pub enum AccelAxis {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AccelParams {
-    /// Full scale: 2, 4 or 8 g. (default: `2`)
-    pub range_g: u32,
+    /// Full scale: `2`, `4` or `8` (g), the MMA8452Q's ranges. (default: `2`)
+    pub range_g: Range,
     /// Output data rate (Hz), at most 800; samples are held between updates. (default: `800`)
     pub odr_hz: f64,
     /// Noise density (ug/sqrt(Hz)); the RMS noise is `density sqrt(odr/2)`. (default: `99`)
@@ -70,7 +73,7 @@ pub struct AccelParams {
 impl Default for AccelParams {
     fn default() -> Self {
         Self {
-            range_g: 2,
+            range_g: Range::G2,
             odr_hz: 800.0,
             noise_density_ug_per_sqrt_hz: 99.0,
             offset_g: 0.02,
@@ -80,10 +83,41 @@ impl Default for AccelParams {
     }
 }
 
+impl EncoderParams {
+    /// Checks ranges; keys are below `encoder`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        if self.counts_per_rev == 0 {
+            return Err(OutOfRange::new("counts_per_rev", "must be > 0"));
+        }
+        let hz = self.update_hz;
+        if hz != 0.0 && !(hz.is_finite() && (1.0..=1e6).contains(&hz)) {
+            return Err(OutOfRange::new(
+                "update_hz",
+                format!("{hz} must be 0 (a fresh count at every control sample) or lie in [1, 1e6] Hz"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl AccelParams {
+    /// Checks ranges; keys are below `accel`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        positive("odr_hz", self.odr_hz)?;
+        if self.odr_hz > 800.0 {
+            return Err(OutOfRange::new("odr_hz", format!("{} exceeds the MMA8452Q's 800 Hz", self.odr_hz)));
+        }
+        at_least("odr_hz", self.odr_hz, 1.0, "Hz")?;
+        nonneg("noise_density_ug_per_sqrt_hz", self.noise_density_ug_per_sqrt_hz)?;
+        if !self.offset_g.is_finite() {
+            return Err(OutOfRange::new("offset_g", "must be finite"));
+        }
+        nonneg("inset_m", self.inset_m)
+    }
+
     /// Counts per g of the 12-bit output at this range (1024, 512, 256).
     pub fn counts_per_g(&self) -> f64 {
-        2048.0 / self.range_g as f64
+        f64::from(self.range_g.counts_per_g())
     }
 
     /// RMS noise of one sample (g).
@@ -116,6 +150,14 @@ pub struct SensorParams {
     /// Ideal sensors: the controller sees the true hub angle and tip acceleration at every sample
     /// (no quantisation, noise, offset or hold). For checks, not for results. (default: `false`)
     pub ideal: bool,
+}
+
+impl SensorParams {
+    /// Checks ranges; keys are below `sensors`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        self.encoder.validate().map_err(|e| e.below("encoder"))?;
+        self.accel.validate().map_err(|e| e.below("accel"))
+    }
 }
 
 /// The control loop's clock.
@@ -155,6 +197,34 @@ impl Default for TimingParams {
 }
 
 impl TimingParams {
+    /// Checks ranges; keys are below `timing`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        positive("period_secs", self.period_secs)?;
+        if self.period_secs < 1e-5 {
+            return Err(OutOfRange::new("period_secs", "shorter than 10 us"));
+        }
+        at_most("period_secs", self.period_secs, 1.0, "s")?;
+        nonneg("jitter_secs", self.jitter_secs)?;
+        if self.jitter_secs >= self.period_secs {
+            return Err(OutOfRange::new("jitter_secs", "must be smaller than timing.period_secs"));
+        }
+        nonneg("latency_secs", self.latency_secs)?;
+        at_most("latency_secs", self.latency_secs, 1.0, "s")?;
+        nonneg("stall_every_secs", self.stall_every_secs)?;
+        nonneg("stall_max_secs", self.stall_max_secs)?;
+        at_most("stall_max_secs", self.stall_max_secs, 1.0, "s")?;
+        if self.replay_log.is_some() && (self.jitter_secs > 0.0 || self.stall_every_secs > 0.0) {
+            return Err(OutOfRange::new(
+                "replay_log",
+                "a replayed clock has its own jitter and stalls: set no jitter_secs or stall_every_secs",
+            ));
+        }
+        if self.stall_every_secs > 0.0 && self.stall_every_secs < self.period_secs {
+            return Err(OutOfRange::new("stall_every_secs", "must be 0 (no stalls) or at least timing.period_secs"));
+        }
+        Ok(())
+    }
+
     /// The next period. Draws from `rng` only for what is switched on (jitter, stalls), so a
     /// scenario without them keeps its random stream.
     pub fn next_period(&self, rng: &mut ChaCha8Rng) -> f64 {

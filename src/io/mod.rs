@@ -1,5 +1,6 @@
-//! Files out of runs: the MCAP and CSV recorders, the figures, and the one temp-file-and-rename
-//! mechanism every output goes through (logs are read back by [`crate::closed_loop::runlog`]).
+//! Files into and out of runs: scenario files resolved against the files they name
+//! ([`scenario_file`]), the one reader of logged runs ([`runlog`]), the MCAP and CSV recorders, the
+//! live view, the figures, and the one temp-file-and-rename every output goes through ([`staged`]).
 //!
 //! Recorders see a run only through [`crate::closed_loop::sample::Recorder`]; nothing here steps a
 //! plant or runs a controller.
@@ -8,5 +9,7 @@ pub mod csv;
 pub mod live;
 pub mod mcap;
 pub mod plot;
+pub mod runlog;
+pub mod scenario_file;
 pub mod staged;
 pub mod topics;

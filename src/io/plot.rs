@@ -167,11 +167,11 @@ pub fn run_figure(log: &RunLog) -> Figure {
     let mut p2 = vec![trace("desired", t, &log.vel_d), trace("estimated", t, &log.vel_est)];
     let mut p3 = vec![trace("desired", t, &log.acc_d), trace("estimated", t, &log.acc_est)];
     let mut p4 = vec![trace("measured", t, &log.tip_accel)];
-    if let Some([th, v, a, tip]) = &log.truth {
-        p1.insert(2, trace("true", t, th));
-        p2.push(trace("true", t, v));
-        p3.push(trace("true", t, a));
-        p4.push(trace("true", t, tip));
+    if let Some(truth) = &log.truth {
+        p1.insert(2, trace("true", t, &truth.hub_angle_rad));
+        p2.push(trace("true", t, &truth.hub_rate_radps));
+        p3.push(trace("true", t, &truth.hub_accel_radps2));
+        p4.push(trace("true", t, &truth.tip_accel_mps2));
     }
     Figure {
         panels: vec![

@@ -1,8 +1,11 @@
-//! What a run publishes, for every sink that shows it (the MCAP file, the live view): flexlink's own
-//! topics as JSON with their JSON schemas, and the 3D view of the link in Foxglove's own messages
+//! What a run publishes, for every sink that shows it (the MCAP file, the live view) and for the
+//! reader that reads it back: flexlink's own topics as JSON with their JSON schemas, each message
+//! defined once, and the 3D view of the link in Foxglove's own messages
 //! (`foxglove.FrameTransforms`, `foxglove.SceneUpdate`, protobuf, from the Foxglove SDK).
 
-use anyhow::Result;
+use std::borrow::Cow;
+
+use anyhow::{Context as _, Result};
 use serde::Serialize;
 use serde_json::json;
 
@@ -16,62 +19,219 @@ use foxglove::messages::{
 /// Every topic of a run.
 pub const TOPICS: [&str; 7] = ["/reference", "/state", "/sensors", "/control", "/actuator", "/tf", "/scene"];
 
-fn object_schema(title: &str, props: &[(&str, &str)]) -> Vec<u8> {
-    let mut p = serde_json::Map::new();
-    for (k, t) in props {
-        let v = match *t {
-            "array" => json!({"type": "array", "items": {"type": "number"}}),
-            other => json!({ "type": other }),
-        };
-        p.insert((*k).to_string(), v);
+/// A message field's JSON type (for the schema) and how it is read back.
+pub trait Field: Sized {
+    /// Its JSON Schema type.
+    const JSON_TYPE: &'static str;
+    /// The value of a JSON field (`None` when missing or of another type).
+    fn from_json(v: &serde_json::Value) -> Option<Self>;
+}
+
+impl Field for f64 {
+    const JSON_TYPE: &'static str = "number";
+    /// JSON has no NaN: serde_json writes a non-finite number as `null`, read back as NaN.
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_f64().or_else(|| v.is_null().then_some(f64::NAN))
     }
-    serde_json::to_vec(&json!({"title": title, "type": "object", "properties": p})).unwrap_or_default()
 }
 
-#[derive(Serialize)]
-struct ReferenceMsg {
-    theta_d_rad: f64,
-    theta_d_dot_radps: f64,
-    theta_d_ddot_radps2: f64,
-    theta_d_dddot_radps3: f64,
+impl Field for bool {
+    const JSON_TYPE: &'static str = "boolean";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_bool()
+    }
 }
 
-#[derive(Serialize)]
-struct StateMsg<'a> {
-    hub_angle_rad: f64,
-    hub_velocity_radps: f64,
-    hub_acceleration_radps2: f64,
-    elastic_angles_rad: &'a [f64],
-    elastic_velocities_radps: &'a [f64],
-    tip_deflection_m: f64,
-    tip_accel_tangential_mps2: f64,
-    tip_accel_radial_mps2: f64,
+impl Field for u64 {
+    const JSON_TYPE: &'static str = "integer";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_u64()
+    }
 }
 
-#[derive(Serialize)]
-struct ControlMsg<'a> {
-    u: f64,
-    u_unlimited: f64,
-    saturated: bool,
-    status: &'static str,
-    s: f64,
-    s_r: f64,
-    s_r_dot: f64,
-    u_equivalent: f64,
-    switching: f64,
-    network_output: f64,
-    e_rad: f64,
-    e_dot_radps: f64,
-    e_ddot_radps2: f64,
-    est_theta_rad: f64,
-    est_theta_dot_radps: f64,
-    est_theta_ddot_radps2: f64,
-    est_tip_accel_mps2: f64,
-    est_phi_rad: f64,
-    est_phi_dot_radps: f64,
-    est_phi_ddot_radps2: f64,
-    dt_secs: f64,
-    weights: &'a [f64],
+impl Field for i64 {
+    const JSON_TYPE: &'static str = "integer";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_i64()
+    }
+}
+
+impl Field for i16 {
+    const JSON_TYPE: &'static str = "integer";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_i64().and_then(|x| i16::try_from(x).ok())
+    }
+}
+
+impl Field for Cow<'_, str> {
+    const JSON_TYPE: &'static str = "string";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_str().map(|s| Cow::Owned(s.to_string()))
+    }
+}
+
+impl Field for Cow<'_, [f64]> {
+    const JSON_TYPE: &'static str = "array";
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        v.as_array()?.iter().map(f64::from_json).collect::<Option<Vec<f64>>>().map(Cow::Owned)
+    }
+}
+
+/// A message of flexlink's own topics, defined once: the struct written as JSON, its JSON schema
+/// and its reader all come from the one list of fields.
+macro_rules! message {
+    ($(#[$m:meta])* $name:ident $(<$lt:lifetime>)? = $title:literal { $($(#[$fm:meta])* $field:ident: $ty:ty),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        pub struct $name $(<$lt>)? {
+            $($(#[$fm])* pub $field: $ty,)*
+        }
+
+        impl $(<$lt>)? $name $(<$lt>)? {
+            /// The schema's name.
+            pub const TITLE: &'static str = $title;
+
+            /// Its JSON schema: an object with every field and its type.
+            pub fn schema() -> Vec<u8> {
+                let mut p = serde_json::Map::new();
+                $(p.insert(stringify!($field).to_string(), property(<$ty as Field>::JSON_TYPE));)*
+                serde_json::to_vec(&json!({"title": $title, "type": "object", "properties": p})).unwrap_or_default()
+            }
+
+            /// Reads a message back; the error names the first field missing or of another type.
+            pub fn from_json(v: &serde_json::Value) -> Result<Self> {
+                Ok(Self {
+                    $($field: <$ty as Field>::from_json(&v[stringify!($field)])
+                        .with_context(|| format!("{}: field `{}` missing or not {}", $title, stringify!($field), <$ty as Field>::JSON_TYPE))?,)*
+                })
+            }
+        }
+    };
+}
+
+fn property(json_type: &str) -> serde_json::Value {
+    match json_type {
+        "array" => json!({"type": "array", "items": {"type": "number"}}),
+        other => json!({ "type": other }),
+    }
+}
+
+message! {
+    /// `/reference`: the reference and its derivatives.
+    ReferenceMsg = "flexlink.Reference" {
+        /// Desired hub angle (rad).
+        theta_d_rad: f64,
+        /// Its rate (rad/s).
+        theta_d_dot_radps: f64,
+        /// Its acceleration (rad/s^2).
+        theta_d_ddot_radps2: f64,
+        /// Its jerk (rad/s^3).
+        theta_d_dddot_radps3: f64,
+    }
+}
+
+message! {
+    /// `/state`: the ground truth.
+    StateMsg<'a> = "flexlink.State" {
+        /// Hub angle (rad).
+        hub_angle_rad: f64,
+        /// Hub rate (rad/s).
+        hub_velocity_radps: f64,
+        /// Hub acceleration (rad/s^2).
+        hub_acceleration_radps2: f64,
+        /// Elastic joint angles (rad).
+        elastic_angles_rad: Cow<'a, [f64]>,
+        /// Elastic joint rates (rad/s).
+        elastic_velocities_radps: Cow<'a, [f64]>,
+        /// Tip deflection (m).
+        tip_deflection_m: f64,
+        /// Tangential acceleration at the accelerometer (m/s^2).
+        tip_accel_tangential_mps2: f64,
+        /// Radial acceleration at the accelerometer (m/s^2).
+        tip_accel_radial_mps2: f64,
+    }
+}
+
+message! {
+    /// `/sensors`: what the controller saw.
+    SensorsMsg = "flexlink.Sensors" {
+        /// Measurement timestamp (us).
+        timestamp_us: u64,
+        /// Encoder count.
+        encoder_count: i64,
+        /// Hub angle the controller got (rad).
+        hub_angle_rad: f64,
+        /// Accelerometer counts of the held sample.
+        accel_counts: i16,
+        /// Tip acceleration the controller got (m/s^2).
+        tip_accel_mps2: f64,
+    }
+}
+
+message! {
+    /// `/control`: the command and every term of the law.
+    ControlMsg<'a> = "flexlink.Control" {
+        /// Command applied.
+        u: f64,
+        /// Before the controller's limit.
+        u_unlimited: f64,
+        /// The limit was active.
+        saturated: bool,
+        /// `ok`, `rejected` or `fault`.
+        status: Cow<'a, str>,
+        /// Sliding variable.
+        s: f64,
+        /// Its reference part.
+        s_r: f64,
+        /// Its rate.
+        s_r_dot: f64,
+        /// Equivalent control.
+        u_equivalent: f64,
+        /// Switching term.
+        switching: f64,
+        /// Disturbance estimate.
+        network_output: f64,
+        /// Tracking error (rad).
+        e_rad: f64,
+        /// Its rate (rad/s).
+        e_dot_radps: f64,
+        /// Its acceleration (rad/s^2).
+        e_ddot_radps2: f64,
+        /// Hub angle the controller used (rad).
+        est_theta_rad: f64,
+        /// Hub rate estimate (rad/s).
+        est_theta_dot_radps: f64,
+        /// Hub acceleration estimate (rad/s^2).
+        est_theta_ddot_radps2: f64,
+        /// Tip acceleration the controller used (m/s^2).
+        est_tip_accel_mps2: f64,
+        /// Elastic angle estimate (rad).
+        est_phi_rad: f64,
+        /// Its rate (rad/s).
+        est_phi_dot_radps: f64,
+        /// Its acceleration (rad/s^2).
+        est_phi_ddot_radps2: f64,
+        /// Sample time used (s).
+        dt_secs: f64,
+        /// Learned parameters.
+        weights: Cow<'a, [f64]>,
+    }
+}
+
+message! {
+    /// `/actuator`: the driver, the drive and friction over the last physics step.
+    ActuatorMsg = "flexlink.Actuator" {
+        /// Driver output (command units).
+        voltage_v: f64,
+        /// Drive torque (N m).
+        drive_torque_nm: f64,
+        /// Friction torque (N m).
+        friction_torque_nm: f64,
+        /// Net hub torque (N m).
+        hub_torque_nm: f64,
+        /// Held by stiction.
+        stuck: bool,
+    }
 }
 
 /// The 3D view of the link at joint angles `q`, time `ns`: a frame per body (`world` -> hub ->
@@ -137,95 +297,11 @@ pub fn scene_messages(model: &LinkModel, ns: u64, q: &[f64]) -> (FrameTransforms
 /// flexlink's own topics: (topic, schema name, JSON schema), in the order `json_messages` gives them.
 pub fn json_topics() -> [(&'static str, &'static str, Vec<u8>); 5] {
     [
-        (
-            "/reference",
-            "flexlink.Reference",
-            object_schema(
-                "flexlink.Reference",
-                &[
-                    ("theta_d_rad", "number"),
-                    ("theta_d_dot_radps", "number"),
-                    ("theta_d_ddot_radps2", "number"),
-                    ("theta_d_dddot_radps3", "number"),
-                ],
-            ),
-        ),
-        (
-            "/state",
-            "flexlink.State",
-            object_schema(
-                "flexlink.State",
-                &[
-                    ("hub_angle_rad", "number"),
-                    ("hub_velocity_radps", "number"),
-                    ("hub_acceleration_radps2", "number"),
-                    ("elastic_angles_rad", "array"),
-                    ("elastic_velocities_radps", "array"),
-                    ("tip_deflection_m", "number"),
-                    ("tip_accel_tangential_mps2", "number"),
-                    ("tip_accel_radial_mps2", "number"),
-                ],
-            ),
-        ),
-        (
-            "/sensors",
-            "flexlink.Sensors",
-            object_schema(
-                "flexlink.Sensors",
-                &[
-                    ("timestamp_us", "integer"),
-                    ("encoder_count", "integer"),
-                    ("hub_angle_rad", "number"),
-                    ("accel_counts", "integer"),
-                    ("tip_accel_mps2", "number"),
-                ],
-            ),
-        ),
-        (
-            "/control",
-            "flexlink.Control",
-            object_schema(
-                "flexlink.Control",
-                &[
-                    ("u", "number"),
-                    ("u_unlimited", "number"),
-                    ("saturated", "boolean"),
-                    ("status", "string"),
-                    ("s", "number"),
-                    ("s_r", "number"),
-                    ("s_r_dot", "number"),
-                    ("u_equivalent", "number"),
-                    ("switching", "number"),
-                    ("network_output", "number"),
-                    ("e_rad", "number"),
-                    ("e_dot_radps", "number"),
-                    ("e_ddot_radps2", "number"),
-                    ("est_theta_rad", "number"),
-                    ("est_theta_dot_radps", "number"),
-                    ("est_theta_ddot_radps2", "number"),
-                    ("est_tip_accel_mps2", "number"),
-                    ("est_phi_rad", "number"),
-                    ("est_phi_dot_radps", "number"),
-                    ("est_phi_ddot_radps2", "number"),
-                    ("dt_secs", "number"),
-                    ("weights", "array"),
-                ],
-            ),
-        ),
-        (
-            "/actuator",
-            "flexlink.Actuator",
-            object_schema(
-                "flexlink.Actuator",
-                &[
-                    ("voltage_v", "number"),
-                    ("drive_torque_nm", "number"),
-                    ("friction_torque_nm", "number"),
-                    ("hub_torque_nm", "number"),
-                    ("stuck", "boolean"),
-                ],
-            ),
-        ),
+        ("/reference", ReferenceMsg::TITLE, ReferenceMsg::schema()),
+        ("/state", StateMsg::TITLE, StateMsg::schema()),
+        ("/sensors", SensorsMsg::TITLE, SensorsMsg::schema()),
+        ("/control", ControlMsg::TITLE, ControlMsg::schema()),
+        ("/actuator", ActuatorMsg::TITLE, ActuatorMsg::schema()),
     ]
 }
 
@@ -257,14 +333,26 @@ pub fn json_messages(
             hub_angle_rad: t.q[0],
             hub_velocity_radps: t.qd[0],
             hub_acceleration_radps2: t.qdd[0],
-            elastic_angles_rad: &t.q[1..],
-            elastic_velocities_radps: &t.qd[1..],
+            elastic_angles_rad: Cow::Borrowed(&t.q[1..]),
+            elastic_velocities_radps: Cow::Borrowed(&t.qd[1..]),
             tip_deflection_m: t.tip.deflection_m,
             tip_accel_tangential_mps2: t.tip.tangential_mps2,
             tip_accel_radial_mps2: t.tip.radial_mps2,
         },
     )?;
-    emit(buf, &mut put, "/sensors", &s.sensors)?;
+    let sn = &s.sensors;
+    emit(
+        buf,
+        &mut put,
+        "/sensors",
+        &SensorsMsg {
+            timestamp_us: sn.timestamp_us,
+            encoder_count: sn.encoder_count,
+            hub_angle_rad: sn.hub_angle_rad,
+            accel_counts: sn.accel_counts,
+            tip_accel_mps2: sn.tip_accel_mps2,
+        },
+    )?;
     let c = &s.command;
     let e = &c.terms.estimates;
     emit(
@@ -275,11 +363,11 @@ pub fn json_messages(
             u: c.u,
             u_unlimited: c.u_unlimited,
             saturated: c.saturated,
-            status: match c.status {
+            status: Cow::Borrowed(match c.status {
                 flexlink_controller::Status::Ok => "ok",
                 flexlink_controller::Status::Rejected(_) => "rejected",
                 flexlink_controller::Status::Fault => "fault",
-            },
+            }),
             s: c.terms.s,
             s_r: c.terms.s_r,
             s_r_dot: c.terms.s_r_dot,
@@ -297,10 +385,22 @@ pub fn json_messages(
             est_phi_dot_radps: e.phi_dot_radps,
             est_phi_ddot_radps2: e.phi_ddot_radps2,
             dt_secs: e.dt_secs,
-            weights: &s.weights,
+            weights: Cow::Borrowed(&s.weights),
         },
     )?;
-    emit(buf, &mut put, "/actuator", &s.actuator)
+    let a = &s.actuator;
+    emit(
+        buf,
+        &mut put,
+        "/actuator",
+        &ActuatorMsg {
+            voltage_v: a.voltage_v,
+            drive_torque_nm: a.drive_torque_nm,
+            friction_torque_nm: a.friction_torque_nm,
+            hub_torque_nm: a.hub_torque_nm,
+            stuck: a.stuck,
+        },
+    )
 }
 
 fn emit<T: Serialize>(

@@ -5,14 +5,21 @@ use super::lumped::LumpedModel;
 use super::model::{BeamProperties, Body, ElasticJoint, HubJoint, LinkModel, MassProps};
 
 /// Where the springs go along the link (physics.md section 4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 pub enum Layout {
     /// Springs `EI/d` at the midpoints of N equal primary segments: half a segment fixed to the hub,
     /// N-1 full bodies, a half-length tip body. Second order, from above ("layout C"). The default.
+    #[default]
+    #[serde(rename = "midpoint")]
+    #[value(name = "midpoint")]
     Midpoint,
     /// N equal segments, springs `EI/d`, the first at the hub root. First order, too soft ("layout A").
+    #[serde(rename = "naive")]
+    #[value(name = "naive")]
     Naive,
     /// As [`Layout::Naive`] but the root spring is `2 EI/d`. Second order, from below ("layout B").
+    #[serde(rename = "root-2ei")]
+    #[value(name = "root-2ei")]
     RootDouble,
 }
 
@@ -27,11 +34,6 @@ impl Layout {
             Layout::Naive => "naive",
             Layout::RootDouble => "root-2ei",
         }
-    }
-
-    /// Parses [`Layout::name`].
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|l| l.name() == s)
     }
 }
 

@@ -20,6 +20,7 @@ use rapier3d_f64::prelude::*;
 use super::geometry::box_cuboid;
 use super::kinematics::{PlanarChain, TipKinematics};
 use super::model::LinkModel;
+use super::range::{positive, OutOfRange};
 
 /// Integration settings of the rapier chain.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,20 +42,30 @@ impl Default for ChainParams {
     }
 }
 
+impl ChainParams {
+    /// Checks the settings: a positive step, 1 to 64 iterations, `spring_theta` in `[0.5, 1]`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        positive("dt_secs", self.dt_secs)?;
+        if !(1..=64).contains(&self.solver_iterations) {
+            return Err(OutOfRange::new("solver_iterations", format!("{} must lie in 1..=64", self.solver_iterations)));
+        }
+        if !(0.5..=1.0).contains(&self.spring_theta) {
+            return Err(OutOfRange::new(
+                "spring_theta",
+                format!("{} must lie in [0.5, 1] (stability)", self.spring_theta),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Why the chain could not be built.
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[non_exhaustive]
 pub enum ChainError {
-    /// A parameter is out of range.
-    #[error("chain parameter `{field}` = {value}: {reason}")]
-    Param {
-        /// The field.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// Why.
-        reason: &'static str,
-    },
+    /// A setting is out of range.
+    #[error("chain setting {0}")]
+    Param(#[from] OutOfRange),
     /// Rapier refused a joint.
     #[error("rapier refused joint {0}")]
     Joint(usize),
@@ -88,23 +99,7 @@ pub struct RapierChain {
 impl RapierChain {
     /// Builds the chain at rest in its straight configuration.
     pub fn new(model: &LinkModel, params: ChainParams) -> Result<Self, ChainError> {
-        if !(params.dt_secs.is_finite() && params.dt_secs > 0.0) {
-            return Err(ChainError::Param {
-                field: "dt_secs",
-                value: params.dt_secs,
-                reason: "must be finite and > 0",
-            });
-        }
-        if params.solver_iterations == 0 {
-            return Err(ChainError::Param { field: "solver_iterations", value: 0.0, reason: "must be >= 1" });
-        }
-        if !(0.5..=1.0).contains(&params.spring_theta) {
-            return Err(ChainError::Param {
-                field: "spring_theta",
-                value: params.spring_theta,
-                reason: "must lie in [0.5, 1] (stability)",
-            });
-        }
+        params.validate()?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = params.dt_secs;

@@ -15,6 +15,7 @@ pub mod lumped;
 pub mod modal;
 pub mod model;
 pub mod modes;
+pub mod range;
 pub mod urdf;
 
 pub use backend::Plant;

@@ -52,9 +52,11 @@ use crate::closed_loop::controllers::build_controller;
 use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::overrides::apply;
 use crate::closed_loop::run::{run, run_with, Hooks};
-use crate::closed_loop::runlog::{read_run, RunLog};
+use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::{LoopSample, Recorder};
-use crate::closed_loop::scenario::{from_text, from_text_without_replay, Loaded, Start};
+use crate::closed_loop::scenario::{Loaded, Start};
+use crate::io::runlog::read_run;
+use crate::io::scenario_file::{from_text, from_text_without_replay};
 use crate::plant::lumped::LumpedModel;
 
 /// A parameter to fit: a dotted scenario key and its bounds.

@@ -17,8 +17,9 @@ use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::apply;
 use crate::closed_loop::run::{run, Hooks};
-use crate::closed_loop::scenario::{from_text, Loaded};
+use crate::closed_loop::scenario::Loaded;
 use crate::io::mcap::{McapRecorder, RunInfo};
+use crate::io::scenario_file::from_text;
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
 use crate::plant::lumped::LumpedModel;
 

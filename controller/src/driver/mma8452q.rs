@@ -60,6 +60,25 @@ impl Range {
         }
     }
 
+    /// Full scale (g).
+    pub fn g(self) -> u32 {
+        match self {
+            Range::G2 => 2,
+            Range::G4 => 4,
+            Range::G8 => 8,
+        }
+    }
+
+    /// The range of full scale `g`, if the sensor has one.
+    pub fn from_g(g: u64) -> Option<Self> {
+        match g {
+            2 => Some(Range::G2),
+            4 => Some(Range::G4),
+            8 => Some(Range::G8),
+            _ => None,
+        }
+    }
+
     /// Counts per g of the 12-bit output.
     pub fn counts_per_g(self) -> f32 {
         match self {
@@ -67,6 +86,37 @@ impl Range {
             Range::G4 => 512.0,
             Range::G8 => 256.0,
         }
+    }
+}
+
+/// In files, a range is its full scale in g: `2`, `4` or `8`.
+#[cfg(feature = "serde")]
+impl serde::Serialize for Range {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u32(self.g())
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Range {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Range;
+            fn expecting(&self, f: &mut core::fmt::Formatter) -> core::fmt::Result {
+                f.write_str("2, 4 or 8 (the MMA8452Q's full scales, in g)")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Range, E> {
+                Range::from_g(v).ok_or_else(|| E::invalid_value(serde::de::Unexpected::Unsigned(v), &self))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Range, E> {
+                u64::try_from(v)
+                    .ok()
+                    .and_then(Range::from_g)
+                    .ok_or_else(|| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+            }
+        }
+        d.deserialize_u64(V)
     }
 }
 

@@ -1,0 +1,220 @@
+//! The one scenario schema: a TOML file a researcher can read and diff.
+//!
+//! Every section has documented defaults (the structs' `Default`s), unknown keys and wrong types
+//! are errors, and out-of-range or non-finite values are refused with the file, the key and the
+//! reason ([`checks`]). A scenario resolved against its files (the URDF, a replayed log) and ready
+//! to run is a [`Loaded`] ([`loaded`]); the files are read by [`crate::io::scenario_file`].
+
+use std::path::PathBuf;
+
+use flexlink_controller::Trajectory;
+use serde::{Deserialize, Serialize};
+
+use super::actuator::ActuatorParams;
+use super::controllers::ControllerSpec;
+use super::sensors::{SensorParams, TimingParams};
+use crate::plant::beam::Layout;
+use crate::plant::chain::ChainParams;
+use crate::plant::model::BeamProperties;
+
+pub mod checks;
+pub mod loaded;
+
+pub use loaded::{Loaded, Start};
+
+/// Where the link model comes from: a URDF file, or beam properties and a number of elements.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSpec {
+    /// A URDF file, relative to the scenario file.
+    pub urdf: Option<PathBuf>,
+    /// Beam properties (each defaults to the default device).
+    pub beam: Option<BeamProperties>,
+    /// Number of elements N, with `beam`. (default: `8`)
+    pub elements: Option<usize>,
+    /// Segment layout, with `beam`: `midpoint`, `naive` or `root-2ei`. (default: `midpoint`)
+    pub layout: Option<Layout>,
+    /// Damping ratio of the first free-hub mode, with `beam`. (default: none)
+    pub damping_ratio: Option<f64>,
+}
+
+/// Simulation backend.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// The rapier multibody chain (nonlinear).
+    #[default]
+    Rapier,
+    /// The exact discretisation of the linear lumped model.
+    Lumped,
+}
+
+/// Physics integration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsParams {
+    /// Backend. (default: `rapier`)
+    pub backend: Backend,
+    /// Longest physics step (s); the time between two loop events is split into equal steps no
+    /// longer than this. (default: `5e-4`)
+    pub dt_max_secs: f64,
+    /// Rapier solver iterations (substeps) per step. (default: `2`)
+    pub solver_iterations: usize,
+    /// Rapier spring theta-method parameter in [0.5, 1]. (default: `0.5`)
+    pub spring_theta: f64,
+}
+
+impl Default for PhysicsParams {
+    fn default() -> Self {
+        Self { backend: Backend::Rapier, dt_max_secs: 5e-4, solver_iterations: 2, spring_theta: 0.5 }
+    }
+}
+
+/// Arithmetic of the controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    /// Single precision, as on the Cortex-M4F. (default)
+    #[default]
+    F32,
+    /// Double precision.
+    F64,
+}
+
+/// What the run writes besides the summary.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputParams {
+    /// Rate of the 3D topics (`/tf`, `/scene`) in the MCAP (Hz). (default: `60`)
+    pub scene_hz: f64,
+}
+
+impl Default for OutputParams {
+    fn default() -> Self {
+        Self { scene_hz: 60.0 }
+    }
+}
+
+/// Bounds on the work a scenario may ask for, checked before a run starts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LimitParams {
+    /// Most loop, sensor and physics events a run may take (control samples, accelerometer and
+    /// encoder updates, physics steps, 3D frames); a scenario estimated above it is refused.
+    /// (default: `1e9`, about an hour of rapier stepping at N = 8)
+    pub max_events: f64,
+}
+
+impl Default for LimitParams {
+    fn default() -> Self {
+        Self { max_events: 1e9 }
+    }
+}
+
+fn default_duration() -> f64 {
+    10.0
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_reference() -> Trajectory {
+    Trajectory::PAPER
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Simulated time (s). (default: `10`)
+    #[serde(default = "default_duration")]
+    pub duration_secs: f64,
+    /// Seed of the run's one random generator. (default: `1`)
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The link.
+    pub model: ModelSpec,
+    /// Physics integration.
+    #[serde(default)]
+    pub physics: PhysicsParams,
+    /// Driver, drive, friction.
+    #[serde(default)]
+    pub actuator: ActuatorParams,
+    /// Encoder and accelerometer.
+    #[serde(default)]
+    pub sensors: SensorParams,
+    /// Loop timing.
+    #[serde(default)]
+    pub timing: TimingParams,
+    /// Controller arithmetic. (default: `f32`)
+    #[serde(default)]
+    pub controller_precision: Precision,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// The reference. (default: the paper's `(pi/4) cos(pi t)`)
+    #[serde(default = "default_reference")]
+    pub reference: Trajectory,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputParams,
+    /// Bounds on the work the run may take.
+    #[serde(default)]
+    pub limits: LimitParams,
+}
+
+/// Why a scenario was refused.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// Unreadable file.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, unknown key or wrong type (the message names line, column and key).
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The TOML parser's message.
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{file}: `{key}`: {reason}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Dotted key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// The model could not be loaded.
+    #[error("{file}: `model`: {source}")]
+    Model {
+        /// The scenario file.
+        file: String,
+        /// The model error (names the URDF file and element).
+        source: crate::plant::urdf::ModelError,
+    },
+}
+
+impl Scenario {
+    /// Parses scenario text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string().trim_end().to_string() })
+    }
+
+    /// Integration settings for the rapier chain.
+    pub fn chain_params(&self, dt_secs: f64) -> ChainParams {
+        ChainParams {
+            dt_secs,
+            solver_iterations: self.physics.solver_iterations,
+            spring_theta: self.physics.spring_theta,
+            clamped: false,
+        }
+    }
+}
