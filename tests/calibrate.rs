@@ -47,9 +47,9 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
 
     let target = Target::load(&scenario, &log).unwrap();
     let fit = vec![
-        FitParam::parse("actuator.drive.resistance_ohm=1.5..4.0").unwrap(),
-        FitParam::parse("actuator.friction.coulomb_nm=0.01..0.05").unwrap(),
-        FitParam::parse("sensors.accel.offset_g=0.0..0.05").unwrap(),
+        "actuator.drive.resistance_ohm=1.5..4.0".parse::<FitParam>().unwrap(),
+        "actuator.friction.coulomb_nm=0.01..0.05".parse::<FitParam>().unwrap(),
+        "sensors.accel.offset_g=0.0..0.05".parse::<FitParam>().unwrap(),
     ];
     let options = Options { cost: CostKind::ClosedLoop, draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
@@ -189,7 +189,7 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
         "actuator.saturation_u=3..4.4",
     ]
     .iter()
-    .map(|f| FitParam::parse(f).unwrap())
+    .map(|f| f.parse::<FitParam>().unwrap())
     .collect();
     let options = Options { cost: CostKind::Windows(0.5), draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
@@ -217,7 +217,7 @@ fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
     let target = flexlink_log(&dir, "paper-as-run-adaptive-facts.toml");
     let fit: Vec<FitParam> = ["controller.ms_hat=10..16", "controller.nu=80..150", "controller.kappa=15..28"]
         .iter()
-        .map(|f| FitParam::parse(f).unwrap())
+        .map(|f| f.parse::<FitParam>().unwrap())
         .collect();
     let options = Options { cost: CostKind::Law, draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();

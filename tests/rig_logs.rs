@@ -93,14 +93,14 @@ fn a_short_cross_validation_on_the_real_logs() {
         .unwrap()
     };
     let fit = vec![
-        FitParam::parse("actuator.drive.gain_nm_per_u=7.5..12").unwrap(),
-        FitParam::parse("actuator.friction.coulomb_nm=7..13").unwrap(),
+        "actuator.drive.gain_nm_per_u=7.5..12".parse::<FitParam>().unwrap(),
+        "actuator.friction.coulomb_nm=7..13".parse::<FitParam>().unwrap(),
     ];
     let options = Options {
         cost: CostKind::Windows(0.5),
         starts: 3,
         max_evals: 200,
-        fit_span: Span::parse("..5", "--fit-span").unwrap(),
+        fit_span: "..5".parse::<Span>().unwrap(),
         draws: 0,
         ..Options::default()
     };

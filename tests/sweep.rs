@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use flexlink::closed_loop::overrides::apply;
+use flexlink::closed_loop::overrides::{apply, Override};
 use flexlink::closed_loop::run::Hooks;
 use flexlink::studies::sweep::{grid, run_sweep, Axis};
 use flexlink::studies::table::{merge, to_csv};
@@ -54,7 +54,8 @@ fn a_sweep_table_equals_its_single_runs() {
             assert!(r.error.as_deref().unwrap().contains("controller.kp"), "{:?}", r.error);
             continue;
         }
-        let text = apply(BASE, &r.overrides).unwrap();
+        let overrides: Vec<Override> = r.overrides.iter().map(|(k, v)| Override::literal(k, v).unwrap()).collect();
+        let text = apply(BASE, &overrides).unwrap();
         let loaded = flexlink::io::scenario_file::from_text(&text, &file, file.parent().unwrap()).unwrap();
         let mut single = flexlink::closed_loop::run::run(&loaded, &mut [], Hooks::default()).unwrap().summary;
         single.wall_secs = 0.0;
@@ -106,7 +107,7 @@ fn sharded_sweeps_merge_into_the_unsharded_one() {
         Axis { key: "model.elements".into(), values: vec!["1".into(), "2".into()] },
         Axis::parse("controller.kd=0.2,0.4").unwrap(),
     ];
-    assert_eq!(grid(&axes).len(), 4);
+    assert_eq!(grid(&axes).unwrap().len(), 4);
     let full = to_csv(&run_sweep(&file, &axes, None, 2, None, &Default::default(), &|| {}).unwrap());
     let shards: Vec<(String, String)> = (0..3)
         .map(|i| {
@@ -142,18 +143,20 @@ fn monte_carlo_draws_and_distributions() {
     use flexlink::studies::sweep::Row;
     let base = "[controller]\nkind = \"pid\"\nkp = 6.0\nkd = 0.4\n";
     let j = vec![Jitter::parse("controller.kp=2").unwrap(), Jitter::parse("controller.kd=10").unwrap()];
-    let a = monte_carlo(base, grid(&[]), &j, 50, 7).unwrap();
-    let b = monte_carlo(base, grid(&[]), &j, 50, 7).unwrap();
-    let c = monte_carlo(base, grid(&[]), &j, 50, 8).unwrap();
+    let a = monte_carlo(base, grid(&[]).unwrap(), &j, 50, 7).unwrap();
+    let b = monte_carlo(base, grid(&[]).unwrap(), &j, 50, 7).unwrap();
+    let c = monte_carlo(base, grid(&[]).unwrap(), &j, 50, 8).unwrap();
     assert_eq!(a, b);
     assert_ne!(a, c);
     assert_eq!(a.len(), 50);
     for p in &a {
-        let kp: f64 = p.overrides[0].1.parse().unwrap();
-        let kd: f64 = p.overrides[1].1.parse().unwrap();
+        let kp: f64 = p.overrides[0].value_text().parse().unwrap();
+        let kd: f64 = p.overrides[1].value_text().parse().unwrap();
         assert!((kp / 6.0 - 1.0).abs() <= 0.02 && (kd / 0.4 - 1.0).abs() <= 0.10, "{kp} {kd}");
     }
-    let err = monte_carlo(base, grid(&[]), &[Jitter::parse("controller.ki=5").unwrap()], 4, 1).unwrap_err().to_string();
+    let err = monte_carlo(base, grid(&[]).unwrap(), &[Jitter::parse("controller.ki=5").unwrap()], 4, 1)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("controller.ki") && err.contains("sets no number"), "{err}");
     // Quartiles of 1..=5: 1, 2, 3, 4, 5.
     let rows: Vec<Row> = (1..=5)

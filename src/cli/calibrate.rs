@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 
 use crate::closed_loop::interrupt::Interrupt;
-use crate::closed_loop::overrides::{apply, number_at};
+use crate::closed_loop::overrides::{apply, number_at, Override};
 use crate::io::staged::write_atomically;
 use crate::studies::calibrate::{
     calibrate, window_residuals, Calibration, CostKind, FitParam, Options, Span, Target, TargetFit,
@@ -17,29 +17,29 @@ use crate::studies::calibrate::{
 pub struct CalibrateArgs {
     /// A logged experiment to fit: SCENARIO,LOG (the scenario describes the rig and controller as
     /// logged; the log is a 10-column file or a run MCAP). Repeatable.
-    #[arg(long = "target", required = true)]
-    pub targets: Vec<String>,
+    #[arg(long = "target", required = true, value_name = "SCENARIO,LOG", value_parser = experiment)]
+    pub targets: Vec<Experiment>,
     /// A held-out experiment to predict with the fitted values: SCENARIO,LOG. Repeatable.
-    #[arg(long = "validate")]
-    pub validate: Vec<String>,
+    #[arg(long = "validate", value_name = "SCENARIO,LOG", value_parser = experiment)]
+    pub validate: Vec<Experiment>,
     /// A parameter to fit and its bounds: KEY=LO..HI, e.g. actuator.friction.coulomb_nm=5..15.
-    #[arg(long = "fit", required = true)]
-    pub fits: Vec<String>,
+    #[arg(long = "fit", required = true, value_name = "KEY=LO..HI")]
+    pub fits: Vec<FitParam>,
     /// The cost: `windows` (the plant driven by the logged command over windows restarted from the
     /// logged hub state), `closed-loop` (the whole experiment with its controller), `both`, or
     /// `law` (the controller alone fed the log's own angle and acceleration, its command against
     /// the logged one: for the law's own parameters).
-    #[arg(long, default_value = "windows")]
-    pub cost: String,
+    #[arg(long, value_enum, default_value_t = Cost::Windows)]
+    pub cost: Cost,
     /// Window length of the `windows` cost (s).
     #[arg(long, default_value_t = 0.5)]
     pub window_secs: f64,
     /// The part of each fitted log the fit sees, FROM..TO in seconds from its start (e.g. ..6).
-    #[arg(long)]
-    pub fit_span: Option<String>,
+    #[arg(long, value_name = "FROM..TO")]
+    pub fit_span: Option<Span>,
     /// The part of each held-out log the prediction is scored on, FROM..TO (e.g. 6..).
-    #[arg(long)]
-    pub validate_span: Option<String>,
+    #[arg(long, value_name = "FROM..TO")]
+    pub validate_span: Option<Span>,
     /// Starts of the multi-start search (the centre of the box and Halton points over it).
     #[arg(long, default_value_t = 8)]
     pub starts: usize,
@@ -54,8 +54,8 @@ pub struct CalibrateArgs {
     pub draws: usize,
     /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.
     /// physics.backend=lumped (repeatable).
-    #[arg(long = "set")]
-    pub sets: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    pub sets: Vec<Override>,
     /// Write each target's plant-alone residuals (window by window, with the fitted values) as CSV
     /// into this folder: `residuals-<i>.csv`.
     #[arg(long)]
@@ -72,36 +72,70 @@ pub struct CalibrateArgs {
     pub json: bool,
 }
 
+/// A logged experiment as named on the command line: `SCENARIO,LOG`.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// The scenario that describes the rig and controller as logged.
+    pub scenario: PathBuf,
+    /// The log.
+    pub log: PathBuf,
+}
+
+impl std::fmt::Display for Experiment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{}", self.scenario.display(), self.log.display())
+    }
+}
+
+fn experiment(s: &str) -> Result<Experiment> {
+    let (sc, log) = s.split_once(',').with_context(|| format!("{s:?}: expected SCENARIO,LOG"))?;
+    Ok(Experiment { scenario: PathBuf::from(sc.trim()), log: PathBuf::from(log.trim()) })
+}
+
+/// The cost, as `--cost` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Cost {
+    /// The plant alone, driven by the logged command over windows restarted from the logged hub state.
+    Windows,
+    /// The whole experiment with its controller.
+    ClosedLoop,
+    /// Both.
+    Both,
+    /// The controller alone fed the log's own angle and acceleration, its command against the
+    /// logged one: for the law's own parameters.
+    Law,
+}
+
+impl std::fmt::Display for Cost {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use clap::ValueEnum as _;
+        match self.to_possible_value() {
+            Some(v) => f.write_str(v.get_name()),
+            None => write!(f, "{self:?}"),
+        }
+    }
+}
+
 pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<()> {
-    let fixed: Vec<(String, String)> = a
-        .sets
-        .iter()
-        .map(|s| {
-            let (k, v) = s.split_once('=').with_context(|| format!("--set {s:?}: expected KEY=VALUE"))?;
-            Ok((k.trim().to_string(), v.trim().to_string()))
-        })
-        .collect::<Result<_>>()?;
-    let with_fixed = |mut t: Target| {
-        t.fixed = fixed.clone();
-        t
+    let load = |e: &Experiment| -> Result<Target> {
+        let mut t = Target::load(&e.scenario, &e.log)?;
+        t.fixed = a.sets.clone();
+        Ok(t)
     };
-    let targets: Vec<Target> =
-        a.targets.iter().map(|t| Target::parse(t, "--target").map(with_fixed)).collect::<Result<_>>()?;
-    let held_out: Vec<Target> =
-        a.validate.iter().map(|t| Target::parse(t, "--validate").map(with_fixed)).collect::<Result<_>>()?;
-    let fit: Vec<FitParam> = a.fits.iter().map(|f| FitParam::parse(f)).collect::<Result<_>>()?;
+    let targets: Vec<Target> = a.targets.iter().map(load).collect::<Result<_>>()?;
+    let held_out: Vec<Target> = a.validate.iter().map(load).collect::<Result<_>>()?;
+    let fit = &a.fits;
     if !(a.budget_secs.is_finite() && a.budget_secs > 0.0) {
         bail!("--budget-secs must be > 0");
     }
     if !(a.window_secs.is_finite() && a.window_secs > 0.0) {
         bail!("--window-secs must be > 0");
     }
-    let cost = match a.cost.as_str() {
-        "windows" => CostKind::Windows(a.window_secs),
-        "closed-loop" => CostKind::ClosedLoop,
-        "both" => CostKind::Both(a.window_secs),
-        "law" => CostKind::Law,
-        other => bail!("--cost {other:?}: expected windows, closed-loop, both or law"),
+    let cost = match a.cost {
+        Cost::Windows => CostKind::Windows(a.window_secs),
+        Cost::ClosedLoop => CostKind::ClosedLoop,
+        Cost::Both => CostKind::Both(a.window_secs),
+        Cost::Law => CostKind::Law,
     };
     if a.outs.len() > a.targets.len() {
         bail!("{} --out for {} --target: one scenario is written per target", a.outs.len(), a.targets.len());
@@ -116,13 +150,8 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
         starts: a.starts.max(1),
         max_evals: a.max_evals,
         budget_secs: a.budget_secs,
-        fit_span: a.fit_span.as_deref().map(|s| Span::parse(s, "--fit-span")).transpose()?.unwrap_or(Span::ALL),
-        validate_span: a
-            .validate_span
-            .as_deref()
-            .map(|s| Span::parse(s, "--validate-span"))
-            .transpose()?
-            .unwrap_or(Span::ALL),
+        fit_span: a.fit_span.unwrap_or(Span::ALL),
+        validate_span: a.validate_span.unwrap_or(Span::ALL),
         draws: a.draws,
     };
     let bar = indicatif::ProgressBar::new_spinner();
@@ -134,7 +163,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
         bar.set_message(format!("{n} evaluations, cost {c:.5}"));
         bar.tick();
     };
-    let c = calibrate(&targets, &fit, &held_out, &options, interrupt, &tick)?;
+    let c = calibrate(&targets, fit, &held_out, &options, interrupt, &tick)?;
     bar.finish_and_clear();
     if a.json {
         println!("{}", serde_json::to_string(&c)?);
@@ -143,7 +172,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
     }
     if let Some(dir) = &a.residuals {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let o: Vec<(String, String)> = c.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))).collect();
+        let o: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         for (i, t) in targets.iter().enumerate() {
             let csv = window_residuals(t, &o, a.window_secs)?;
             write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), true)?;
@@ -151,9 +180,9 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
         eprintln!("wrote the residuals into {}", dir.display());
     }
     for (out, t) in a.outs.iter().zip(&targets) {
-        let overrides: Vec<(String, String)> = c.params.iter().map(|(k, v)| (k.clone(), format!("{v:?}"))).collect();
+        let overrides: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         let text = apply(&t.text, &overrides)?;
-        write_atomically(out, (calibration_note(&t.text, &c, &fit, a) + &text).as_bytes(), true)?;
+        write_atomically(out, (calibration_note(&t.text, &c, fit, a) + &text).as_bytes(), true)?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())
@@ -163,7 +192,8 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
 /// changed with the one it replaces.
 fn calibration_note(source: &str, c: &Calibration, fit: &[FitParam], a: &CalibrateArgs) -> String {
     let doc: Option<toml::Table> = toml::from_str(source).ok();
-    let mut note = format!("# flexlink calibrate ({} cost, {:.5}) on {}:\n", a.cost, c.cost, a.targets.join(" "));
+    let targets: Vec<String> = a.targets.iter().map(|t| t.to_string()).collect();
+    let mut note = format!("# flexlink calibrate ({} cost, {:.5}) on {}:\n", a.cost, c.cost, targets.join(" "));
     for ((k, v), f) in c.params.iter().zip(fit) {
         let was = doc.as_ref().and_then(|d| number_at(d, k)).map_or("unset".to_string(), |w| format!("{w:?}"));
         note += &format!("#   {k} = {v:?} (was {was}; fitted within {:?}..{:?})\n", f.lo, f.hi);

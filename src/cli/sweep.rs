@@ -108,8 +108,11 @@ pub(super) fn sweep(a: &SweepArgs, interrupt: &Interrupt) -> Result<()> {
     }
     let base_text =
         std::fs::read_to_string(&a.scenario).with_context(|| format!("reading {}", a.scenario.display()))?;
-    let points =
-        if jitters.is_empty() { grid(&axes) } else { monte_carlo(&base_text, grid(&axes), &jitters, a.runs, a.seed)? };
+    let points = if jitters.is_empty() {
+        grid(&axes)?
+    } else {
+        monte_carlo(&base_text, grid(&axes)?, &jitters, a.runs, a.seed)?
+    };
     let total = points.iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).count();
     let bar = indicatif::ProgressBar::new(total as u64);
     bar.set_style(

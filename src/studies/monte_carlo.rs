@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::sweep::{Point, Row};
 use super::table::short;
 use crate::closed_loop::metrics::COLUMNS;
-use crate::closed_loop::overrides::number_at;
+use crate::closed_loop::overrides::{number_at, Override};
 
 /// A parameter drawn per Monte Carlo run: `value = base (1 + pct/100 U(-1, 1))`.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,7 +57,7 @@ pub fn monte_carlo(
             let mut overrides = p.overrides.clone();
             for (j, b) in jitters.iter().zip(&bases) {
                 let d: f64 = rng.random_range(-1.0..1.0);
-                overrides.push((j.key.clone(), format!("{:?}", b * (1.0 + j.pct / 100.0 * d))));
+                overrides.push(Override::number(&j.key, b * (1.0 + j.pct / 100.0 * d)));
             }
             out.push(Point { index: out.len(), overrides });
         }

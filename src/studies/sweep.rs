@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::metrics::Summary;
-use crate::closed_loop::overrides::apply;
+use crate::closed_loop::overrides::{apply, Override, OverrideError};
 use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::scenario::Loaded;
 use crate::io::mcap::{McapRecorder, RunInfo};
@@ -35,16 +35,21 @@ pub struct Axis {
 impl Axis {
     /// Parses `key=v1,v2,...`.
     pub fn parse(s: &str) -> Result<Axis> {
-        let (key, vals) = s.split_once('=').with_context(|| format!("--set {s:?}: expected key=v1,v2,..."))?;
+        let (key, vals) = s.split_once('=').with_context(|| format!("{s:?}: expected key=v1,v2,..."))?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
-            bail!("--set {s:?}: the key must be a dotted scenario key such as controller.varphi");
+            bail!("{s:?}: the key must be a dotted scenario key such as controller.varphi");
         }
         let values: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
         if values.is_empty() {
-            bail!("--set {s:?}: no values");
+            bail!("{s:?}: no values");
         }
         Ok(Axis { key: key.to_string(), values })
+    }
+
+    /// The override of each value.
+    fn overrides(&self) -> Result<Vec<Override>, OverrideError> {
+        self.values.iter().map(|v| Override::literal(&self.key, v)).collect()
     }
 }
 
@@ -53,26 +58,27 @@ impl Axis {
 pub struct Point {
     /// Position in the full grid.
     pub index: usize,
-    /// `(key, value)` overrides, elements first.
-    pub overrides: Vec<(String, String)>,
+    /// Its overrides, elements first.
+    pub overrides: Vec<Override>,
 }
 
 /// Every point of the grid of `axes`, in order (the first axis outermost).
-pub fn grid(axes: &[Axis]) -> Vec<Point> {
-    let mut points = vec![Vec::<(String, String)>::new()];
+pub fn grid(axes: &[Axis]) -> Result<Vec<Point>, OverrideError> {
+    let mut points = vec![Vec::<Override>::new()];
     for a in axes {
+        let values = a.overrides()?;
         points = points
             .into_iter()
             .flat_map(|p| {
-                a.values.iter().map(move |v| {
+                values.iter().map(move |v| {
                     let mut q = p.clone();
-                    q.push((a.key.clone(), v.clone()));
+                    q.push(v.clone());
                     q
                 })
             })
             .collect();
     }
-    points.into_iter().enumerate().map(|(index, overrides)| Point { index, overrides }).collect()
+    Ok(points.into_iter().enumerate().map(|(index, overrides)| Point { index, overrides }).collect())
 }
 
 /// One row of a sweep table.
@@ -80,7 +86,7 @@ pub fn grid(axes: &[Axis]) -> Vec<Point> {
 pub struct Row {
     /// Position in the full grid.
     pub index: usize,
-    /// The overrides of this point.
+    /// The overrides of this point: key and value as written.
     pub overrides: Vec<(String, String)>,
     /// Number of elements of the model run.
     pub elements: Option<usize>,
@@ -115,7 +121,7 @@ pub fn run_point(
 ) -> Row {
     let mut row = Row {
         index: p.index,
-        overrides: p.overrides.clone(),
+        overrides: p.overrides.iter().map(|o| (o.key.clone(), o.value_text())).collect(),
         elements: None,
         summary: None,
         modes_hz: vec![],
@@ -175,7 +181,7 @@ pub fn run_sweep(
     interrupt: &Interrupt,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>> {
-    run_points(scenario, grid(axes), shard, jobs, mcap_dir, interrupt, tick)
+    run_points(scenario, grid(axes)?, shard, jobs, mcap_dir, interrupt, tick)
 }
 
 /// Runs the given points (those of `shard = (i, n)`) on `jobs` threads; rows sorted by index.
@@ -223,11 +229,12 @@ mod tests {
     #[test]
     fn grid_is_the_cartesian_product_in_order() {
         let g =
-            grid(&[Axis::parse("model.elements=1,2").unwrap(), Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap()]);
+            grid(&[Axis::parse("model.elements=1,2").unwrap(), Axis::parse("controller.varphi=0.1,0.2,0.3").unwrap()])
+                .unwrap();
         assert_eq!(g.len(), 6);
         assert_eq!(
             g[4].overrides,
-            vec![("model.elements".into(), "2".into()), ("controller.varphi".into(), "0.2".into())]
+            vec![Override::literal("model.elements", "2").unwrap(), Override::number("controller.varphi", 0.2)]
         );
     }
 }

@@ -1,0 +1,219 @@
+//! Calibration: fit plant parameters to logged experiments, and predict the ones held out.
+//!
+//! Each target is a scenario (the rig and the controller as logged) and a log (10-column format or
+//! a run MCAP). Two costs compare a candidate with the logs:
+//!
+//! - **windows** (the default): the plant alone. The log is cut into windows (0.5 s by default);
+//!   each is simulated driven by the *logged* command at the logged sample times, restarted from the
+//!   hub state the log implies at its start, and its filtered hub angle is compared with the logged
+//!   one. The controller is out of the loop, so the cost is as smooth as the plant: a stick-slip
+//!   branch change or the intelligent run's bistability moves one window, not the rest of the run.
+//!   The logged angle is the rig's encoder angle after a first-order filter of time constant
+//!   `tau` (`controller.estimator.hub_filter_secs`), so the hub at a window's start is
+//!   `theta = theta_f + tau theta_f'` and its rate `theta_f' + tau theta_f''`, the derivatives of
+//!   the logged angle from a local quadratic fit (8 ms either side); the simulated filter starts at
+//!   the logged `theta_f`, the link straight, the drive settled at the command held.
+//! - **closed loop**: the whole experiment replayed with the logged controller at the logged
+//!   sample times: the RMS difference of the hub angle the controller used over its spread, plus
+//!   that of the command over its spread.
+//!
+//! Parameters are searched in `[0, 1]^n` (each mapped linearly onto its bounds, outside them a
+//! quadratic penalty). The search is a multi-start: argmin's Nelder-Mead from the centre of the box
+//! and from Halton points over it, in parallel, each within its share of the evaluations; the best
+//! end point is polished by a second simplex. The report says how many starts ended in the best
+//! basin (within 2% of the best cost) and how far apart their fitted values are.
+//!
+//! Identifiability: at the optimum the Hessian H of the cost in the normalised parameters is taken
+//! by central differences. With the others re-fitted, parameter i can move by
+//! `sqrt(2 dJ (H^-1)_ii)` before the cost rises by dJ = 10% of its final value; relative to the
+//! fitted value, above 10% the parameter is reported *not identifiable* (it trades off against the
+//! others, or barely matters). Both 10% are conventions of this tool, stated so they can be judged.
+//!
+//! Validation: held-out experiments are run closed loop with the fitted values and compared with
+//! their logs (trace error, ITAE); and, over the fitted parameters' uncertainty (draws from a normal
+//! distribution with covariance `2 dJ H^-1`, the same 10% convention), the spread of their ITAE, so a
+//! bistable experiment shows how often its logged branch comes out instead of one trace.
+
+//!
+//! The folder: [`target`] (experiments, parameters, spans), [`costs`] (the three costs and their
+//! simulations), [`search`] (the multi-start simplex), [`identifiability`] (the Hessian and what it
+//! says), [`validation`] (scoring fits and held-out draws), [`derivatives`] (a log's local
+//! derivatives).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+
+pub mod costs;
+pub mod derivatives;
+pub mod identifiability;
+pub mod search;
+pub mod target;
+pub mod validation;
+
+pub use costs::{law_commands, simulate, window_residuals, CostKind};
+pub use search::Options;
+pub use target::{FitParam, Span, Target};
+pub use validation::{assess, Spread, TargetFit};
+
+use crate::closed_loop::interrupt::Interrupt;
+use identifiability::hessian;
+use search::{halton, simplex_search, Problem};
+use validation::uncertainty_spread;
+
+/// One start of the multi-start search.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StartResult {
+    /// Where it started (fitted-parameter values).
+    pub from: Vec<f64>,
+    /// Where it ended.
+    pub to: Vec<f64>,
+    /// Its final cost.
+    pub cost: f64,
+}
+
+/// The result of a calibration.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Calibration {
+    /// Fitted values, in the order given.
+    pub params: Vec<(String, f64)>,
+    /// Per parameter: identifiable from these logs.
+    pub identifiable: Vec<bool>,
+    /// Curvature of the cost along each normalised parameter (diagonal of the Hessian).
+    pub curvature: Vec<f64>,
+    /// How far each parameter can move (relative to its value), the others re-fitted, before the
+    /// cost rises by 10%: `sqrt(2 dJ (H^-1)_ii)`. Above 0.1 the parameter is not identifiable.
+    pub relative_uncertainty: Vec<f64>,
+    /// The combination of the felt parameters the logs determine least: a unit vector over the
+    /// parameters in relative changes (0 for those not felt), from the Hessian's smallest
+    /// eigenvalue. Parameters that trade off against each other show up here together.
+    pub weakest_combination: Vec<f64>,
+    /// How far the parameters can move along that combination (relative, the norm of the move)
+    /// before the cost rises by 10%; infinite if the Hessian is not positive there.
+    pub weakest_uncertainty: f64,
+    /// Final cost.
+    pub cost: f64,
+    /// The starts of the search, in order.
+    pub starts: Vec<StartResult>,
+    /// Starts that ended within 2% of the best start's cost.
+    pub starts_in_best_basin: usize,
+    /// Per parameter, the range of the fitted values over those starts, relative to the best.
+    pub basin_spread: Vec<(f64, f64)>,
+    /// The fitted targets, over the part of their logs the fit saw.
+    pub targets: Vec<TargetFit>,
+    /// The held-out experiments, with the fitted values.
+    pub validations: Vec<TargetFit>,
+    /// The held-out experiments over the fitted uncertainty (in the order of `validations`).
+    pub spreads: Vec<Option<Spread>>,
+    /// Cost evaluations used (search and Hessian).
+    pub evaluations: usize,
+    /// Wall time (s).
+    pub wall_secs: f64,
+}
+
+/// Fits `fit` to `targets` and predicts `held_out`; `tick(evaluations, cost)` after each
+/// evaluation.
+pub fn calibrate(
+    targets: &[Target],
+    fit: &[FitParam],
+    held_out: &[Target],
+    options: &Options,
+    interrupt: &Interrupt,
+    tick: &(dyn Fn(usize, f64) + Sync),
+) -> Result<Calibration> {
+    if fit.is_empty() || targets.is_empty() {
+        bail!("nothing to fit: give at least one --fit and one log");
+    }
+    let started = Instant::now();
+    let problem = |budget_secs: f64| Problem {
+        targets,
+        fit,
+        options: *options,
+        evals: AtomicUsize::new(0),
+        started,
+        budget_secs,
+        tick,
+        interrupt,
+    };
+    let n = fit.len();
+    // The starts: the centre, then Halton points over the box.
+    let primes = [2u32, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+    let starts: Vec<Vec<f64>> = std::iter::once(vec![0.5; n])
+        .chain((1..options.starts.max(1) as u32).map(|k| (0..n).map(|d| halton(k, primes[d % primes.len()])).collect()))
+        .collect();
+    // Each start's share of the evaluations, a fifth kept for the polish; Nelder-Mead takes about
+    // two evaluations an iteration.
+    let share = (options.max_evals * 4 / 5 / starts.len()).max(2 * n + 2);
+    let runs: Vec<Result<(Vec<f64>, f64, usize)>> =
+        starts.par_iter().map(|s| simplex_search(problem(options.budget_secs), s, 0.15, (share / 2) as u64)).collect();
+    let mut results = Vec::with_capacity(starts.len());
+    let mut search_evals = 0;
+    for (s, r) in starts.iter().zip(runs) {
+        let (to, cost, evals) = r?;
+        search_evals += evals;
+        results.push((s.clone(), to, cost));
+    }
+    if interrupt.is_requested() {
+        bail!("the calibration was interrupted during its search");
+    }
+    let best_start = (0..results.len()).min_by(|&a, &b| results[a].2.total_cmp(&results[b].2)).unwrap_or(0);
+    let polish_iters = ((options.max_evals.saturating_sub(search_evals)) / 2).max(n + 1) as u64;
+    let (best, _, evals) = simplex_search(problem(options.budget_secs), &results[best_start].1, 0.02, polish_iters)?;
+    search_evals += evals;
+    // The Hessian and the reports are not cut by the budget.
+    let report = problem(f64::INFINITY);
+    let curvature = hessian(&report, &best);
+    let c0 = curvature.c0;
+    // The best basin: the starts that ended within 2% of the best of them (the polish may go
+    // deeper from the best one).
+    let best_start_cost = results[best_start].2;
+    let within: Vec<&(Vec<f64>, Vec<f64>, f64)> =
+        results.iter().filter(|r| r.2 <= best_start_cost * 1.02 + 1e-12).collect();
+    let basin_spread = (0..n)
+        .map(|i| {
+            let v = fit[i].value(best[i]).abs().max(1e-12);
+            let rel: Vec<f64> = within.iter().map(|r| fit[i].value(r.1[i]) / v - 1.0).collect();
+            (rel.iter().copied().fold(f64::INFINITY, f64::min), rel.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        })
+        .collect();
+    let o = report.overrides(&best);
+    let window = match options.cost {
+        CostKind::Windows(s) | CostKind::Both(s) => s,
+        CostKind::ClosedLoop | CostKind::Law => 0.5,
+    };
+    let fits = targets.par_iter().map(|t| assess(t, &o, options.fit_span, window)).collect::<Result<Vec<_>>>()?;
+    let validations =
+        held_out.par_iter().map(|t| assess(t, &o, options.validate_span, window)).collect::<Result<Vec<_>>>()?;
+    let spreads = held_out.iter().map(|t| uncertainty_spread(t, fit, &best, &curvature, options.draws)).collect();
+    Ok(Calibration {
+        params: fit.iter().zip(&best).map(|(p, &x)| (p.key.clone(), p.value(x))).collect(),
+        identifiable: curvature.relative_uncertainty.iter().map(|u| *u <= 0.1).collect(),
+        curvature: (0..n).map(|i| curvature.h[(i, i)]).collect(),
+        relative_uncertainty: curvature.relative_uncertainty.clone(),
+        weakest_combination: curvature.weakest_combination.clone(),
+        weakest_uncertainty: curvature.weakest_uncertainty,
+        cost: c0,
+        starts: results
+            .iter()
+            .map(|(s, to, c)| StartResult {
+                from: fit.iter().zip(s).map(|(p, &x)| p.value(x)).collect(),
+                to: fit.iter().zip(to).map(|(p, &x)| p.value(x)).collect(),
+                cost: *c,
+            })
+            .collect(),
+        starts_in_best_basin: within.len(),
+        basin_spread,
+        targets: fits,
+        validations,
+        spreads,
+        evaluations: search_evals + report.evals.load(Ordering::Relaxed),
+        wall_secs: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Normalised coordinates of values (for tests and callers that start from known values).
+pub fn normalise(fit: &[FitParam], values: &[f64]) -> Vec<f64> {
+    fit.iter().zip(values).map(|(p, &v)| p.normalised(v)).collect()
+}

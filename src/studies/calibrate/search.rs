@@ -1,0 +1,149 @@
+//! The search: a multi-start Nelder-Mead (argmin's) over the parameters normalised to `[0, 1]^n`,
+//! the centre of the box and Halton points as starts, a quadratic wall outside the box.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::Result;
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+
+use super::costs::{target_cost, CostKind};
+use super::target::{FitParam, Span, Target};
+use crate::closed_loop::interrupt::Interrupt;
+use crate::closed_loop::overrides::Override;
+
+/// How to fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// The cost.
+    pub cost: CostKind,
+    /// Starts of the multi-start search (the centre of the box is one of them).
+    pub starts: usize,
+    /// Most cost evaluations for the search, all starts together.
+    pub max_evals: usize,
+    /// Wall-time budget of the search (s).
+    pub budget_secs: f64,
+    /// The part of each log the fit sees.
+    pub fit_span: Span,
+    /// The part of each held-out log the prediction is scored on.
+    pub validate_span: Span,
+    /// Draws over the fitted uncertainty for each held-out experiment (0: none).
+    pub draws: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            cost: CostKind::Windows(0.5),
+            starts: 8,
+            max_evals: 1200,
+            budget_secs: 600.0,
+            fit_span: Span::ALL,
+            validate_span: Span::ALL,
+            draws: 32,
+        }
+    }
+}
+
+/// The search problem: the cost over the targets of the overrides a point of `[0, 1]^n` gives.
+pub(super) struct Problem<'a> {
+    pub(super) targets: &'a [Target],
+    pub(super) fit: &'a [FitParam],
+    pub(super) options: Options,
+    pub(super) evals: AtomicUsize,
+    pub(super) started: Instant,
+    pub(super) budget_secs: f64,
+    pub(super) tick: &'a (dyn Fn(usize, f64) + Sync),
+    pub(super) interrupt: &'a Interrupt,
+}
+
+impl Problem<'_> {
+    pub(super) fn overrides(&self, x: &[f64]) -> Vec<Override> {
+        overrides(self.fit, x)
+    }
+
+    pub(super) fn eval(&self, x: &[f64]) -> f64 {
+        let n = self.evals.fetch_add(1, Ordering::Relaxed) + 1;
+        let penalty: f64 = x
+            .iter()
+            .map(|&v| {
+                if v < 0.0 {
+                    v * v
+                } else if v > 1.0 {
+                    (v - 1.0).powi(2)
+                } else {
+                    0.0
+                }
+            })
+            .sum::<f64>()
+            * 1e3;
+        let o = self.overrides(x);
+        // Targets in parallel; summed in their order, so the cost does not depend on the threads.
+        let errors: Vec<f64> = self
+            .targets
+            .par_iter()
+            .map(|t| match target_cost(t, &o, self.options.cost, self.options.fit_span) {
+                Ok(e) if e.is_finite() => e,
+                // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
+                _ => 1e3,
+            })
+            .collect();
+        let c = errors.iter().sum::<f64>() / self.targets.len() as f64 + penalty;
+        (self.tick)(n, c);
+        c
+    }
+}
+
+impl CostFunction for Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        if self.started.elapsed().as_secs_f64() > self.budget_secs || self.interrupt.is_requested() {
+            // Out of time: a flat high cost makes the simplex stop moving.
+            return Ok(1e6);
+        }
+        Ok(self.eval(x))
+    }
+}
+
+/// The overrides of the point `x`: each fitted key set to its value, a typed number.
+pub(super) fn overrides(fit: &[FitParam], x: &[f64]) -> Vec<Override> {
+    fit.iter().zip(x).map(|(p, &v)| Override::number(&p.key, p.value(v))).collect()
+}
+
+pub(super) fn halton(mut i: u32, b: u32) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// Nelder-Mead from `start` with a simplex of `size` (normalised units), at most `iters` iterations.
+pub(super) fn simplex_search(problem: Problem, start: &[f64], size: f64, iters: u64) -> Result<(Vec<f64>, f64, usize)> {
+    let n = start.len();
+    let mut simplex = vec![start.to_vec()];
+    for i in 0..n {
+        let mut p = start.to_vec();
+        p[i] = if p[i] + size <= 1.0 { p[i] + size } else { p[i] - size };
+        simplex.push(p);
+    }
+    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-10)?;
+    let res =
+        Executor::new(problem, solver).configure(|s| s.max_iters(iters)).run().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let best: Vec<f64> = res
+        .state()
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| start.to_vec())
+        .iter()
+        .map(|v| v.clamp(0.0, 1.0))
+        .collect();
+    let cost = res.state().get_best_cost();
+    let evals = res.problem.problem.as_ref().map_or(0, |p| p.evals.load(Ordering::Relaxed));
+    Ok((best, cost, evals))
+}

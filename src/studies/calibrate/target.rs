@@ -1,0 +1,185 @@
+//! What a calibration fits to: logged experiments with the scenarios that describe them, the
+//! parameters to fit and their boxes, and the parts of a log (spans, windows) a cost looks at.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use super::derivatives::local_derivatives;
+use crate::closed_loop::overrides::{apply, Override};
+use crate::closed_loop::runlog::RunLog;
+use crate::closed_loop::scenario::Loaded;
+use crate::io::runlog::read_run;
+use crate::io::scenario_file::{from_text, from_text_without_replay};
+
+/// A parameter to fit: a dotted scenario key and its bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitParam {
+    /// Dotted key.
+    pub key: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+impl std::str::FromStr for FitParam {
+    type Err = anyhow::Error;
+
+    /// Parses `key=lo..hi`.
+    fn from_str(s: &str) -> Result<FitParam> {
+        let (key, range) = s.split_once('=').with_context(|| format!("{s:?}: expected key=lo..hi"))?;
+        let (lo, hi) = range.split_once("..").with_context(|| format!("{s:?}: expected key=lo..hi"))?;
+        let (lo, hi): (f64, f64) = (
+            lo.trim().parse().with_context(|| format!("{s:?}: lo is not a number"))?,
+            hi.trim().parse().with_context(|| format!("{s:?}: hi is not a number"))?,
+        );
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            bail!("{s:?}: need finite lo < hi");
+        }
+        Ok(FitParam { key: key.trim().to_string(), lo, hi })
+    }
+}
+
+impl FitParam {
+    /// The value at normalised coordinate `x` (clamped to `[0, 1]`).
+    pub fn value(&self, x: f64) -> f64 {
+        self.lo + x.clamp(0.0, 1.0) * (self.hi - self.lo)
+    }
+
+    /// The normalised coordinate of value `v`.
+    pub fn normalised(&self, v: f64) -> f64 {
+        (v - self.lo) / (self.hi - self.lo)
+    }
+}
+
+/// A time range of a log, in its own seconds from its first sample: `FROM..TO`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Start (s).
+    pub from_secs: f64,
+    /// End (s).
+    pub to_secs: f64,
+}
+
+impl std::str::FromStr for Span {
+    type Err = anyhow::Error;
+
+    /// Parses `from..to` (either side may be left out: `..6`, `6..`).
+    fn from_str(s: &str) -> Result<Span> {
+        let (a, b) = s.split_once("..").with_context(|| format!("{s:?}: expected FROM..TO (s)"))?;
+        let num = |x: &str, d: f64| -> Result<f64> {
+            if x.trim().is_empty() {
+                Ok(d)
+            } else {
+                x.trim().parse().with_context(|| format!("{s:?}: {x:?} is not a number"))
+            }
+        };
+        let span = Span { from_secs: num(a, 0.0)?, to_secs: num(b, f64::INFINITY)? };
+        if !(span.from_secs >= 0.0 && span.from_secs < span.to_secs) {
+            bail!("{s:?}: need 0 <= FROM < TO");
+        }
+        Ok(span)
+    }
+}
+
+impl Span {
+    /// The whole log.
+    pub const ALL: Span = Span { from_secs: 0.0, to_secs: f64::INFINITY };
+
+    /// Whether a time from the log's start lies in the span.
+    pub fn contains(&self, t_from_start: f64) -> bool {
+        t_from_start >= self.from_secs && t_from_start < self.to_secs
+    }
+}
+
+/// One logged experiment and the scenario that describes it.
+#[derive(Clone, Debug)]
+pub struct Target {
+    /// The scenario file (its folder resolves the model).
+    pub scenario: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// The log.
+    pub log: RunLog,
+    /// The log file, for reports.
+    pub log_file: PathBuf,
+    /// Overrides applied to the scenario before the fitted values (e.g. `physics.backend`).
+    pub fixed: Vec<Override>,
+    /// The logged angle's second and third derivatives at every sample, from the log alone
+    /// (formed on first use, then shared by every evaluation of the windows cost).
+    angle_derivatives: std::sync::OnceLock<Vec<(f64, f64)>>,
+}
+
+impl Target {
+    /// Reads a scenario and a log; the scenario is checked whole here, once (its own
+    /// `timing.replay_log` included, though every run of the fit replays the target's log).
+    pub fn load(scenario: &Path, log: &Path) -> Result<Target> {
+        let text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+        from_text(&text, scenario, scenario.parent().unwrap_or(Path::new(".")))?;
+        Ok(Target {
+            scenario: scenario.to_path_buf(),
+            text,
+            log: read_run(log)?,
+            log_file: log.to_path_buf(),
+            fixed: Vec::new(),
+            angle_derivatives: std::sync::OnceLock::new(),
+        })
+    }
+
+    /// The scenario with the fixed overrides and `overrides`, loaded.
+    pub(super) fn loaded(&self, overrides: &[Override]) -> Result<Loaded> {
+        let text = apply(&apply(&self.text, &self.fixed)?, overrides)?;
+        let dir = self.scenario.parent().unwrap_or(Path::new("."));
+        // The fit replays the target's log itself: the scenario's own replay_log is not read again.
+        Ok(from_text_without_replay(&text, &self.scenario, dir)?)
+    }
+
+    /// The log's first sample time (s).
+    pub(super) fn t0(&self) -> f64 {
+        self.log.t[0]
+    }
+
+    /// Second and third derivatives of the logged angle at each sample (a cubic over 15 ms either
+    /// side).
+    pub(super) fn angle_derivatives(&self) -> &[(f64, f64)] {
+        self.angle_derivatives.get_or_init(|| {
+            (0..self.log.t.len())
+                .map(|i| {
+                    let [_, _, d2, d3] = local_derivatives::<4>(&self.log.t, &self.log.theta, i, 0.015, 6);
+                    (d2, d3)
+                })
+                .collect()
+        })
+    }
+}
+
+/// The windows of a log within `span`: `[i0, i1)` sample ranges of about `secs` each.
+pub(super) fn windows(t: &Target, span: Span, secs: f64) -> Vec<(usize, usize)> {
+    let t0 = t.t0();
+    let idx: Vec<usize> = (0..t.log.t.len()).filter(|&i| span.contains(t.log.t[i] - t0)).collect();
+    let mut out = Vec::new();
+    let mut start = match idx.first() {
+        Some(&i) => i,
+        None => return out,
+    };
+    for w in idx.windows(2) {
+        let (i, next) = (w[0], w[1]);
+        if t.log.t[next] - t.log.t[start] >= secs || next != i + 1 {
+            out.push((start, i + 1));
+            start = next;
+        }
+    }
+    if let Some(&last) = idx.last() {
+        if last + 1 - start >= 8 {
+            out.push((start, last + 1));
+        }
+    }
+    out
+}
+
+/// Indices of the log within `span`.
+pub(super) fn in_span(t: &Target, span: Span) -> Vec<usize> {
+    let t0 = t.t0();
+    (0..t.log.t.len()).filter(|&i| span.contains(t.log.t[i] - t0)).collect()
+}

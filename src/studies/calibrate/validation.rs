@@ -1,0 +1,148 @@
+//! Scoring a fit: a target's trace and ITAE against its log (closed loop and the plant alone), and a
+//! held-out experiment run over draws from the fitted parameters' uncertainty.
+
+use anyhow::Result;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+
+use super::costs::{rms_diff, simulate, simulate_windows};
+use super::identifiability::Curvature;
+use super::search::overrides;
+use super::target::{in_span, FitParam, Span, Target};
+use crate::closed_loop::overrides::Override;
+use crate::closed_loop::runlog::RunLog;
+
+/// How one simulation compares with its log.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TargetFit {
+    /// The log.
+    pub log: String,
+    /// RMS of the hub-angle difference, simulated vs logged, closed loop (rad).
+    pub hub_angle_rms_rad: f64,
+    /// RMS of the command difference, closed loop.
+    pub u_rms: f64,
+    /// The same hub-angle RMS, the plant alone driven by the logged command in windows (rad).
+    pub windows_hub_angle_rms_rad: f64,
+    /// ITAE of the simulation (from the angle the controller saw, as the log has it).
+    pub itae_sim: f64,
+    /// ITAE of the log.
+    pub itae_log: f64,
+    /// The part of the log compared.
+    pub from_secs: f64,
+    /// End of the part compared.
+    pub to_secs: f64,
+}
+
+/// A held-out experiment run over the fitted parameters' uncertainty.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Spread {
+    /// Draws that ran.
+    pub draws: usize,
+    /// 10%, 50% and 90% points of the ITAE (as logged) over the draws.
+    pub itae_p10: f64,
+    /// Median ITAE.
+    pub itae_p50: f64,
+    /// 90% point.
+    pub itae_p90: f64,
+    /// The same points of the closed-loop hub-angle RMS against the log (rad).
+    pub hub_angle_rms_p10_rad: f64,
+    /// Median.
+    pub hub_angle_rms_p50_rad: f64,
+    /// 90% point.
+    pub hub_angle_rms_p90_rad: f64,
+    /// Draws whose ITAE is within 20% of the logged one.
+    pub within_20pct: usize,
+}
+
+/// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows.
+pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) -> Result<TargetFit> {
+    let (a, u) = simulate(t, overrides)?;
+    let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < a.len()).collect();
+    let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let (ws, wl) = simulate_windows(t, overrides, span, window_secs)?;
+    let sub = |theta: &[f64]| RunLog {
+        t: pick(&t.log.t),
+        theta_d: pick(&t.log.theta_d),
+        theta: theta.to_vec(),
+        u: pick(&t.log.u),
+        ..RunLog::default()
+    };
+    let t0 = t.t0();
+    let last = idx.last().map_or(0.0, |&i| t.log.t[i] - t0);
+    Ok(TargetFit {
+        log: t.log_file.display().to_string(),
+        hub_angle_rms_rad: rms_diff(&pick(&a), &pick(&t.log.theta)),
+        u_rms: rms_diff(&pick(&u), &pick(&t.log.u)),
+        windows_hub_angle_rms_rad: rms_diff(&ws, &wl),
+        itae_sim: sub(&pick(&a)).itae(),
+        itae_log: sub(&pick(&t.log.theta)).itae(),
+        from_secs: idx.first().map_or(0.0, |&i| t.log.t[i] - t0),
+        to_secs: last,
+    })
+}
+
+/// A held-out experiment over `draws` draws of the fitted parameters from their uncertainty
+/// (normal, covariance `2 dJ H^-1` over the felt parameters, clamped to the box; a fixed seed).
+pub(super) fn uncertainty_spread(
+    t: &Target,
+    fit: &[FitParam],
+    best: &[f64],
+    c: &Curvature,
+    draws: usize,
+) -> Option<Spread> {
+    let (felt, cov) = c.covariance.as_ref()?;
+    if draws == 0 {
+        return None;
+    }
+    let l = cov.clone().cholesky()?.l();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let points: Vec<Vec<f64>> = (0..draws)
+        .map(|_| {
+            let g = nalgebra::DVector::from_fn(felt.len(), |_, _| StandardNormal.sample(&mut rng));
+            let d = &l * g;
+            let mut x = best.to_vec();
+            for (a, &i) in felt.iter().enumerate() {
+                x[i] = (x[i] + d[a]).clamp(0.0, 1.0);
+            }
+            x
+        })
+        .collect();
+    let results: Vec<(f64, f64)> = points
+        .par_iter()
+        .filter_map(|x| {
+            let f = assess_closed_loop(t, &overrides(fit, x)).ok()?;
+            Some((f.0, f.1))
+        })
+        .collect();
+    if results.is_empty() {
+        return None;
+    }
+    let q = |mut v: Vec<f64>, p: f64| {
+        v.sort_by(f64::total_cmp);
+        let x = p * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x - x.floor());
+        v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
+    };
+    let itae: Vec<f64> = results.iter().map(|r| r.0).collect();
+    let rms: Vec<f64> = results.iter().map(|r| r.1).collect();
+    let logged = t.log.itae();
+    Some(Spread {
+        draws: results.len(),
+        itae_p10: q(itae.clone(), 0.1),
+        itae_p50: q(itae.clone(), 0.5),
+        itae_p90: q(itae.clone(), 0.9),
+        hub_angle_rms_p10_rad: q(rms.clone(), 0.1),
+        hub_angle_rms_p50_rad: q(rms.clone(), 0.5),
+        hub_angle_rms_p90_rad: q(rms, 0.9),
+        within_20pct: itae.iter().filter(|&&v| (v / logged - 1.0).abs() <= 0.2).count(),
+    })
+}
+
+/// `(ITAE as logged, hub-angle RMS against the log)` of a closed-loop replay.
+fn assess_closed_loop(t: &Target, o: &[Override]) -> Result<(f64, f64)> {
+    let (a, u) = simulate(t, o)?;
+    let sim = RunLog { theta: a.clone(), u, ..t.log.clone() };
+    Ok((sim.itae(), rms_diff(&a, &t.log.theta)))
+}
