@@ -9,6 +9,7 @@
 //! `python3 benches/cost_table.py` turns the medians into the README's cost table with fitted
 //! growth exponents.
 
+use flexlink::io::staged::Existing;
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -31,7 +32,7 @@ fn run_with_mcap(loaded: &Loaded, out: &Path) {
         urdf_text: &loaded.urdf_text,
         seed: 1,
     };
-    let mut rec = McapRecorder::create(out, true, &loaded.model, &info, 60.0).unwrap();
+    let mut rec = McapRecorder::create(out, Existing::Replace, &loaded.model, &info, 60.0).unwrap();
     run(loaded, &mut [&mut rec], Hooks::default()).unwrap();
     rec.finish().unwrap();
 }

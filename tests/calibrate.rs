@@ -7,6 +7,7 @@ use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::io::csv::CsvRecorder;
 use flexlink::io::scenario_file::from_text;
+use flexlink::io::staged::Existing;
 use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Target};
 
 const RIG: &str = r#"
@@ -41,7 +42,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     std::fs::write(&scenario, RIG).unwrap();
     let log = dir.join("log.csv");
     let loaded = from_text(RIG, &scenario, &dir).unwrap();
-    let mut csv = CsvRecorder::create(&log, true).unwrap();
+    let mut csv = CsvRecorder::create(&log, Existing::Replace).unwrap();
     run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();
 
@@ -161,7 +162,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
     std::fs::write(&truth, &text).unwrap();
     let log = dir.join("made.csv");
     let loaded = flexlink::io::scenario_file::load(&truth).unwrap();
-    let mut csv = CsvRecorder::create(&log, true).unwrap();
+    let mut csv = CsvRecorder::create(&log, Existing::Replace).unwrap();
     run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();
     Target::load(&truth, &log).unwrap()

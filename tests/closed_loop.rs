@@ -3,6 +3,7 @@
 
 mod common;
 
+use flexlink::io::staged::Existing;
 use std::path::{Path, PathBuf};
 
 use flexlink::closed_loop::actuator::{Actuator, ActuatorParams};
@@ -211,7 +212,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
         urdf_text: &l.urdf_text,
         seed: l.scenario.seed,
     };
-    let mut rec = flexlink::io::mcap::McapRecorder::create(path, true, &l.model, &info, 60.0).unwrap();
+    let mut rec = flexlink::io::mcap::McapRecorder::create(path, Existing::Replace, &l.model, &info, 60.0).unwrap();
     let s = run(&l, &mut [&mut rec], Hooks::default()).unwrap().summary;
     rec.finish().unwrap();
     s

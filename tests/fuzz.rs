@@ -194,7 +194,8 @@ fn mutated_urdfs_load_or_fail_clearly() {
                 }
                 Ok(model) => {
                     bump(&valid);
-                    let modes = flexlink::plant::lumped::LumpedModel::from_model(&model).modes(true);
+                    let modes = flexlink::plant::lumped::LumpedModel::from_model(&model)
+                        .modes(flexlink::plant::model::HubCondition::Clamped);
                     prop_assert!(modes.omega_radps.iter().all(|w| !w.is_nan()), "{:?}", modes.omega_radps);
                     use flexlink::plant::chain::{ChainParams, RapierChain};
                     if let Ok(mut chain) = RapierChain::new(&model, ChainParams::default()) {

@@ -13,8 +13,8 @@ fn spec(n: usize, layout: Layout) -> BeamSpec {
     BeamSpec { layout, ..BeamSpec::default_device(n) }
 }
 
-fn fine(clamped: bool) -> ChainParams {
-    ChainParams { dt_secs: 1e-4, solver_iterations: 4, spring_theta: 0.5, clamped }
+fn fine(hub: HubCondition) -> ChainParams {
+    ChainParams { dt_secs: 1e-4, solver_iterations: 4, spring_theta: 0.5, hub }
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -38,7 +38,7 @@ fn one_element_chain_follows_the_two_dof_model() {
     let two = TwoDof::from_beam(&props, StiffnessRule::EiOverL);
     assert!((model.elastic[0].stiffness_nm_per_rad / two.stiffness_nm_per_rad - 1.0).abs() < 1e-12);
 
-    let p = fine(false);
+    let p = fine(HubCondition::Free);
     let mut chain = RapierChain::new(&model, p).unwrap();
     let mut sim = ModalStepper::new(two.lumped(), p.dt_secs).unwrap();
     let steps = (2.0 / p.dt_secs) as usize;
@@ -68,15 +68,15 @@ fn one_element_chain_follows_the_two_dof_model() {
 #[test]
 fn engine_modes_match_the_linear_model() {
     for n in [2, 3, 4, 8, 16] {
-        for clamped in [false, true] {
+        for hub in [HubCondition::Free, HubCondition::Clamped] {
             let model = spec(n, Layout::Midpoint).build().unwrap();
             let mut mp = MeasureParams::default();
-            mp.chain.clamped = clamped;
+            mp.chain.hub = hub;
             let got = rapier_frequencies_hz(&model, &mp, 3).unwrap();
-            let want = LumpedModel::from_model(&model).modes(clamped).hz();
+            let want = LumpedModel::from_model(&model).modes(hub).hz();
             assert_eq!(got.len(), n.min(3), "N={n}: found {got:?}");
             for (g, w) in got.iter().zip(&want) {
-                assert!((g / w - 1.0).abs() < 2e-3, "N={n} clamped={clamped}: {g} vs {w}");
+                assert!((g / w - 1.0).abs() < 2e-3, "N={n} {hub:?}: {g} vs {w}");
             }
         }
     }
@@ -84,7 +84,7 @@ fn engine_modes_match_the_linear_model() {
 
 fn rel_errors(layout: Layout, n: usize, hub: HubCondition) -> Vec<f64> {
     let model = spec(n, layout).build().unwrap();
-    let lumped = LumpedModel::from_model(&model).modes(hub == HubCondition::Clamped).hz();
+    let lumped = LumpedModel::from_model(&model).modes(hub).hz();
     let beam = EulerBernoulli { props: model.beam.unwrap() }.frequencies_hz(3, hub);
     lumped.iter().zip(&beam).map(|(l, b)| l / b - 1.0).collect()
 }
@@ -119,7 +119,7 @@ fn chain_converges_to_the_beam_at_the_expected_order() {
     for (n, bound) in [(8, 4e-3), (16, 1e-3)] {
         let model = spec(n, Layout::Midpoint).build().unwrap();
         let mut mp = MeasureParams::default();
-        mp.chain.clamped = true;
+        mp.chain.hub = HubCondition::Clamped;
         let f = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
         let b = EulerBernoulli { props: model.beam.unwrap() }.frequencies_hz(1, HubCondition::Clamped)[0];
         let e = f / b - 1.0;
@@ -182,7 +182,7 @@ fn damped_energy_falls_monotonically() {
 #[test]
 fn modal_damping_ratio_is_honoured() {
     let model = BeamSpec { damping: Damping::FirstModeRatio(0.02), ..BeamSpec::default_device(8) }.build().unwrap();
-    let z = LumpedModel::from_model(&model).modes(false).damping_ratio;
+    let z = LumpedModel::from_model(&model).modes(HubCondition::Free).damping_ratio;
     assert!((z[0] - 0.02).abs() < 1e-12, "{z:?}");
 }
 
@@ -193,7 +193,7 @@ fn modal_damping_ratio_is_honoured() {
 #[test]
 fn numerical_damping_is_beta_omega_h_over_two() {
     let model = spec(8, Layout::Midpoint).build().unwrap();
-    let w = LumpedModel::from_model(&model).modes(false).omega_radps;
+    let w = LumpedModel::from_model(&model).modes(HubCondition::Free).omega_radps;
     for p in [ChainParams::default(), ChainParams { spring_theta: 1.0, ..ChainParams::default() }] {
         let h = p.dt_secs / p.solver_iterations as f64;
         let z = engine_damping_ratios(&model, p, 3.0, 2).unwrap();
@@ -248,7 +248,7 @@ fn spinning_link_stiffens() {
     model.bodies[0].mass.inertia_kgm2[2][2] = 1e3;
     let omega = 12.0;
     let lumped = LumpedModel::from_model(&model);
-    let f0 = lumped.modes(true).hz()[0];
+    let f0 = lumped.modes(HubCondition::Clamped).hz()[0];
     let mut mp = MeasureParams { duration_secs: 3.0, ..MeasureParams::default() };
     let still = rapier_frequencies_hz(&model, &mp, 1).unwrap()[0];
     mp.hub_rate_radps = omega;

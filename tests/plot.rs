@@ -2,6 +2,7 @@
 
 mod common;
 
+use flexlink::io::staged::Existing;
 use std::path::PathBuf;
 
 use flexlink::closed_loop::run::run;
@@ -26,8 +27,8 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     let l = from_text(PD, &root.join("pd.toml"), &root).unwrap();
     let (m, c) = (d.join("run.mcap"), d.join("run.csv"));
     let info = RunInfo { scenario_file: "pd.toml", scenario_text: PD, urdf_text: &l.urdf_text, seed: 1 };
-    let mut rec = McapRecorder::create(&m, true, &l.model, &info, 60.0).unwrap();
-    let mut csv = CsvRecorder::create(&c, true).unwrap();
+    let mut rec = McapRecorder::create(&m, Existing::Replace, &l.model, &info, 60.0).unwrap();
+    let mut csv = CsvRecorder::create(&c, Existing::Replace).unwrap();
     let s = run(&l, &mut [&mut rec, &mut csv], Hooks::default()).unwrap().summary;
     rec.finish().unwrap();
     csv.finish().unwrap();
@@ -43,7 +44,7 @@ fn run_plot_is_written_and_spans_the_run() {
     let log = read_run(&m).unwrap();
     let fig = run_figure(&log);
     let out = d.join("run.svg");
-    let ranges = write_svg(&fig, &out, false).unwrap();
+    let ranges = write_svg(&fig, &out, Existing::Refuse).unwrap();
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.starts_with("<svg") && svg.len() > 10_000);
     assert_eq!(ranges.len(), 6);
@@ -58,8 +59,8 @@ fn run_plot_is_written_and_spans_the_run() {
     let thd = log.theta_d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     assert!(ranges[0].1 .1 >= thd);
     // Refuses to overwrite, and PNG is refused with a clear reason.
-    assert!(write_svg(&fig, &out, false).unwrap_err().to_string().contains("--force"));
-    assert!(write_svg(&fig, &d.join("run.png"), false).unwrap_err().to_string().contains("only SVG"));
+    assert!(write_svg(&fig, &out, Existing::Refuse).unwrap_err().to_string().contains("--force"));
+    assert!(write_svg(&fig, &d.join("run.png"), Existing::Refuse).unwrap_err().to_string().contains("only SVG"));
 }
 
 /// A sweep table plots metric vs N and frequency error vs N (log-log) over the table's N range.
@@ -71,7 +72,7 @@ fn sweep_plot_spans_the_table() {
 2,8,8,2.4,1,1,1,1,1,1,1,1,5.30,21.2,58.6,5.28,20.9,57.4,\n";
     let fig = sweep_figure(csv, &["itae"]).unwrap();
     let (_scratch, d) = common::scratch("plot-sweep");
-    let ranges = write_svg(&fig, &d.join("s.svg"), false).unwrap();
+    let ranges = write_svg(&fig, &d.join("s.svg"), Existing::Refuse).unwrap();
     assert_eq!(ranges[0], ((2.0, 8.0), (2.4, 3.0)));
     assert!(fig.panels[1].log);
     assert_eq!(ranges[1].0, (2.0, 8.0));
@@ -88,7 +89,7 @@ fn compare_a_run_with_its_own_log() {
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();
     assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
     assert!((cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4, "{} vs {}", cmp.itae_a, cmp.itae_b);
-    write_svg(&cmp.figure, &d.join("cmp.svg"), false).unwrap();
+    write_svg(&cmp.figure, &d.join("cmp.svg"), Existing::Refuse).unwrap();
     // One colour per run across every panel: every trace named after a run has that run's colour,
     // and the two runs' colours differ.
     let colour_of = |name: &str| -> Vec<Option<usize>> {

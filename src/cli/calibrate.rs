@@ -1,5 +1,6 @@
 //! `flexlink calibrate`: fit plant parameters to logged experiments and predict held-out ones.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
@@ -175,14 +176,14 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
         let o: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         for (i, t) in targets.iter().enumerate() {
             let csv = window_residuals(t, &o, a.window_secs)?;
-            write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), true)?;
+            write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), Existing::Replace)?;
         }
         eprintln!("wrote the residuals into {}", dir.display());
     }
     for (out, t) in a.outs.iter().zip(&targets) {
         let overrides: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         let text = apply(&t.text, &overrides)?;
-        write_atomically(out, (calibration_note(&t.text, &c, fit, a) + &text).as_bytes(), true)?;
+        write_atomically(out, (calibration_note(&t.text, &c, fit, a) + &text).as_bytes(), Existing::Replace)?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! `flexlink compare`: two runs side by side.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -42,7 +43,7 @@ pub(super) fn compare_runs(a: &CompareArgs) -> Result<()> {
         println!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad);
     }
     if let Some(out) = &a.out {
-        write_svg(&c.figure, out, a.force)?;
+        write_svg(&c.figure, out, Existing::replace_if(a.force))?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())

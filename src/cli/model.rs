@@ -1,5 +1,6 @@
 //! `flexlink model beam`: a URDF for a hub and a strip of N rigid segments.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -95,7 +96,7 @@ pub(super) fn model_beam(a: &BeamArgs) -> Result<()> {
         a.elements,
         damping
     );
-    write_atomically(&a.out, write_urdf(&model, &comment).as_bytes(), a.force)?;
+    write_atomically(&a.out, write_urdf(&model, &comment).as_bytes(), Existing::replace_if(a.force))?;
     eprintln!("wrote {} ({} elements, layout {})", a.out.display(), a.elements, layout.name());
     Ok(())
 }

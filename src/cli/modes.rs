@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
+use crate::plant::model::HubCondition;
 use crate::plant::modes::{report, MeasureParams};
 use crate::plant::urdf::load_urdf;
 
@@ -23,7 +24,8 @@ pub struct ModesArgs {
 
 pub(super) fn modes(a: &ModesArgs) -> Result<()> {
     let model = load_urdf(&a.model)?;
-    let r = report(&model, a.clamped, 4, &MeasureParams::default())
+    let hub = if a.clamped { HubCondition::Clamped } else { HubCondition::Free };
+    let r = report(&model, hub, 4, &MeasureParams::default())
         .with_context(|| format!("measuring {}", a.model.display()))?;
     if a.json {
         println!("{}", serde_json::to_string(&r)?);

@@ -1,5 +1,6 @@
 //! `flexlink plot`: a run or a sweep table as SVG.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -41,7 +42,7 @@ pub(super) fn plot(a: &PlotArgs) -> Result<()> {
     } else {
         run_figure(&read_run(&a.input)?)
     };
-    write_svg(&fig, &out, a.force)?;
+    write_svg(&fig, &out, Existing::replace_if(a.force))?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `flexlink run`: one scenario in closed loop, its metrics printed, its MCAP and log written.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -63,11 +64,13 @@ pub(super) fn run_scenario(a: &RunArgs, interrupt: &Interrupt) -> Result<()> {
     let info =
         RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
     let mut mcap = match &out {
-        Some(p) => Some(McapRecorder::create(p, a.force, &loaded.model, &info, sc.output.scene_hz)?),
+        Some(p) => {
+            Some(McapRecorder::create(p, Existing::replace_if(a.force), &loaded.model, &info, sc.output.scene_hz)?)
+        }
         None => None,
     };
     let mut csv = match &a.csv {
-        Some(p) => Some(CsvRecorder::create(p, a.force)?),
+        Some(p) => Some(CsvRecorder::create(p, Existing::replace_if(a.force))?),
         None => None,
     };
     let mut live = match &a.live {

@@ -1,5 +1,6 @@
 //! `flexlink sweep` and `flexlink sweep-merge`: a grid (or Monte Carlo) of runs, and the join of shard tables.
 
+use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
@@ -146,10 +147,14 @@ pub(super) fn sweep(a: &SweepArgs, interrupt: &Interrupt) -> Result<()> {
             indices: rows.iter().map(|r| r.index).collect(),
             sweep,
         };
-        write_atomically(&dir.join(format!("sweep{suffix}.json")), serde_json::to_string_pretty(&m)?.as_bytes(), true)?;
+        write_atomically(
+            &dir.join(format!("sweep{suffix}.json")),
+            serde_json::to_string_pretty(&m)?.as_bytes(),
+            Existing::Replace,
+        )?;
     }
-    write_atomically(&csv_path, to_csv(&rows).as_bytes(), true)?;
-    write_atomically(&md_path, to_markdown(&rows).as_bytes(), true)?;
+    write_atomically(&csv_path, to_csv(&rows).as_bytes(), Existing::Replace)?;
+    write_atomically(&md_path, to_markdown(&rows).as_bytes(), Existing::Replace)?;
     if a.json {
         println!("{}", serde_json::to_string(&rows)?);
     } else {
@@ -158,7 +163,7 @@ pub(super) fn sweep(a: &SweepArgs, interrupt: &Interrupt) -> Result<()> {
     }
     if !jitters.is_empty() {
         let dist = distributions_markdown(&rows);
-        write_atomically(&dir.join(format!("distribution{suffix}.md")), dist.as_bytes(), true)?;
+        write_atomically(&dir.join(format!("distribution{suffix}.md")), dist.as_bytes(), Existing::Replace)?;
         if !a.json {
             println!("\nMonte Carlo, {} runs:\n{dist}", rows.len());
         }
@@ -220,7 +225,7 @@ pub(super) fn sweep_merge(a: &MergeArgs) -> Result<()> {
         check_shards(&shards)?;
     }
     let merged = merge(&tables)?;
-    write_atomically(&a.out, merged.as_bytes(), a.force)?;
+    write_atomically(&a.out, merged.as_bytes(), Existing::replace_if(a.force))?;
     eprintln!("wrote {} ({} tables)", a.out.display(), tables.len());
     Ok(())
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use super::staged::Staged;
+use super::staged::{Existing, Staged};
 use crate::closed_loop::sample::{LoopSample, Recorder};
 
 /// The paper's 10-column log: time, desired and actual hub angle, error (`desired - actual`),
@@ -25,8 +25,8 @@ pub const CSV_HEADER: &str = "time_s,theta_d_rad,theta_rad,error_rad,theta_d_dot
 
 impl CsvRecorder {
     /// Opens `path` through a temporary file.
-    pub fn create(path: &Path, force: bool) -> Result<Self> {
-        let staged = Staged::new(path, force)?;
+    pub fn create(path: &Path, existing: Existing) -> Result<Self> {
+        let staged = Staged::new(path, existing)?;
         let mut out = BufWriter::new(File::create(staged.path())?);
         writeln!(out, "{CSV_HEADER}")?;
         Ok(Self { out, staged: Some(staged) })

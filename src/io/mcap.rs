@@ -9,7 +9,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use super::staged::Staged;
+use super::staged::{Existing, Staged};
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
 use crate::closed_loop::sample::{LoopSample, Recorder};
 use crate::plant::model::LinkModel;
@@ -33,8 +33,8 @@ const MCAP_BATCH: usize = 128;
 impl McapRecorder {
     /// Opens `path` (through a temporary file), writes the header, schemas, channels, metadata and
     /// attachments, and starts the writer thread.
-    pub fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
-        let mut writer = McapWriter::create(path, force, model, info, scene_hz)?;
+    pub fn create(path: &Path, existing: Existing, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
+        let mut writer = McapWriter::create(path, existing, model, info, scene_hz)?;
         // At most four batches (about 0.4 s of a 1.2 kHz loop) in flight.
         let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<LoopSample>>(4);
         let worker = std::thread::Builder::new().name("mcap-writer".into()).spawn(move || {
@@ -123,8 +123,8 @@ pub struct RunInfo<'a> {
 impl McapWriter {
     /// Opens `path` (through a temporary file) and writes the header, schemas, channels, metadata
     /// and attachments.
-    fn create(path: &Path, force: bool, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
-        let staged = Staged::new(path, force)?;
+    fn create(path: &Path, existing: Existing, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
+        let staged = Staged::new(path, existing)?;
         let file = File::create(staged.path()).with_context(|| format!("creating {}", staged.path().display()))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))

@@ -9,7 +9,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use plotters::prelude::*;
 
-use super::staged::Staged;
+use super::staged::{Existing, Staged};
 use crate::closed_loop::runlog::RunLog;
 
 /// One named curve.
@@ -79,14 +79,14 @@ fn padded(r: (f64, f64), log: bool) -> (f64, f64) {
 }
 
 /// Draws `fig` as SVG at `path` (through a temporary file); returns each panel's data ranges.
-pub fn write_svg(fig: &Figure, path: &Path, force: bool) -> Result<Vec<Ranges>> {
+pub fn write_svg(fig: &Figure, path: &Path, existing: Existing) -> Result<Vec<Ranges>> {
     if path.extension().and_then(|e| e.to_str()) != Some("svg") {
         bail!("{}: only SVG output is supported (give a .svg file name)", path.display());
     }
     if fig.panels.is_empty() {
         bail!("nothing to plot");
     }
-    let staged = Staged::new(path, force)?;
+    let staged = Staged::new(path, existing)?;
     let mut ranges = Vec::with_capacity(fig.panels.len());
     {
         let root = SVGBackend::new(staged.path(), (1000, 260 * fig.panels.len() as u32)).into_drawing_area();

@@ -6,6 +6,26 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+/// What to do with a file already at an output's path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse to write (the user's file is kept).
+    Refuse,
+    /// Replace it when the new file is complete (`--force`).
+    Replace,
+}
+
+impl Existing {
+    /// `Replace` when the user passed `--force`.
+    pub fn replace_if(force: bool) -> Self {
+        if force {
+            Existing::Replace
+        } else {
+            Existing::Refuse
+        }
+    }
+}
+
 /// A file being written under a temporary name, renamed into place by [`Staged::commit`] and
 /// removed if dropped uncommitted.
 pub struct Staged {
@@ -15,9 +35,9 @@ pub struct Staged {
 }
 
 impl Staged {
-    /// Prepares to write `target`; refuses an existing file unless `force`.
-    pub fn new(target: &Path, force: bool) -> Result<Self> {
-        if target.exists() && !force {
+    /// Prepares to write `target`; an existing file is refused or replaced as `existing` says.
+    pub fn new(target: &Path, existing: Existing) -> Result<Self> {
+        if target.exists() && existing == Existing::Refuse {
             bail!("{} exists; pass --force to overwrite it", target.display());
         }
         let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -97,8 +117,8 @@ fn clean_stale(dir: &Path, name: &str) {
 
 /// Writes `bytes` to `path` through a [`Staged`] file; refuses to replace an existing file unless
 /// `force`.
-pub fn write_atomically(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
-    let staged = Staged::new(path, force)?;
+pub fn write_atomically(path: &Path, bytes: &[u8], existing: Existing) -> Result<()> {
+    let staged = Staged::new(path, existing)?;
     std::fs::write(staged.path(), bytes).with_context(|| format!("writing {}", staged.path().display()))?;
     staged.commit()
 }

@@ -123,7 +123,7 @@ impl Plant {
     fn with(model: &LinkModel, engine: Engine, inset_m: f64) -> Self {
         let planar = PlanarChain::new(model);
         let lumped = LumpedModel::from_model(model);
-        let modes = lumped.modes(false);
+        let modes = lumped.modes(crate::plant::model::HubCondition::Free);
         let projection = modes.shapes.transpose() * &lumped.mass;
         let lumped_rows = match &engine {
             Engine::Lumped(sim) => {

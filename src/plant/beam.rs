@@ -185,7 +185,7 @@ impl BeamSpec {
             Damping::None => {}
             Damping::PerJoint(c) => model.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = c),
             Damping::FirstModeRatio(zeta) => {
-                let w1 = LumpedModel::from_model(&model).modes(false).omega_radps[0];
+                let w1 = LumpedModel::from_model(&model).modes(crate::plant::model::HubCondition::Free).omega_radps[0];
                 let beta = 2.0 * zeta / w1;
                 model.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = beta * j.stiffness_nm_per_rad);
             }

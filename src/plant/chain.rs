@@ -19,7 +19,7 @@ use rapier3d_f64::prelude::*;
 
 use super::geometry::box_cuboid;
 use super::kinematics::{PlanarChain, TipKinematics};
-use super::model::LinkModel;
+use super::model::{HubCondition, LinkModel};
 use super::range::{positive, OutOfRange};
 
 /// Integration settings of the rapier chain.
@@ -32,13 +32,13 @@ pub struct ChainParams {
     /// Spring theta-method parameter `beta` in `[0.5, 1]`; 1 is rapier's own backward Euler.
     /// (default: `0.5`)
     pub spring_theta: f64,
-    /// Hold the hub still (a fixed root instead of the revolute hub joint). (default: `false`)
-    pub clamped: bool,
+    /// The hub free on its revolute joint, or held still (a fixed root). (default: free)
+    pub hub: HubCondition,
 }
 
 impl Default for ChainParams {
     fn default() -> Self {
-        Self { dt_secs: 1e-3, solver_iterations: 2, spring_theta: 0.5, clamped: false }
+        Self { dt_secs: 1e-3, solver_iterations: 2, spring_theta: 0.5, hub: HubCondition::Free }
     }
 }
 
@@ -109,7 +109,11 @@ impl RapierChain {
         let mut bodies = Vec::with_capacity(model.bodies.len());
         for (b, body) in model.bodies.iter().enumerate() {
             let origin = model.joint_position_m(b);
-            let rb = if b == 0 && params.clamped { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
+            let rb = if b == 0 && params.hub == HubCondition::Clamped {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
             let rb = rb
                 .translation(Vector::new(origin[0], origin[1], origin[2]))
                 .additional_mass_properties(body.mass.to_parry(origin))
@@ -128,7 +132,7 @@ impl RapierChain {
         }
 
         let mut joints = Vec::with_capacity(model.bodies.len());
-        let first = if params.clamped { 1 } else { 0 };
+        let first = usize::from(params.hub == HubCondition::Clamped);
         for b in first..model.bodies.len() {
             let (parent, anchor) = if b == 0 {
                 (ground, [0.0; 3])
@@ -200,7 +204,7 @@ impl RapierChain {
     }
 
     fn first_dof(&self) -> usize {
-        usize::from(self.params.clamped)
+        usize::from(self.params.hub == HubCondition::Clamped)
     }
 
     fn read_coords(&self, q: &mut [f64], qd: &mut [f64]) {

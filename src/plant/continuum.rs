@@ -2,15 +2,7 @@
 //! and the reference its modes are checked against.
 
 use super::model::BeamProperties;
-
-/// Boundary condition at the hub for the continuum reference.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HubCondition {
-    /// The hub turns freely with its inertia.
-    Free,
-    /// The hub is clamped.
-    Clamped,
-}
+pub use super::model::HubCondition;
 
 /// Euler-Bernoulli beam on a hub (physics.md section 3): the continuum the chain converges to.
 #[derive(Clone, Copy, Debug, PartialEq)]

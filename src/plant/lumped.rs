@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::model::LinkModel;
+use super::model::{HubCondition, LinkModel};
 
 /// Linear model of the chain about its rest configuration.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,9 +87,10 @@ impl LumpedModel {
         self.stiffness.len()
     }
 
-    /// Natural modes with the hub free (`clamped = false`) or held (`clamped = true`).
-    pub fn modes(&self, clamped: bool) -> Modes {
+    /// Natural modes with the hub free or held.
+    pub fn modes(&self, hub: HubCondition) -> Modes {
         let n = self.dofs();
+        let clamped = hub == HubCondition::Clamped;
         let first = usize::from(clamped);
         let m = self.mass.view((first, first), (n - first, n - first)).into_owned();
         let k = DMatrix::from_diagonal(&self.stiffness.rows(first, n - first).into_owned());
@@ -129,7 +130,7 @@ impl LumpedModel {
     /// acceleration far more finely than a log gives it). Returns `(phi, phi')` at every sample.
     pub fn elastic_response(&self, t: &[f64], theta_ddot: &[f64], max_hz: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
         let n = self.dofs();
-        let modes = self.modes(true);
+        let modes = self.modes(HubCondition::Clamped);
         let keep: Vec<usize> =
             (0..modes.omega_radps.len()).filter(|&i| modes.omega_radps[i] / std::f64::consts::TAU <= max_hz).collect();
         // Modal force per unit hub acceleration.
@@ -348,7 +349,7 @@ mod tests {
     fn mode_projection_recovers_a_known_modal_amplitude() {
         let model = BeamSpec::default_device(8).build().unwrap();
         let lm = LumpedModel::from_model(&model);
-        let modes = lm.modes(false);
+        let modes = lm.modes(HubCondition::Free);
         let q: Vec<f64> = modes.shapes.column(1).iter().map(|v| 0.3 * v).collect();
         let eta = modes.project(&lm.mass, &q);
         assert!((eta[1] - 0.3).abs() < 1e-9, "{eta:?}");
@@ -365,9 +366,9 @@ mod tests {
     #[test]
     fn two_dof_lumped_modes_match_the_closed_form() {
         let t = TwoDof::from_beam(&crate::plant::model::BeamProperties::default_device(), StiffnessRule::ThreeEiOverL);
-        let m = t.lumped().modes(false);
+        let m = t.lumped().modes(HubCondition::Free);
         assert!((m.omega_radps[0] / t.omega_radps() - 1.0).abs() < 1e-12);
-        let c = t.lumped().modes(true);
+        let c = t.lumped().modes(HubCondition::Clamped);
         assert!((c.omega_radps[0] / t.zero_radps() - 1.0).abs() < 1e-12);
     }
 }

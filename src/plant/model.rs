@@ -8,6 +8,17 @@
 //! kinematics ([`super::kinematics`]) consume it, so no two of them can disagree about a mass or a
 //! spring.
 
+/// The boundary condition at the hub: free to turn with its inertia, or held still.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HubCondition {
+    /// The hub turns freely with its inertia.
+    #[default]
+    Free,
+    /// The hub is clamped.
+    Clamped,
+}
+
 /// Mass properties in plain arrays: mass, centre of mass and inertia tensor about the centre of mass.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MassProps {

@@ -28,7 +28,7 @@ pub struct MeasureParams {
 impl Default for MeasureParams {
     fn default() -> Self {
         Self {
-            chain: ChainParams { dt_secs: 2e-4, solver_iterations: 2, spring_theta: 0.5, clamped: false },
+            chain: ChainParams { dt_secs: 2e-4, solver_iterations: 2, spring_theta: 0.5, hub: HubCondition::Free },
             duration_secs: 2.0,
             impulse_nms: 1e-6,
             hub_rate_radps: 0.0,
@@ -75,8 +75,8 @@ pub fn rapier_frequencies_hz(model: &LinkModel, params: &MeasureParams, count: u
 pub struct ModesReport {
     /// Number of elastic elements.
     pub elements: usize,
-    /// Hub held still.
-    pub clamped: bool,
+    /// The hub's condition.
+    pub hub: HubCondition,
     /// Measured from the rapier engine (Hz).
     pub rapier_hz: Vec<f64>,
     /// Eigenvalues of the linearised lumped model (Hz).
@@ -92,20 +92,19 @@ pub struct ModesReport {
 /// still show a spectral peak.
 pub fn report(
     model: &LinkModel,
-    clamped: bool,
+    hub: HubCondition,
     count: usize,
     params: &MeasureParams,
 ) -> Result<ModesReport, ChainError> {
     let mut p = *params;
-    p.chain.clamped = clamped;
+    p.chain.hub = hub;
     let mut undamped = model.clone();
     undamped.hub_joint.damping_nms_per_rad = 0.0;
     undamped.elastic.iter_mut().for_each(|j| j.damping_nms_per_rad = 0.0);
     let rapier_hz = rapier_frequencies_hz(&undamped, &p, count)?;
-    let lumped_hz: Vec<f64> = LumpedModel::from_model(model).modes(clamped).hz().into_iter().take(count).collect();
-    let hub = if clamped { HubCondition::Clamped } else { HubCondition::Free };
+    let lumped_hz: Vec<f64> = LumpedModel::from_model(model).modes(hub).hz().into_iter().take(count).collect();
     let beam_hz = model.beam.map(|props| EulerBernoulli { props }.frequencies_hz(count, hub)).unwrap_or_default();
-    Ok(ModesReport { elements: model.elements(), clamped, rapier_hz, lumped_hz, beam_hz })
+    Ok(ModesReport { elements: model.elements(), hub, rapier_hz, lumped_hz, beam_hz })
 }
 
 /// Damping ratio of each of the first `count` modes as the engine integrates them, measured from the
@@ -119,7 +118,7 @@ pub fn engine_damping_ratios(
     count: usize,
 ) -> Result<Vec<f64>, ChainError> {
     let lumped = LumpedModel::from_model(model);
-    let modes = lumped.modes(chain.clamped);
+    let modes = lumped.modes(chain.hub);
     let mut c = RapierChain::new(model, chain)?;
     let dt = chain.dt_secs;
     let steps = (duration_secs / dt).round() as usize;

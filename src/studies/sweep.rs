@@ -7,6 +7,7 @@
 //! finish in. `--shard I/N` runs the points whose number is `I mod N`; [`super::table::merge`] joins
 //! shard tables back into the full one.
 
+use crate::io::staged::Existing;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
@@ -101,7 +102,12 @@ pub struct Row {
 }
 
 fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
-    let lumped: Vec<f64> = LumpedModel::from_model(&l.model).modes(false).hz().into_iter().take(3).collect();
+    let lumped: Vec<f64> = LumpedModel::from_model(&l.model)
+        .modes(crate::plant::model::HubCondition::Free)
+        .hz()
+        .into_iter()
+        .take(3)
+        .collect();
     let beam = l.model.beam.map(|mut p| {
         // The plant's hub carries the drive's reflected rotor too.
         p.hub_inertia_kgm2 += l.scenario.actuator.reflected_inertia_kgm2();
@@ -164,7 +170,8 @@ fn simulate_point(
         seed: loaded.scenario.seed,
     };
     let path = d.join(format!("point-{}.mcap", p.index));
-    let mut rec = McapRecorder::create(&path, true, &loaded.model, &info, loaded.scenario.output.scene_hz)?;
+    let mut rec =
+        McapRecorder::create(&path, Existing::Replace, &loaded.model, &info, loaded.scenario.output.scene_hz)?;
     let s = run(&loaded, &mut [&mut rec], Hooks::interruptible(interrupt))?.summary;
     rec.finish()?;
     Ok((loaded, s))

@@ -214,7 +214,7 @@ impl Scenario {
             dt_secs,
             solver_iterations: self.physics.solver_iterations,
             spring_theta: self.physics.spring_theta,
-            clamped: false,
+            hub: crate::plant::model::HubCondition::Free,
         }
     }
 }

@@ -71,7 +71,7 @@ pub(super) struct ModalForm {
 impl ModalForm {
     pub(super) fn new(model: &LumpedModel) -> Result<Self, ModalError> {
         let n = model.dofs();
-        let modes = model.modes(false);
+        let modes = model.modes(crate::plant::model::HubCondition::Free);
         let m00 = model.mass[(0, 0)];
         let mut phi = DMatrix::zeros(n, n);
         phi[(0, 0)] = 1.0 / m00.sqrt();
