@@ -9,6 +9,8 @@
 //! 30% of its log, and what the paper describes: the intelligent controller's error settles after
 //! about 3 s, the adaptive one keeps error peaks of about 0.3 rad.
 
+mod common;
+
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::sample::{LoopSample, Recorder};
@@ -32,7 +34,7 @@ fn peak_after(e: &[(f64, f64)], t0: f64) -> f64 {
 
 #[test]
 fn as_run_scenarios_show_the_papers_ordering() {
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = common::root();
     let mut out = Vec::new();
     for k in ["intelligent", "adaptive"] {
         let l = load(&root.join(format!("scenarios/paper-as-run-{k}.toml"))).unwrap();

@@ -29,7 +29,7 @@ viscous_nms_per_rad = 0.001
 kind = "pid"
 "#;
 
-/// Test 1. The true plant: R = 2.6 ohm, Coulomb friction 0.03 N m. Fitted closed loop from the middle of
+/// The true plant: R = 2.6 ohm, Coulomb friction 0.03 N m. Fitted closed loop from the middle of
 /// their bounds, with a third parameter the logs cannot see (the accelerometer offset: the PD loop
 /// never reads the accelerometer): R and Coulomb within 5% and identifiable, the offset flagged.
 /// (Fitting the 1e-3 N m s/rad viscous term as well, it came back 55% high while its local
@@ -73,7 +73,7 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     }
 }
 
-/// Issue 13, test 4. `calibrate --out` edits the user's scenario in place of its values: the
+/// `calibrate --out` edits the user's scenario in place of its values: the
 /// written file is the note the calibration adds on top, then the source line for line, the lines
 /// of the fitted keys differing only in their value (comments, order, inline tables kept).
 #[test]
@@ -155,7 +155,7 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
 /// A log flexlink writes from a shipped scenario (its values the truth, noise on), in `dir`, as
 /// a calibration target with that scenario.
 fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = common::root();
     let source = root.join("scenarios").join(scenario);
     let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
     let truth = dir.join("truth.toml");
@@ -168,7 +168,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
     Target::load(&truth, &log).unwrap()
 }
 
-/// Issue 12, test 4. The windows cost recovers the rig from a log flexlink made of it: the as-run
+/// The windows cost recovers the rig from a log flexlink made of it: the as-run
 /// intelligent experiment (the facts' rig as the truth, noise on, the real log's clock, 6 s), all six
 /// actuator parameters fitted from the README's box, whose centre is 2-6% off the truth (the case
 /// the closed-loop cost failed: it stopped 4-9% off, in a local minimum). The logs determine the

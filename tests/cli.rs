@@ -12,7 +12,7 @@ fn model(n: usize) -> String {
     format!("{}/models/steel-strip-n{n}.urdf", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Test 7 (across processes): the same model and input give byte-identical trajectories from two
+/// Across processes: the same model and input give byte-identical trajectories from two
 /// separate processes.
 #[test]
 fn pulse_response_is_byte_identical_across_processes() {

@@ -2,9 +2,10 @@
 //! statistics, stiction, MCAP output, and bad scenarios.
 
 mod common;
+use common::root;
 
 use flexlink::io::staged::Existing;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use flexlink::closed_loop::actuator::{Actuator, ActuatorParams};
 use flexlink::closed_loop::metrics::Summary;
@@ -19,10 +20,6 @@ use flexlink::plant::lumped::LumpedModel;
 use flexlink::plant::Plant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn scenario(text: &str) -> Loaded {
     from_text(text, Path::new("test.toml"), &root()).unwrap_or_else(|e| panic!("{e}"))
@@ -51,13 +48,13 @@ urdf = "models/steel-strip-n4.urdf"
 kind = "pid"
 "#;
 
-/// Test 1. The paper's two scenarios run on the default model (N = 8, 10 s). What the paper
+/// The paper's two scenarios run on the default model (N = 8, 10 s). What the paper
 /// reports (ITAE 3.44 intelligent vs 8.20 adaptive, hardware) does not come out with the published
-/// gains on this plant: both land near 21, within 2% of each other (measured 21.00 vs 21.22 at seed 1),
-/// so the test pins what holds, not the paper's ordering: both runs finish, both track far worse than
+/// gains on this plant: both land near 22, within 1% of each other (21.73 vs 21.67 at seed 1), so
+/// the test pins what holds, not the paper's ordering: both runs finish, both track far worse than
 /// the hub PD (ITAE 9.8), and both push the command past the drive's 3 V saturation. Why (the elastic
 /// terms of the published surface feed the first link mode back positively; lambda = 1.3 rad/s is
-/// too slow for a pi rad/s reference) is in the README and the issue note.
+/// too slow for a pi rad/s reference) is in docs/paper-experiment.md.
 #[test]
 fn paper_scenarios_run_on_the_default_model() {
     let i = summary(&load(&root().join("scenarios/paper-intelligent.toml")).unwrap());
@@ -72,7 +69,7 @@ fn paper_scenarios_run_on_the_default_model() {
     assert!(i.max_abs_u > 3.0 && a.max_abs_u > 3.0);
 }
 
-/// Test 2. The controller sees only sensor outputs. With ideal sensors the PD run equals (within
+/// The controller sees only sensor outputs. With ideal sensors the PD run equals (within
 /// 2% ITAE) the run with every imperfection removed by hand (no noise, no offset, a 2^24-count
 /// encoder); with the published noise (99 ug/sqrt(Hz), 20 mg offset, 4096 counts) it still converges
 /// (final error under 0.1 rad, ITAE within 15% of the ideal run).
@@ -88,7 +85,7 @@ fn ideal_sensors_recover_the_noise_free_result_and_noise_still_converges() {
     assert!((noisy.itae / ideal.itae - 1.0).abs() < 0.15, "noisy {} vs ideal {}", noisy.itae, ideal.itae);
 }
 
-/// Test 3a. Accelerometer statistics against the configuration: at rest (true acceleration 0) the
+/// Accelerometer statistics against the configuration: at rest (true acceleration 0) the
 /// mean reading is the 20 mg offset, the RMS noise is `99 ug/sqrt(Hz) * sqrt(800/2) = 1.98 mg`, and
 /// readings are whole counts of 1/1024 g (2 g range).
 #[test]
@@ -114,7 +111,7 @@ fn accelerometer_noise_offset_and_quantisation() {
     assert_eq!(p.sample_counts(-100.0, &mut rng), -2048);
 }
 
-/// Test 3b. In a run at 1.2 kHz the accelerometer value the controller sees changes at most 800
+/// In a run at 1.2 kHz the accelerometer value the controller sees changes at most 800
 /// times a second (sample and hold), the encoder angle moves in steps of 2 pi / 4096, and jittered
 /// periods are uniform within `period +- jitter` (mean 833 us, standard deviation `jitter / sqrt(3)`).
 #[test]
@@ -147,7 +144,7 @@ fn hold_encoder_step_and_jitter_in_a_run() {
     assert_eq!(t.next_period(&mut a), t.next_period(&mut b));
 }
 
-/// Test 4. Stiction (0.05 N m at the hub by default): 0.3 V gives the SRV02-class drive
+/// Stiction (0.05 N m at the hub by default): 0.3 V gives the SRV02-class drive
 /// 0.128 * (0.3 - 0.1 dead band) = 0.026 N m, below break-away: the hub stays still for 1 s. 0.6 V
 /// gives 0.064 N m, above it: the hub moves.
 #[test]
@@ -218,7 +215,7 @@ fn run_to_mcap(text: &str, path: &Path) -> Summary {
     s
 }
 
-/// Test 5. The MCAP reads back with the mcap crate (chunk CRCs checked): every topic with its
+/// The MCAP reads back with the mcap crate (chunk CRCs checked): every topic with its
 /// schema, one message per control sample on the scalar topics and 60 Hz on the 3D ones, log times
 /// monotonic, values equal to the summary; same seed, same bytes; another seed changes the noise and
 /// nothing else (same reference, same clock, different accelerometer samples).
@@ -302,7 +299,7 @@ fn mcap_reads_back_and_is_reproducible() {
     assert!(differing > sa.len() / 2, "the noise should differ: {differing} of {}", sa.len());
 }
 
-/// Test 6. The corpus of bad scenarios under tests/bad_scenarios: each gives its own error naming
+/// The corpus of bad scenarios under tests/bad_scenarios: each gives its own error naming
 /// the file and the key, the CLI exits non-zero without panicking, and no output file appears.
 #[test]
 fn bad_scenarios_give_their_own_clear_errors_and_no_output() {

@@ -1,4 +1,4 @@
-//! Fuzzing the parsers (issue 14, test 4): seeded mutations of a shipped scenario, a shipped URDF,
+//! Fuzzing the parsers: seeded mutations of a shipped scenario, a shipped URDF,
 //! the paper's 10-column log and a run MCAP. Every case is a clear error or a valid result; none
 //! panics (a panic fails the case and proptest shrinks it to the smallest mutation list); a
 //! scenario that loads is also run, briefly, under a watchdog, so none runs unbounded.
@@ -6,17 +6,14 @@
 //! Seeded (ChaCha, fixed seeds) and without failure persistence: the same cases on every machine.
 
 mod common;
+use common::root;
 
 use std::cell::Cell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn bump(c: &Cell<usize>) {
     c.set(c.get() + 1);

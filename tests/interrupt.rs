@@ -2,6 +2,7 @@
 //! run's leftovers are cleaned by the next, and no scenario value can make a run hang.
 
 mod common;
+use common::root;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -9,10 +10,6 @@ use std::time::{Duration, Instant};
 
 fn flexlink() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flexlink"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// A long rapier run (the paper scenario for 100 s, about 8 s of wall time), so there is time to
@@ -50,7 +47,7 @@ fn signal(child: &Child, sig: &str) {
     assert!(ok, "kill {sig} failed");
 }
 
-/// Test 1. SIGINT to `run --out --csv` while it writes: exit status 130, no partial file, the
+/// SIGINT to `run --out --csv` while it writes: exit status 130, no partial file, the
 /// files that were there before unchanged; SIGTERM gives 143 the same way.
 #[test]
 fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
@@ -86,7 +83,7 @@ fn an_interrupted_run_leaves_nothing_partial_and_keeps_what_was_there() {
     }
 }
 
-/// Test 1 for the live view: SIGINT to a run served with `--live` (paced to real time, waiting for
+/// The same for the live view: SIGINT to a run served with `--live` (paced to real time, waiting for
 /// a client that never comes) ends it with 130 within a bound, the server closed, nothing partial.
 #[test]
 fn an_interrupted_live_run_stops_its_server() {
@@ -126,7 +123,7 @@ fn an_interrupted_live_run_stops_its_server() {
     assert!(partials(&d).is_empty() && !mcap.exists(), "left behind: {:?}", partials(&d));
 }
 
-/// Test 1 for a sweep with `--mcap`: SIGINT stops its workers, exit 130, every point's MCAP is
+/// The same for a sweep with `--mcap`: SIGINT stops its workers, exit 130, every point's MCAP is
 /// either complete (it finished before) or absent, no partial file, no table.
 #[test]
 fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
@@ -161,7 +158,7 @@ fn an_interrupted_sweep_keeps_finished_points_and_nothing_else() {
     }
 }
 
-/// Test 2. A partial file of a dead process is removed by the next run writing the same output;
+/// A partial file of a dead process is removed by the next run writing the same output;
 /// one of a live process (this test's own) is left alone, and so is one another machine wrote (on
 /// a shared file system its process number means nothing here).
 #[test]
@@ -186,7 +183,7 @@ fn stale_partials_of_dead_runs_are_cleaned_and_live_ones_kept() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("left by an interrupted run"));
 }
 
-/// Test 3. Values that once hung a run (an encoder at 1e308 Hz) and a scenario implying 1e10
+/// Values that once hung a run (an encoder at 1e308 Hz) and a scenario implying 1e10
 /// events are refused at once, naming the key and the number.
 #[test]
 fn absurd_rates_and_budgets_are_refused_before_anything_runs() {

@@ -1,4 +1,4 @@
-//! The flexible link against its closed forms (physics.md sections 1-4). Each test states the
+//! The flexible link against its closed forms (docs/physics.md, from the lumped chain to its convergence to the beam). Each test states the
 //! expected value and why.
 
 use flexlink::plant::beam::{BeamSpec, Damping, Layout};
@@ -26,7 +26,7 @@ fn peak(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-/// Test 1. One naive element (spring at the hub root, `k = EI/L`) is exactly the paper's two-DOF
+/// One naive element (spring at the hub root, `k = EI/L`) is exactly the paper's two-DOF
 /// model: `J_l = rho A L^3 / 3`. A 50 ms torque pulse of 5 mN m, 2 s: the engine's hub and elastic
 /// angles must follow the exact (ZOH) two-DOF solution within 1% of their peaks (RMS), its frequency
 /// within 0.1% of `sqrt(k (J_h + J_l) / (J_h J_l))`. The step (h = 2.5e-5 s) keeps the numerical
@@ -62,7 +62,7 @@ fn one_element_chain_follows_the_two_dof_model() {
     assert!((f[0] / want - 1.0).abs() < 1e-3, "{} Hz vs {want} Hz", f[0]);
 }
 
-/// Test 2. The engine's chain and the linear N-element model are the same discrete system, so their
+/// The engine's chain and the linear N-element model are the same discrete system, so their
 /// first three modes must agree within 0.2% for N = 2..16 (what is left is the integrator's period
 /// error, about `(omega h)^2 / 12`).
 #[test]
@@ -89,7 +89,7 @@ fn rel_errors(layout: Layout, n: usize, hub: HubCondition) -> Vec<f64> {
     lumped.iter().zip(&beam).map(|(l, b)| l / b - 1.0).collect()
 }
 
-/// Test 3. physics.md section 4: the midpoint layout converges from above as `+c_n / N^2`
+/// docs/physics.md#how-the-chain-converges-to-the-beam: the midpoint layout converges from above as `+c_n / N^2`
 /// (clamped c_1 = 0.23: +0.36% at N = 8, +0.09% at N = 16); the naive layout as `-1/N`, from below.
 /// The observed order `log2(e_8 / e_16)` must be 1.8..2.2 (midpoint) and about 1 (naive).
 #[test]
@@ -127,7 +127,7 @@ fn chain_converges_to_the_beam_at_the_expected_order() {
     }
 }
 
-/// Physics.md section 4 check values: clamped-free relative error at N = 8, layout C
+/// docs/physics.md#how-the-chain-converges-to-the-beam check values: clamped-free relative error at N = 8, layout C
 /// +3.6e-3, +1.3e-2, +2.0e-2; layout B -7.1e-3, -2.4e-2, -3.9e-2.
 #[test]
 fn layout_errors_match_the_published_check_values() {
@@ -138,7 +138,7 @@ fn layout_errors_match_the_published_check_values() {
     }
 }
 
-/// Test 4a. No physical damping: the work done by the hub torque, the power `tau theta'` integrated
+/// No physical damping: the work done by the hub torque, the power `tau theta'` integrated
 /// by trapezoid, equals kinetic + spring energy just after a 20 ms pulse, within 0.5% (measured:
 /// 0.1-0.2% at the default step). At the default step the numerical damping (zeta_1 = 5e-3) removes
 /// about `2 zeta omega t_pulse` = 0.02% over the pulse. (`tau (theta[k+1] - theta[k])` is not the
@@ -160,7 +160,7 @@ fn work_in_equals_energy_after_a_pulse() {
     }
 }
 
-/// Test 4b. With structural damping (zeta_1 = 1%) the energy after the pulse never rises.
+/// With structural damping (zeta_1 = 1%) the energy after the pulse never rises.
 #[test]
 fn damped_energy_falls_monotonically() {
     let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
@@ -235,7 +235,7 @@ fn geometric_stiffness(model: &LinkModel, omega: f64) -> nalgebra::DMatrix<f64> 
     k
 }
 
-/// Test 5. Spinning at 12 rad/s (hub inertia made 1e3 kg m^2 so the rate stays constant), the
+/// Spinning at 12 rad/s (hub inertia made 1e3 kg m^2 so the rate stays constant), the
 /// chain's first frequency rises above the linear model's. Hand estimates of the rise: the rotating
 /// cantilever's Southwell coefficient for bending *in the plane of rotation* (lead-lag), where the
 /// centrifugal softening `-Omega^2` takes most of the flapwise stiffening `1.193 Omega^2` back:
@@ -279,7 +279,7 @@ fn spinning_link_stiffens() {
     );
 }
 
-/// Test 7 (in-process half). The same model and input give bit-identical trajectories twice.
+/// In one process: The same model and input give bit-identical trajectories twice.
 #[test]
 fn trajectories_are_bit_identical_in_one_process() {
     let model = spec(8, Layout::Midpoint).build().unwrap();

@@ -23,7 +23,7 @@ kind = "pid"
 "#;
 
 fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = common::root();
     let l = from_text(PD, &root.join("pd.toml"), &root).unwrap();
     let (m, c) = (d.join("run.mcap"), d.join("run.csv"));
     let info = RunInfo { scenario_file: "pd.toml", scenario_text: PD, urdf_text: &l.urdf_text, seed: 1 };
@@ -35,7 +35,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     (m, c, s.max_abs_u)
 }
 
-/// Test 4. The run figure's five time panels span exactly the run's data: time 0..1 s, the control
+/// The run figure's five time panels span exactly the run's data: time 0..1 s, the control
 /// panel from min u to max u (max |u| is the summary's), the angle panel covering the reference.
 #[test]
 fn run_plot_is_written_and_spans_the_run() {

@@ -1,17 +1,16 @@
 //! The paper's published rig logs in `data/paper-logs/`: unchanged copies, readable, and replayable
 //! as a run's clock.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::root;
+
+use std::path::Path;
 
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::io::runlog::read_run;
 use flexlink::io::scenario_file::from_text;
 use sha2::{Digest, Sha256};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn the_logs_are_the_published_ones() {
@@ -54,7 +53,7 @@ fn a_scenario_replays_a_logs_clock() {
     assert!(e.contains("timing.replay_log") && e.contains("nope.txt"), "{e}");
 }
 
-/// Issue 12, test 4: the shipped as-run scenarios (calibrated jointly on both logs, README "The
+/// the shipped as-run scenarios (calibrated jointly on both logs, README "The
 /// rig model, calibrated") run on the logs' own clocks and stay within the trace errors measured
 /// when they were fitted: hub angle 0.0279 / 0.0195 rad RMS, ITAE as logged -5.4% / -3.5%.
 #[test]
@@ -75,7 +74,7 @@ fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
     }
 }
 
-/// Issue 12, test 4: a short cross-validation on the real logs. The drive gain and Coulomb
+/// a short cross-validation on the real logs. The drive gain and Coulomb
 /// friction fitted by the windows cost on the first 5 s of the adaptive log (the other values from
 /// the facts), then the intelligent experiment predicted, closed loop, over its whole log.
 /// Measured: gain 8.50, Coulomb 7.00 (the box's lower end: the plant-alone windows want less

@@ -2,6 +2,7 @@
 //! shards merge back into the full table.
 
 mod common;
+use common::root;
 
 use std::path::{Path, PathBuf};
 
@@ -9,10 +10,6 @@ use flexlink::closed_loop::overrides::{apply, Override};
 use flexlink::closed_loop::run::Hooks;
 use flexlink::studies::sweep::{grid, run_sweep, Axis};
 use flexlink::studies::table::{merge, to_csv};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 const BASE: &str = r#"
 duration_secs = 0.5
@@ -26,14 +23,14 @@ kind = "pid"
 "#;
 
 /// The base scenario written into a fresh scratch folder (removed with the guard).
-fn base_file(name: &str) -> (common::Scratch, PathBuf) {
+fn base_file(name: &str) -> (tempfile::TempDir, PathBuf) {
     let (scratch, dir) = common::scratch(&format!("sweep-{name}"));
     let p = dir.join("base.toml");
     std::fs::write(&p, BASE).unwrap();
     (scratch, p)
 }
 
-/// Test 1. Every row equals the single run of the scenario it names (same seed, same numbers,
+/// Every row equals the single run of the scenario it names (same seed, same numbers,
 /// bit for bit), and a bad value fails its own point only.
 #[test]
 fn a_sweep_table_equals_its_single_runs() {
@@ -78,7 +75,7 @@ fn a_sweep_table_equals_its_single_runs() {
     }
 }
 
-/// Test 2. The sweep's modes against the beam's (same hub, reflected rotor included): the midpoint
+/// The sweep's modes against the beam's (same hub, reflected rotor included): the midpoint
 /// layout's error falls as 1/N^2, observed order 1.8-2.2 for modes 1-3 from N = 8 to 16.
 #[test]
 fn sweep_frequency_error_converges_at_second_order() {
@@ -99,7 +96,7 @@ fn sweep_frequency_error_converges_at_second_order() {
     }
 }
 
-/// Test 5. Shards 0/3, 1/3, 2/3 merged equal the unsharded table; a point in two shards is refused.
+/// Shards 0/3, 1/3, 2/3 merged equal the unsharded table; a point in two shards is refused.
 #[test]
 fn sharded_sweeps_merge_into_the_unsharded_one() {
     let (_scratch, file) = base_file("shards");
@@ -174,7 +171,7 @@ fn monte_carlo_draws_and_distributions() {
     assert_eq!((d.min, d.q1, d.median, d.q3, d.max), (1.0, 2.0, 3.0, 4.0, 5.0));
 }
 
-/// Test 5 through the binary, as a batch scheduler runs it: shards 0/3 and 2/3 with `--shard I/N`
+/// The same through the binary, as a batch scheduler runs it: shards 0/3 and 2/3 with `--shard I/N`
 /// and shard 1 with `--shard slurm` from a job array's environment, each writing its own files
 /// (table and manifest) into one folder; `sweep-merge FOLDER` equals the unsharded table byte for
 /// byte; a missing shard, a shard given twice and a shard of another sweep are refused by name.

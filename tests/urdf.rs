@@ -38,7 +38,7 @@ fn assert_same(a: &LinkModel, b: &LinkModel) {
     assert!((a.tip_m[0] - b.tip_m[0]).abs() < 1e-15);
 }
 
-/// Test 6a. Generate -> load gives the same masses, inertias, springs, damping and beam record, for
+/// Generate -> load gives the same masses, inertias, springs, damping and beam record, for
 /// every layout, with a payload and damping; and write -> read -> write is byte-identical.
 #[test]
 fn generated_urdf_round_trips() {
@@ -83,7 +83,7 @@ fn tilted_model_gives_the_same_lumped_model() {
     assert_eq!(a.stiffness, b.stiffness);
 }
 
-/// Test 6b. The corpus of bad files under tests/bad_urdf: each gives its own error, naming the file
+/// The corpus of bad files under tests/bad_urdf: each gives its own error, naming the file
 /// and the element.
 #[test]
 fn bad_urdfs_give_their_own_clear_errors() {

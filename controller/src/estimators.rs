@@ -1,7 +1,7 @@
 //! Estimators: what the controller knows beyond the raw samples.
 //!
 //! - [`Levant1`], [`Levant2`]: Levant's robust exact differentiators (sliding-mode observers),
-//!   first and second order, in the discrete form of physics.md section 6, with the *measured* sample
+//!   first and second order, in the discrete form of docs/physics.md#the-estimators, with the *measured* sample
 //!   time each step (robust to jitter).
 //! - [`FilteredDerivative`]: the classic `w s / (s + w)` dirty derivative, for comparison and for
 //!   reproducing rigs that used one.

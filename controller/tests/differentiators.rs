@@ -1,4 +1,4 @@
-//! Levant's differentiators on a sampled, quantised, jittered encoder signal (physics.md section 6).
+//! Levant's differentiators on a sampled, quantised, jittered encoder signal (docs/physics.md#the-estimators).
 
 mod common;
 use common::Rng;
@@ -83,7 +83,7 @@ fn run(seed: u64) -> Errors {
 /// After the transient, Levant's accuracy scales with the measurement error `eps` (half a count,
 /// 7.7e-4 rad) as `|f' - z1| <= mu sqrt(L eps)` (first order) and `mu L^(1/3) eps^(2/3)`,
 /// `mu L^(2/3) eps^(1/3)` (second order, velocity and acceleration). Measured here: mu = 1.4-1.9;
-/// the test allows mu = 3. And both beat finite differences: physics.md says the central difference
+/// the test allows mu = 3. And both beat finite differences: docs/physics.md#the-estimators says the central difference
 /// is about 6x worse in velocity than the first-order differentiator (measured 5.8x; the test asks
 /// 4x); the second difference's acceleration is over 1000x worse than the second-order one's.
 #[test]

@@ -258,7 +258,7 @@ fn every_safety_path_zeroes_the_motor_and_reports_the_fault() {
     finish(rig);
 }
 
-/// Test 4. The same `control_step` drives the mock rig; 50 samples through it give exactly the
+/// The same `control_step` drives the mock rig; 50 samples through it give exactly the
 /// commands that the same measurements fed straight to a controller give, and the motor gets them
 /// (clamped to 3 V).
 #[test]

@@ -159,7 +159,7 @@ fn ideal_loop<F: Real, C: Controller<F>>(c: &mut C, ms_true: f64, duration: f64)
     (out, itae, us)
 }
 
-/// Test 5. A plant where the paper's assumptions hold, with true `Ms` = 12.5 = `Ms_hat` known: `s`
+/// A plant where the paper's assumptions hold, with true `Ms` = 12.5 = `Ms_hat` known: `s`
 /// reaches the boundary layer `|s| <= varphi` and stays there (5% margin for the estimators' error).
 /// (With a true Ms of 8 the effective switching gain is 0.64 kappa and |s| leaves the layer, to 0.31:
 /// the argument needs the known Ms, and so does this test.)

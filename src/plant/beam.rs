@@ -4,7 +4,7 @@ use super::geometry::{disk_mass_props, StripSegment};
 use super::lumped::LumpedModel;
 use super::model::{BeamProperties, Body, ElasticJoint, HubJoint, LinkModel, MassProps};
 
-/// Where the springs go along the link (physics.md section 4).
+/// Where the springs go along the link (docs/physics.md#how-the-chain-converges-to-the-beam).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 pub enum Layout {
     /// Springs `EI/d` at the midpoints of N equal primary segments: half a segment fixed to the hub,

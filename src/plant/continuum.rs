@@ -1,10 +1,10 @@
-//! The Euler-Bernoulli beam on a hub (physics.md section 3): the continuum every chain converges to,
+//! The Euler-Bernoulli beam on a hub (docs/physics.md#the-euler-bernoulli-beam-on-a-hub): the continuum every chain converges to,
 //! and the reference its modes are checked against.
 
 use super::model::BeamProperties;
 pub use super::model::HubCondition;
 
-/// Euler-Bernoulli beam on a hub (physics.md section 3): the continuum the chain converges to.
+/// Euler-Bernoulli beam on a hub (docs/physics.md#the-euler-bernoulli-beam-on-a-hub): the continuum the chain converges to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EulerBernoulli {
     /// The beam.
@@ -100,7 +100,7 @@ mod tests {
 
     #[test]
     fn clamped_free_eigenvalues_are_the_textbook_ones() {
-        // 1 + cos l cosh l = 0: 1.875104, 4.694091, 7.854757, 10.995541 (physics.md section 3).
+        // 1 + cos l cosh l = 0: 1.875104, 4.694091, 7.854757, 10.995541 (docs/physics.md#the-euler-bernoulli-beam-on-a-hub).
         let l = with_jr(1.0).lambdas(4, HubCondition::Clamped);
         for (got, want) in l.iter().zip([1.875104, 4.694091, 7.854757, 10.995541]) {
             assert!((got - want).abs() < 2e-6, "{got} vs {want}");
@@ -109,7 +109,7 @@ mod tests {
 
     #[test]
     fn free_hub_eigenvalues_match_the_table() {
-        // physics.md section 3 table, J_r = 1 and J_r = 0.1.
+        // the table of docs/physics.md#the-euler-bernoulli-beam-on-a-hub, J_r = 1 and J_r = 0.1.
         for (jr, want) in
             [(1.0, [2.010003, 4.703794, 7.856824, 10.996293]), (0.1, [2.638925, 4.793771, 7.875653, 11.003104])]
         {
@@ -122,7 +122,7 @@ mod tests {
 
     #[test]
     fn default_device_frequencies_match_the_worked_example() {
-        // physics.md: f = 6.419, 21.30, 57.53, 112.30 Hz (clamped 3.262, 20.44, 57.23, 112.15).
+        // docs/physics.md#the-euler-bernoulli-beam-on-a-hub: f = 6.419, 21.30, 57.53, 112.30 Hz (clamped 3.262, 20.44, 57.23, 112.15).
         let eb = EulerBernoulli { props: BeamProperties::default_device() };
         let f = eb.frequencies_hz(4, HubCondition::Free);
         for (got, want) in f.iter().zip([6.419, 21.30, 57.53, 112.30]) {
@@ -136,7 +136,7 @@ mod tests {
 
     #[test]
     fn clamped_beam_with_unit_tip_mass_ratio_gives_the_textbook_value() {
-        // mu = 1, j_t = 0: lambda_1 = 1.24792 (physics.md section 3).
+        // mu = 1, j_t = 0: lambda_1 = 1.24792 (docs/physics.md#the-euler-bernoulli-beam-on-a-hub).
         let mut p = BeamProperties::default_device();
         p.tip_mass_kg = p.link_mass_kg();
         let l = EulerBernoulli { props: p }.lambdas(1, HubCondition::Clamped);

@@ -2,7 +2,7 @@
 //! discretisation used as the fast backend, and the paper's two-DOF model.
 //!
 //! `q = [theta, phi_1 .. phi_N]`, `b = [1, 0, .., 0]`. `M` is built from the [`LinkModel`] with the
-//! general form of physics.md section 1: for every body with mass `m`, centroid `c` and centroidal
+//! general form of docs/physics.md#the-lumped-chain: for every body with mass `m`, centroid `c` and centroidal
 //! inertia `I_c`, and every joint `j` inboard of it at `a_j`, `r_j = c - a_j`; then
 //! `M_jk += m r_j . r_k + I_c`. This is the kinetic energy of the chain linearised about the straight
 //! configuration (exact for small relative angles and slow hub rates: no centrifugal terms).
@@ -223,7 +223,7 @@ impl Discrete {
     }
 }
 
-/// How the paper's two-DOF model picks its equivalent stiffness (physics.md section 2).
+/// How the paper's two-DOF model picks its equivalent stiffness (docs/physics.md#the-two-dof-model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StiffnessRule {
     /// `k = EI/L` (first mode about -50%).
@@ -314,7 +314,7 @@ mod tests {
         let d = p.length_m / l as f64;
         let md2 = p.rho_a_kgpm() * d * d * d;
         let a = lm.mass.view((1, 1), (l, l)).into_owned() / md2;
-        // The theta row equals the phi_1 row plus J_h (physics.md section 1).
+        // The theta row equals the phi_1 row plus J_h (docs/physics.md#the-lumped-chain).
         let jh = model.bodies[0].mass.inertia_kgm2[2][2];
         assert!((lm.mass[(0, 0)] - lm.mass[(1, 1)] - jh).abs() < 1e-12);
         for c in 1..=l {
@@ -325,7 +325,7 @@ mod tests {
 
     #[test]
     fn closed_form_mass_matrix_for_two_and_three_segments() {
-        // physics.md section 1, the segment strips are 1 mm thick so the centroidal inertia carries
+        // docs/physics.md#the-lumped-chain, the segment strips are 1 mm thick so the centroidal inertia carries
         // a (t/d)^2 = O(1e-5) term the closed form (slender bars) leaves out.
         let want2 = [[8.0 / 3.0, 5.0 / 6.0], [5.0 / 6.0, 1.0 / 3.0]];
         let want3 =
@@ -344,7 +344,7 @@ mod tests {
         }
     }
 
-    /// Issue 6, test 3: a state built from one mode projects back onto that mode alone.
+    /// a state built from one mode projects back onto that mode alone.
     #[test]
     fn mode_projection_recovers_a_known_modal_amplitude() {
         let model = BeamSpec::default_device(8).build().unwrap();

@@ -110,7 +110,7 @@ impl Default for BeamProperties {
 
 impl BeamProperties {
     /// The default device: a steel strip 0.5 m x 20 mm x 1 mm (E 200 GPa, 7850 kg/m^3) on a hub of
-    /// 2e-3 kg m^2, no payload. Free-hub first mode 6.42 Hz (physics.md section 3).
+    /// 2e-3 kg m^2, no payload. Free-hub first mode 6.42 Hz (docs/physics.md#the-euler-bernoulli-beam-on-a-hub).
     pub fn default_device() -> Self {
         Self {
             length_m: 0.5,

@@ -1,23 +1,18 @@
-//! Shared by the integration tests: a scratch folder that goes when the test does, passed or
-//! failed (a failing assertion unwinds through the guard), so no test leaves files in the
-//! temporary folder.
+//! Shared by the integration tests: the repository's root, and scratch folders (`tempfile`) that go
+//! when the test does, passed or failed (a failing assertion unwinds through the guard), so no test
+//! leaves files in the temporary folder.
+#![allow(dead_code)] // each test binary uses some of these
 
 use std::path::PathBuf;
 
-/// Removes its folder when dropped.
-pub struct Scratch(PathBuf);
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// The repository's root (the `flexlink` crate's folder).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A fresh, empty folder `flexlink-<name>-<pid>` in the temporary folder (anything an earlier run
-/// left under that name removed first), and the guard that removes it.
-pub fn scratch(name: &str) -> (Scratch, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("flexlink-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    (Scratch(dir.clone()), dir)
+/// A fresh, empty folder named after `name` in the temporary folder, and the guard that removes it.
+pub fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::Builder::new().prefix(&format!("flexlink-{name}-")).tempdir().expect("a scratch folder");
+    let path = dir.path().to_path_buf();
+    (dir, path)
 }

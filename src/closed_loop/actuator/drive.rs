@@ -29,7 +29,7 @@ pub enum DriveParams {
         lag_secs: f64,
     },
     /// A geared DC motor driven by a voltage (electrical time constant neglected):
-    /// `tau = eta_m eta_g K_g k_t (V - k_m K_g omega) / R_m` (docs/physics.md, "The actuator"), its
+    /// `tau = eta_m eta_g K_g k_t (V - k_m K_g omega) / R_m` (docs/physics.md#the-actuator), its
     /// rotor inertia `eta_g K_g^2 J_m` added to the hub.
     DcMotor {
         /// Armature resistance `R_m` (ohm).
@@ -50,7 +50,7 @@ pub enum DriveParams {
 }
 
 impl DriveParams {
-    /// A Quanser SRV02-class geared motor (docs/physics.md, "The actuator"): `beta_m = 0.128 N m/V`,
+    /// A Quanser SRV02-class geared motor (docs/physics.md#the-actuator): `beta_m = 0.128 N m/V`,
     /// back-EMF damping 0.069 N m s/rad, reflected rotor inertia 1.7e-3 kg m^2.
     pub const SRV02: DriveParams = DriveParams::DcMotor {
         resistance_ohm: 2.6,

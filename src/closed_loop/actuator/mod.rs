@@ -142,7 +142,7 @@ mod tests {
     #[test]
     fn srv02_gain_and_damping_match_the_motor_equation() {
         // beta_m = eta_m eta_g k_t K_g / R_m = 0.128 N m/V; back-EMF damping beta_m k_m K_g = 0.069
-        // N m s/rad (docs/physics.md, "The actuator").
+        // N m s/rad (docs/physics.md#the-actuator).
         let p = ActuatorParams {
             dead_band_u: 0.0,
             dac_bits: 0,
