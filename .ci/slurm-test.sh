@@ -153,4 +153,38 @@ for r, (a, b) in enumerate(zip(full, merged)):
             sys.exit(f"slurm test: row {r} column {full[0][c]}: merged {y!r}, unsharded {x!r}")
 print(f"slurm test: merged table equals the unsharded sweep, {len(full) - 1} rows x {len(full[0])} cells")
 PY
+# A shard with a failed point fails its array task, and afterok holds the merge back: no merged
+# table, the merge job gone without running.
+cat > "$work/failing.toml" <<TOML
+duration_secs = 0.5
+[model]
+beam = {}
+elements = 1
+[physics]
+backend = "lumped"
+[actuator]
+saturation_u = 1e7
+dac_bits = 0
+[controller]
+kind = "pid"
+TOML
+read -r array2 merge2 < <(FLEXLINK=$bin "$root/contrib/slurm/submit-sweep.sh" 2 "$work/failing-out" "$work/failing.toml" \
+  --set controller.kp=6,1e7 --jobs 1)
+echo "slurm test: failing array job $array2, merge job $merge2"
+jobs2_done() { [[ -z $(squeue -h -j "$array2,$merge2" 2>/dev/null) ]]; }
+wait_until "$limit_secs" "jobs $array2 and $merge2" jobs2_done
+[[ -f $work/failing-out/sweep.shard-1-of-2.csv ]] || {
+  echo "slurm test: the failing shard wrote no table" >&2
+  tail -n 20 "$work"/failing-out/slurm-*.out >&2 || true
+  exit 1
+}
+if [[ -f $work/failing-out/sweep.csv ]]; then
+  echo "slurm test: the merge ran although shard 1 failed" >&2
+  exit 1
+fi
+if ls "$work"/failing-out/slurm-*-merge.out >/dev/null 2>&1; then
+  echo "slurm test: the merge job started although shard 1 failed" >&2
+  exit 1
+fi
+echo "slurm test: a failed shard held its merge back"
 echo "slurm test: $(($(date +%s) - started)) s"

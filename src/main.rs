@@ -1,6 +1,12 @@
+//! The `flexlink` command line: parses the arguments, watches for Ctrl-C and termination requests,
+//! and turns the outcome into an exit status (0, 1 with one error line, 128 + the signal when
+//! interrupted, 141 quietly when standard output's reader went away, as a process that SIGPIPE
+//! ends).
+
 use std::process::ExitCode;
 
 use clap::Parser;
+use flexlink::cli::output::{is_closed_pipe, note};
 use flexlink::closed_loop::interrupt::Interrupt;
 
 /// Ctrl-C and termination requests stop the runs in flight (each removes its partial outputs and
@@ -18,6 +24,10 @@ fn watch_signals(interrupt: Interrupt) {
     });
 }
 
+/// The exit status of a process that SIGPIPE ended, which shells report for a writer whose reader
+/// closed the pipe.
+const CLOSED_PIPE: u8 = 128 + 13;
+
 fn main() -> ExitCode {
     let cli = flexlink::cli::Cli::parse();
     let interrupt = Interrupt::new();
@@ -26,17 +36,18 @@ fn main() -> ExitCode {
     if let Some(sig) = interrupt.requested() {
         let name = if sig == signal_hook::consts::SIGTERM { "a termination request" } else { "Ctrl-C" };
         match result {
-            Err(e) => {
-                eprintln!("interrupted by {name}: {e:#}; no partial output was left, earlier files are as they were")
-            }
-            Ok(()) => eprintln!("interrupted by {name}"),
+            Err(e) => note(format_args!(
+                "interrupted by {name}: {e:#}; no partial output was left, earlier files are as they were"
+            )),
+            Ok(()) => note(format_args!("interrupted by {name}")),
         }
         return ExitCode::from((128 + sig) as u8);
     }
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_closed_pipe(&e) => ExitCode::from(CLOSED_PIPE),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            note(format_args!("error: {e:#}"));
             ExitCode::FAILURE
         }
     }

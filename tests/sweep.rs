@@ -237,3 +237,93 @@ fn shards_from_the_binary_merge_and_incomplete_sets_are_refused() {
     let (ok, err) = merge(&[&s0, &o1, &shards.join("sweep.shard-2-of-3.csv")], &dir.join("m3.csv"));
     assert!(!ok && err.contains("another sweep"), "{err}");
 }
+
+/// A sweep through the binary: the exit status, what it says, and whether it left a folder.
+fn sweep_cli(file: &Path, out: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .arg("sweep")
+        .arg(file)
+        .args(["--jobs", "1", "--out-dir"])
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// Overrides are checked before the first run, with the error a scenario file would get: an
+/// unknown key, a wrong type, a value out of range, `--elements` on a URDF scenario and a jittered
+/// number that draws out of range each exit 1 naming the point and the key, and leave no folder.
+#[test]
+fn bad_overrides_are_refused_before_any_run() {
+    let (_scratch, file) = base_file("bad-overrides");
+    let dir = file.parent().unwrap().to_path_buf();
+    let urdf = root().join("scenarios/paper-intelligent.toml");
+    let with_kp = dir.join("with-kp.toml");
+    std::fs::write(&with_kp, format!("{BASE}kp = 6.0\n")).unwrap();
+    let cases: [(&Path, &[&str], &str); 5] = [
+        (&file, &["--set", "controller.nokey=1,2"], "unknown field `nokey`"),
+        (&file, &["--set", "controller.kp=abc"], "invalid type: string \"abc\", expected f64"),
+        (&file, &["--set", "controller.kp=-1,6"], "`controller.kp`: must be finite and >= 0"),
+        (&urdf, &["--elements", "1,2"], "--elements needs a scenario whose [model] is `beam = {...}`"),
+        (&with_kp, &["--runs", "8", "--jitter", "controller.kp=500"], "`controller.kp`: must be finite and >= 0"),
+    ];
+    for (i, (scenario, args, want)) in cases.iter().enumerate() {
+        let out = dir.join(format!("out-{i}"));
+        let (code, err) = sweep_cli(scenario, &out, args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(err.contains("point ") && err.contains(want), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: a sweep folder was left");
+    }
+}
+
+/// A point that fails while running (here a gain that blows the hub up) is in the table with its
+/// error, and makes the exit status 1; with `--allow-failed-points` the same sweep exits 0 and says
+/// so. `sweep-merge` of a table with failed points follows the same rule.
+#[test]
+fn failed_points_make_the_exit_status_unless_they_are_the_result() {
+    let (_scratch, file) = base_file("failed-points");
+    let dir = file.parent().unwrap().to_path_buf();
+    std::fs::write(
+        &file,
+        format!("{BASE}[physics]\nbackend = \"lumped\"\n[actuator]\nsaturation_u = 1e7\ndac_bits = 0\n"),
+    )
+    .unwrap();
+    let args = ["--set", "controller.kp=6,1e7"];
+    let (code, err) = sweep_cli(&file, &dir.join("a"), &args);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("1 of 2 points failed") && err.contains("error column"), "{err}");
+    let table = std::fs::read_to_string(dir.join("a/sweep.csv")).unwrap();
+    assert!(table.lines().nth(2).unwrap().contains("diverged"), "{table}");
+    let (code, err) = sweep_cli(&file, &dir.join("b"), &[&args[..], &["--allow-failed-points"]].concat());
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("1 of 2 points failed") && err.contains("exit 0"), "{err}");
+    let merge = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+            .arg("sweep-merge")
+            .arg(dir.join("a/sweep.csv"))
+            .arg("--out")
+            .arg(dir.join("merged.csv"))
+            .args(["--force"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let m = merge(&[]);
+    assert_eq!(m.status.code(), Some(1), "{}", String::from_utf8_lossy(&m.stderr));
+    assert!(dir.join("merged.csv").exists(), "the merged table is written all the same");
+    assert_eq!(merge(&["--allow-failed-points"]).status.code(), Some(0));
+}
+
+/// With standard error a file (a batch job's log), a sweep says how far it has got while it runs:
+/// a line per finished point before the last one.
+#[test]
+fn a_sweep_logs_its_progress_when_stderr_is_not_a_terminal() {
+    let (_scratch, file) = base_file("progress");
+    let dir = file.parent().unwrap().to_path_buf();
+    let (code, err) = sweep_cli(&file, &dir.join("out"), &["--set", "controller.kd=0.2,0.3,0.4,0.5"]);
+    assert_eq!(code, Some(0), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("points),")).collect();
+    assert!(lines.iter().any(|l| l.contains("(1 of 4 points)")), "{err}");
+    assert!(lines.len() >= 4, "{err}");
+}

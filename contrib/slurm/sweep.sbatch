@@ -6,6 +6,10 @@
 #
 #   sbatch --array=0-3 contrib/slurm/sweep.sbatch OUT_DIR SCENARIO [flexlink sweep options]
 #
+# A task whose points fail (or whose overrides are refused) exits non-zero, so the array fails and
+# a merge submitted with --dependency=afterok never runs; pass --allow-failed-points among the sweep
+# options when failures are the result (a stability map).
+#
 # FLEXLINK names the binary (default: flexlink on PATH). The task uses the cores Slurm gave it
 # (SLURM_CPUS_PER_TASK, e.g. sbatch --cpus-per-task=8) unless the options say --jobs.
 #SBATCH --job-name=flexlink-sweep

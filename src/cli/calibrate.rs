@@ -3,10 +3,11 @@
 use crate::io::staged::Existing;
 use std::path::PathBuf;
 
+use super::output::outln;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
-use crate::closed_loop::interrupt::Interrupt;
+use super::progress::{Milestone, Progress};
 use crate::closed_loop::overrides::{apply, number_at, Override};
 use crate::io::staged::write_atomically;
 use crate::studies::calibrate::{
@@ -117,7 +118,8 @@ impl std::fmt::Display for Cost {
     }
 }
 
-pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<()> {
+pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()> {
+    let interrupt = &s.interrupt;
     let load = |e: &Experiment| -> Result<Target> {
         let mut t = Target::load(&e.scenario, &e.log)?;
         t.fixed = a.sets.clone();
@@ -155,21 +157,17 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
         validate_span: a.validate_span.unwrap_or(Span::ALL),
         draws: a.draws,
     };
-    let bar = indicatif::ProgressBar::new_spinner();
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
-    );
+    let progress = Progress::new("calibrate", s.verbosity);
+    let budget = options.max_evals.max(1) as f64;
     let tick = |n: usize, c: f64| {
-        bar.set_message(format!("{n} evaluations, cost {c:.5}"));
-        bar.tick();
+        progress.update(n as f64 / budget, Milestone::No, || format!("{n} evaluations, cost {c:.5}"));
     };
     let c = calibrate(&targets, fit, &held_out, &options, interrupt, &tick)?;
-    bar.finish_and_clear();
+    progress.finish();
     if a.json {
-        println!("{}", serde_json::to_string(&c)?);
+        outln!("{}", serde_json::to_string(&c)?)?;
     } else {
-        print_report(&c, a);
+        print_report(&c, a)?;
     }
     if let Some(dir) = &a.residuals {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -178,13 +176,13 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, interrupt: &Interrupt) -> Result<
             let csv = window_residuals(t, &o, a.window_secs)?;
             write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), Existing::Replace)?;
         }
-        eprintln!("wrote the residuals into {}", dir.display());
+        s.note(format!("wrote the residuals into {}", dir.display()));
     }
     for (out, t) in a.outs.iter().zip(&targets) {
         let overrides: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         let text = apply(&t.text, &overrides)?;
         write_atomically(out, (calibration_note(&t.text, &c, fit, a) + &text).as_bytes(), Existing::Replace)?;
-        eprintln!("wrote {}", out.display());
+        s.note(format!("wrote {}", out.display()));
     }
     Ok(())
 }
@@ -217,15 +215,15 @@ fn fit_line(name: &str, f: &TargetFit) -> String {
     )
 }
 
-fn print_report(c: &Calibration, a: &CalibrateArgs) {
-    println!("calibrated in {:.1} s, {} evaluations, cost {:.5} ({})", c.wall_secs, c.evaluations, c.cost, a.cost);
+fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
+    outln!("calibrated in {:.1} s, {} evaluations, cost {:.5} ({})", c.wall_secs, c.evaluations, c.cost, a.cost)?;
     for ((((k, v), ok), u), (lo, hi)) in
         c.params.iter().zip(&c.identifiable).zip(&c.relative_uncertainty).zip(&c.basin_spread)
     {
         let note = if *ok { format!("+-{:.1}%", 100.0 * u) } else { "NOT identifiable from these logs".into() };
-        println!("  {k} = {v:.6}   {note}   (good starts {:+.1}%..{:+.1}%)", 100.0 * lo, 100.0 * hi);
+        outln!("  {k} = {v:.6}   {note}   (good starts {:+.1}%..{:+.1}%)", 100.0 * lo, 100.0 * hi)?;
     }
-    println!("  {} of {} starts ended in the best basin (within 2% of the best start's cost; the polish from there gave the values above)", c.starts_in_best_basin, c.starts.len());
+    outln!("  {} of {} starts ended in the best basin (within 2% of the best start's cost; the polish from there gave the values above)", c.starts_in_best_basin, c.starts.len())?;
     let parts: Vec<String> = c
         .params
         .iter()
@@ -239,15 +237,15 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) {
         } else {
             "no curvature along it".into()
         };
-        println!("  least determined together (relative changes): {} ({how})", parts.join(", "));
+        outln!("  least determined together (relative changes): {} ({how})", parts.join(", "))?;
     }
     for f in &c.targets {
-        println!("{}", fit_line("fitted", f));
+        outln!("{}", fit_line("fitted", f))?;
     }
     for (f, s) in c.validations.iter().zip(&c.spreads) {
-        println!("{}", fit_line("predicted", f));
+        outln!("{}", fit_line("predicted", f))?;
         if let Some(s) = s {
-            println!(
+            outln!(
                 "    over the fitted uncertainty ({} draws): ITAE {:.3} / {:.3} / {:.3} (10/50/90%), {} of {} within 20% of the log; \
                  hub angle RMS {:.4} / {:.4} / {:.4} rad",
                 s.draws,
@@ -259,7 +257,8 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) {
                 s.hub_angle_rms_p10_rad,
                 s.hub_angle_rms_p50_rad,
                 s.hub_angle_rms_p90_rad
-            );
+            )?;
         }
     }
+    Ok(())
 }

@@ -3,6 +3,7 @@
 use crate::io::staged::Existing;
 use std::path::PathBuf;
 
+use super::output::outln;
 use anyhow::Result;
 use clap::Args;
 
@@ -28,23 +29,23 @@ pub struct CompareArgs {
     pub force: bool,
 }
 
-pub(super) fn compare_runs(a: &CompareArgs) -> Result<()> {
+pub(super) fn compare_runs(a: &CompareArgs, s: &super::Session) -> Result<()> {
     let (ra, rb) = (read_run(&a.a)?, read_run(&a.b)?);
     let (na, nb) = (a.a.display().to_string(), a.b.display().to_string());
     let c = compare(&ra, &rb, &na, &nb)?;
     if a.json {
-        println!(
+        outln!(
             "{}",
             serde_json::json!({"itae_a": c.itae_a, "itae_b": c.itae_b, "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad})
-        );
+        )?;
     } else {
-        println!("A {na}: ITAE {:.4}", c.itae_a);
-        println!("B {nb}: ITAE {:.4}", c.itae_b);
-        println!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad);
+        outln!("A {na}: ITAE {:.4}", c.itae_a)?;
+        outln!("B {nb}: ITAE {:.4}", c.itae_b)?;
+        outln!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad)?;
     }
     if let Some(out) = &a.out {
         write_svg(&c.figure, out, Existing::replace_if(a.force))?;
-        eprintln!("wrote {}", out.display());
+        s.note(format!("wrote {}", out.display()));
     }
     Ok(())
 }

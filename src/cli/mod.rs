@@ -9,7 +9,9 @@ mod calibrate;
 mod compare;
 mod model;
 mod modes;
+pub mod output;
 mod plot;
+pub mod progress;
 mod pulse;
 mod run;
 mod sweep;
@@ -27,9 +29,30 @@ pub use sweep::{MergeArgs, SweepArgs};
 #[derive(Debug, Parser)]
 #[command(name = "flexlink", version, about)]
 pub struct Cli {
+    /// Say nothing on standard error but errors: no progress, no notes.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// What every command gets besides its arguments.
+#[derive(Clone, Debug)]
+pub struct Session {
+    /// Stops the runs it starts (the process's signals set it).
+    pub interrupt: Interrupt,
+    /// Progress and notes on standard error, or not.
+    pub verbosity: progress::Verbosity,
+}
+
+impl Session {
+    /// Prints a note on standard error (`wrote ...`), unless quiet.
+    pub fn note(&self, text: impl std::fmt::Display) {
+        if self.verbosity == progress::Verbosity::Normal {
+            output::note(format_args!("{text}"));
+        }
+    }
 }
 
 /// Subcommands.
@@ -59,14 +82,18 @@ pub enum Command {
 
 /// Runs a parsed command line; `interrupt` stops the runs it starts (the process's signals set it).
 pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
+    let s = Session {
+        interrupt: interrupt.clone(),
+        verbosity: if cli.quiet { progress::Verbosity::Quiet } else { progress::Verbosity::Normal },
+    };
     match &cli.command {
-        Command::Model(ModelCommand::Beam(a)) => model::model_beam(a),
-        Command::Run(a) => run::run_scenario(a, interrupt),
-        Command::Sweep(a) => sweep::sweep(a, interrupt),
-        Command::Plot(a) => plot::plot(a),
-        Command::Calibrate(a) => calibrate::calibrate_cmd(a, interrupt),
-        Command::Compare(a) => compare::compare_runs(a),
-        Command::SweepMerge(a) => sweep::sweep_merge(a),
+        Command::Model(ModelCommand::Beam(a)) => model::model_beam(a, &s),
+        Command::Run(a) => run::run_scenario(a, &s),
+        Command::Sweep(a) => sweep::sweep(a, &s),
+        Command::Plot(a) => plot::plot(a, &s),
+        Command::Calibrate(a) => calibrate::calibrate_cmd(a, &s),
+        Command::Compare(a) => compare::compare_runs(a, &s),
+        Command::SweepMerge(a) => sweep::sweep_merge(a, &s),
         Command::Modes(a) => modes::modes(a),
         Command::Pulse(a) => pulse::pulse(a),
     }

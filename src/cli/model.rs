@@ -67,7 +67,7 @@ pub struct BeamArgs {
     pub joint_damping_nms: Option<f64>,
 }
 
-pub(super) fn model_beam(a: &BeamArgs) -> Result<()> {
+pub(super) fn model_beam(a: &BeamArgs, s: &super::Session) -> Result<()> {
     let layout = a.layout;
     let damping = match (a.damping_ratio, a.joint_damping_nms) {
         (Some(z), _) => Damping::FirstModeRatio(z),
@@ -97,6 +97,6 @@ pub(super) fn model_beam(a: &BeamArgs) -> Result<()> {
         damping
     );
     write_atomically(&a.out, write_urdf(&model, &comment).as_bytes(), Existing::replace_if(a.force))?;
-    eprintln!("wrote {} ({} elements, layout {})", a.out.display(), a.elements, layout.name());
+    s.note(format!("wrote {} ({} elements, layout {})", a.out.display(), a.elements, layout.name()));
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use super::output::outln;
 use anyhow::{Context, Result};
 use clap::Args;
 
@@ -28,25 +29,25 @@ pub(super) fn modes(a: &ModesArgs) -> Result<()> {
     let r = report(&model, hub, 4, &MeasureParams::default())
         .with_context(|| format!("measuring {}", a.model.display()))?;
     if a.json {
-        println!("{}", serde_json::to_string(&r)?);
+        outln!("{}", serde_json::to_string(&r)?)?;
     } else {
         let hub = if a.clamped { "clamped hub" } else { "free hub" };
-        println!("{}: {} elements, {hub}", a.model.display(), r.elements);
-        println!("{:>6} {:>12} {:>12} {:>12} {:>10}", "mode", "rapier Hz", "lumped Hz", "beam Hz", "vs beam");
+        outln!("{}: {} elements, {hub}", a.model.display(), r.elements)?;
+        outln!("{:>6} {:>12} {:>12} {:>12} {:>10}", "mode", "rapier Hz", "lumped Hz", "beam Hz", "vs beam")?;
         for i in 0..r.lumped_hz.len().max(r.rapier_hz.len()) {
             let cell = |v: Option<&f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
             let err = match (r.rapier_hz.get(i), r.beam_hz.get(i)) {
                 (Some(a), Some(b)) => format!("{:+.3}%", 100.0 * (a / b - 1.0)),
                 _ => "-".into(),
             };
-            println!(
+            outln!(
                 "{:>6} {:>12} {:>12} {:>12} {:>10}",
                 i + 1,
                 cell(r.rapier_hz.get(i)),
                 cell(r.lumped_hz.get(i)),
                 cell(r.beam_hz.get(i)),
                 err
-            );
+            )?;
         }
     }
     Ok(())

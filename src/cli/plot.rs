@@ -28,7 +28,7 @@ pub struct PlotArgs {
     pub force: bool,
 }
 
-pub(super) fn plot(a: &PlotArgs) -> Result<()> {
+pub(super) fn plot(a: &PlotArgs, s: &super::Session) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.input.with_extension("svg"));
     let text_head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
     let is_sweep = text_head.starts_with(b"index,");
@@ -43,6 +43,6 @@ pub(super) fn plot(a: &PlotArgs) -> Result<()> {
         run_figure(&read_run(&a.input)?)
     };
     write_svg(&fig, &out, Existing::replace_if(a.force))?;
-    eprintln!("wrote {}", out.display());
+    s.note(format!("wrote {}", out.display()));
     Ok(())
 }

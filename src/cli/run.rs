@@ -1,35 +1,50 @@
 //! `flexlink run`: one scenario in closed loop, its metrics printed, its MCAP and log written.
+//!
+//! Outputs are staged and committed only when everything has succeeded (the run and, on a
+//! replayed clock, the comparison with the log): a failure anywhere leaves no output and the
+//! files that were there before.
 
-use crate::io::staged::Existing;
 use std::path::PathBuf;
 
+use super::output::outln;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::closed_loop::interrupt::Interrupt;
+use super::progress::{Milestone, Progress};
+use super::Session;
+use crate::closed_loop::metrics::Summary;
+use crate::closed_loop::overrides::Override;
 use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::Recorder;
+use crate::closed_loop::scenario::Loaded;
 use crate::io::csv::CsvRecorder;
 use crate::io::live::{LiveOptions, LiveView};
 use crate::io::mcap::{McapRecorder, RunInfo};
-use crate::io::scenario_file::load;
-use crate::studies::compare::compare;
+use crate::io::scenario_file::load_with;
+use crate::io::staged::Existing;
+use crate::studies::compare::{compare, Comparison};
 
 /// Arguments of `flexlink run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The scenario (TOML).
     pub scenario: PathBuf,
-    /// MCAP output (default: the scenario's name with .mcap, in the current folder).
-    #[arg(long)]
+    /// The run's MCAP (default: the scenario's name with .mcap, in the current folder).
+    #[arg(long, visible_alias = "mcap", value_name = "FILE.mcap")]
     pub out: Option<PathBuf>,
     /// Write no MCAP.
     #[arg(long, conflicts_with = "out")]
     pub no_mcap: bool,
     /// Also write the paper's 10-column log as CSV.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
+    /// Override a scenario key, as if the file said so (repeatable): --set controller.kp=8.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+    pub sets: Vec<Override>,
+    /// The run's seed (the same as --set seed=N).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
@@ -48,138 +63,190 @@ pub struct RunArgs {
     pub live_wait: f64,
 }
 
-pub(super) fn run_scenario(a: &RunArgs, interrupt: &Interrupt) -> Result<()> {
-    use std::io::IsTerminal as _;
-    let loaded = load(&a.scenario)?;
-    let sc = &loaded.scenario;
-    let out = if a.no_mcap {
-        None
-    } else {
-        Some(a.out.clone().unwrap_or_else(|| {
-            PathBuf::from(a.scenario.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned()))
+impl RunArgs {
+    /// The overrides of `--set` and `--seed`, in that order.
+    fn overrides(&self) -> Vec<Override> {
+        let mut o = self.sets.clone();
+        if let Some(seed) = self.seed {
+            o.push(Override::literal("seed", &seed.to_string()).expect("`seed` is a key"));
+        }
+        o
+    }
+
+    /// Where the MCAP goes, if anywhere.
+    fn mcap_path(&self) -> Option<PathBuf> {
+        if self.no_mcap {
+            return None;
+        }
+        Some(self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(self.scenario.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned()))
                 .with_extension("mcap")
         }))
-    };
+    }
+}
+
+/// The recorders a run writes through, staged until [`Outputs::commit`].
+struct Outputs {
+    mcap: Option<(PathBuf, McapRecorder)>,
+    csv: Option<CsvRecorder>,
+    live: Option<LiveView>,
+    /// The run's record, when it is compared with a logged one.
+    record: Option<RunLog>,
+}
+
+impl Outputs {
+    fn open(a: &RunArgs, loaded: &Loaded, s: &Session) -> Result<Self> {
+        let sc = &loaded.scenario;
+        let existing = Existing::replace_if(a.force);
+        let file = a.scenario.display().to_string();
+        let info =
+            RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
+        let mcap = match a.mcap_path() {
+            Some(p) => {
+                let rec = McapRecorder::create(&p, existing, &loaded.model, &info, sc.output.scene_hz)?;
+                Some((p, rec))
+            }
+            None => None,
+        };
+        let csv = a.csv.as_ref().map(|p| CsvRecorder::create(p, existing)).transpose()?;
+        let live = match &a.live {
+            Some(addr) => {
+                let (host, port) = LiveOptions::parse_addr(addr)?;
+                let o = LiveOptions {
+                    host,
+                    port,
+                    speed: a.speed,
+                    wait_secs: a.live_wait,
+                    scene_hz: sc.output.scene_hz,
+                    interrupt: s.interrupt.clone(),
+                };
+                Some(LiveView::start(&loaded.model, &o)?)
+            }
+            None => None,
+        };
+        // A run on a logged clock is compared with that log (read once, by the loading).
+        let record = loaded.replayed_log.as_ref().map(|_| RunLog::default());
+        Ok(Self { mcap, csv, live, record })
+    }
+
+    fn recorders(&mut self) -> Vec<&mut dyn Recorder> {
+        let mut r: Vec<&mut dyn Recorder> = Vec::new();
+        if let Some(l) = self.live.as_mut() {
+            r.push(l);
+        }
+        if let Some((_, m)) = self.mcap.as_mut() {
+            r.push(m);
+        }
+        if let Some(c) = self.csv.as_mut() {
+            r.push(c);
+        }
+        if let Some(rec) = self.record.as_mut() {
+            r.push(rec);
+        }
+        r
+    }
+
+    /// Moves the files into place; returns the MCAP's path.
+    fn commit(self) -> Result<Option<PathBuf>> {
+        if let Some(l) = self.live {
+            l.finish();
+        }
+        let path = match self.mcap {
+            Some((p, m)) => {
+                m.finish()?;
+                Some(p)
+            }
+            None => None,
+        };
+        if let Some(c) = self.csv {
+            c.finish()?;
+        }
+        Ok(path)
+    }
+}
+
+pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
+    let loaded = load_with(&a.scenario, &a.overrides())?;
+    let sc = &loaded.scenario;
     let file = a.scenario.display().to_string();
-    let info =
-        RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
-    let mut mcap = match &out {
-        Some(p) => {
-            Some(McapRecorder::create(p, Existing::replace_if(a.force), &loaded.model, &info, sc.output.scene_hz)?)
-        }
-        None => None,
-    };
-    let mut csv = match &a.csv {
-        Some(p) => Some(CsvRecorder::create(p, Existing::replace_if(a.force))?),
-        None => None,
-    };
-    let mut live = match &a.live {
-        Some(addr) => {
-            let (host, port) = LiveOptions::parse_addr(addr)?;
-            let o = LiveOptions {
-                host,
-                port,
-                speed: a.speed,
-                wait_secs: a.live_wait,
-                scene_hz: sc.output.scene_hz,
-                interrupt: interrupt.clone(),
-            };
-            Some(LiveView::start(&loaded.model, &o)?)
-        }
-        None => None,
-    };
-    let mut recorders: Vec<&mut dyn Recorder> = Vec::new();
-    if let Some(l) = live.as_mut() {
-        recorders.push(l);
-    }
-    if let Some(m) = mcap.as_mut() {
-        recorders.push(m);
-    }
-    if let Some(c) = csv.as_mut() {
-        recorders.push(c);
-    }
-    // A run on a logged clock is compared with that log (read once, by the loading).
-    let logged = loaded.replayed_log.clone();
-    let mut record = RunLog::default();
-    if logged.is_some() {
-        recorders.push(&mut record);
-    }
+    let mut outputs = Outputs::open(a, &loaded, s)?;
     let started = std::time::Instant::now();
-    let terminal = std::io::stderr().is_terminal();
-    let mut bar: Option<indicatif::ProgressBar> = None;
-    let mut progress = |f: f64| {
-        if terminal && bar.is_none() && started.elapsed().as_secs_f64() > 1.0 {
-            let b = indicatif::ProgressBar::new(1000);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% sim {msg} eta {eta}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position((f * 1000.0) as u64);
-            b.set_message(format!("{:.1} s", f * sc.duration_secs));
-        }
+    let bar = Progress::new(format!("run {file}"), s.verbosity);
+    let mut progress =
+        |f: f64| bar.update(f, Milestone::No, || format!("{:.1} of {:.1} s", f * sc.duration_secs, sc.duration_secs));
+    let outcome = {
+        let mut recorders = outputs.recorders();
+        run(&loaded, &mut recorders, Hooks::interruptible(&s.interrupt).with_progress(&mut progress))
+            .with_context(|| format!("running {file}"))?
     };
-    let outcome = run(&loaded, &mut recorders, Hooks::interruptible(interrupt).with_progress(&mut progress))
-        .with_context(|| format!("running {file}"))?;
-    drop(recorders);
-    if let Some(l) = live {
-        l.finish();
-    }
-    if let Some(m) = mcap {
-        m.finish()?;
-    }
-    if let Some(c) = csv {
-        c.finish()?;
-    }
-    let mut s = outcome.summary;
-    s.wall_secs = started.elapsed().as_secs_f64();
-    s.realtime_factor = s.sim_secs / s.wall_secs;
-    let against = match &logged {
-        Some((path, log)) => Some((path, compare(&record, log, &file, &path.display().to_string())?)),
-        None => None,
+    bar.finish();
+    let mut summary = outcome.summary;
+    summary.wall_secs = started.elapsed().as_secs_f64();
+    summary.realtime_factor = summary.sim_secs / summary.wall_secs;
+    // Compared before anything is committed: a failure here too leaves no output.
+    let against = match (&loaded.replayed_log, &outputs.record) {
+        (Some((path, log)), Some(record)) => {
+            Some((path.clone(), compare(record, log, &file, &path.display().to_string())?))
+        }
+        _ => None,
     };
+    let mcap = outputs.commit()?;
     if a.json {
-        let mut v = serde_json::to_value(s)?;
-        if let (Some((path, c)), Some(obj)) = (&against, v.as_object_mut()) {
-            obj.insert(
-                "against_log".into(),
-                serde_json::json!({"log": path.display().to_string(), "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad,
-                    "itae_run": c.itae_a, "itae_log": c.itae_b}),
-            );
-        }
-        println!("{v}");
+        outln!("{}", summary_json(&summary, against.as_ref())?)?;
     } else {
-        println!(
-            "{file}: {} controller, {} elements, {:.3} s, seed {}",
-            sc.controller.kind(),
-            loaded.model.elements(),
-            sc.duration_secs,
-            sc.seed
+        print_summary(&file, &loaded, &summary, against.as_ref(), mcap.as_ref())?;
+    }
+    Ok(())
+}
+
+fn summary_json(s: &Summary, against: Option<&(PathBuf, Comparison)>) -> Result<String> {
+    let mut v = serde_json::to_value(s)?;
+    if let (Some((path, c)), Some(obj)) = (against, v.as_object_mut()) {
+        obj.insert(
+            "against_log".into(),
+            serde_json::json!({"log": path.display().to_string(), "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad,
+                "itae_run": c.itae_a, "itae_log": c.itae_b}),
         );
-        println!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise);
-        println!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured);
-        println!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad);
-        println!(
-            "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
-            1e3 * s.tip_deflection_rms_m,
-            s.tip_accel_rms_mps2
-        );
-        if let Some((path, c)) = &against {
-            println!(
-                "  against the logged run {}: hub angle RMS difference {:.4} rad; ITAE {:.3} here, {:.3} logged ({:+.1}%)",
-                path.display(),
-                c.hub_angle_rms_diff_rad,
-                c.itae_a,
-                c.itae_b,
-                100.0 * (c.itae_a / c.itae_b - 1.0)
-            );
-        }
-        println!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor);
-        if let Some(p) = &out {
-            println!("  wrote {}", p.display());
-        }
+    }
+    Ok(v.to_string())
+}
+
+fn print_summary(
+    file: &str,
+    loaded: &Loaded,
+    s: &Summary,
+    against: Option<&(PathBuf, Comparison)>,
+    mcap: Option<&PathBuf>,
+) -> std::io::Result<()> {
+    let sc = &loaded.scenario;
+    outln!(
+        "{file}: {} controller, {} elements, {:.3} s, seed {}",
+        sc.controller.kind(),
+        loaded.model.elements(),
+        sc.duration_secs,
+        sc.seed
+    )?;
+    outln!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise)?;
+    outln!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured)?;
+    outln!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad)?;
+    outln!(
+        "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
+        1e3 * s.tip_deflection_rms_m,
+        s.tip_accel_rms_mps2
+    )?;
+    if let Some((path, c)) = against {
+        outln!(
+            "  against the logged run {}: hub angle RMS difference {:.4} rad; ITAE {:.3} here, {:.3} logged ({:+.1}%)",
+            path.display(),
+            c.hub_angle_rms_diff_rad,
+            c.itae_a,
+            c.itae_b,
+            100.0 * (c.itae_a / c.itae_b - 1.0)
+        )?;
+    }
+    outln!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor)?;
+    if let Some(p) = mcap {
+        outln!("  wrote {}", p.display())?;
     }
     Ok(())
 }

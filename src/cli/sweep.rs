@@ -1,17 +1,22 @@
 //! `flexlink sweep` and `flexlink sweep-merge`: a grid (or Monte Carlo) of runs, and the join of shard tables.
 
-use crate::io::staged::Existing;
 use std::path::PathBuf;
 
+use super::output::outln;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 
-use crate::closed_loop::interrupt::Interrupt;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::progress::{Milestone, Progress};
+use super::Session;
 use crate::io::scenario_file::load;
-use crate::io::staged::write_atomically;
+use crate::io::staged::{write_atomically, Existing};
 use crate::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
-use crate::studies::sweep::{grid, run_points, Axis};
-use crate::studies::table::{check_shards, fingerprint, merge, row_indices, to_csv, to_markdown, ShardManifest};
+use crate::studies::sweep::{check_points, grid, run_points, Axis, Point};
+use crate::studies::table::{
+    check_shards, failed_rows, fingerprint, merge, row_indices, to_csv, to_markdown, ShardManifest,
+};
 
 /// Arguments of `flexlink sweep`.
 #[derive(Debug, Args)]
@@ -54,6 +59,10 @@ pub struct SweepArgs {
     /// Overwrite existing tables.
     #[arg(long)]
     pub force: bool,
+    /// Exit 0 when points fail (a stability map, a Monte Carlo probing divergence): the table with
+    /// its error column is the result. Without it a failed point makes the exit status 1.
+    #[arg(long)]
+    pub allow_failed_points: bool,
 }
 
 /// Arguments of `flexlink sweep-merge`.
@@ -69,113 +78,151 @@ pub struct MergeArgs {
     /// Overwrite it.
     #[arg(long)]
     pub force: bool,
+    /// Exit 0 when the merged table has failed points.
+    #[arg(long)]
+    pub allow_failed_points: bool,
 }
 
-pub(super) fn sweep(a: &SweepArgs, interrupt: &Interrupt) -> Result<()> {
-    let mut axes = Vec::new();
-    if !a.elements.is_empty() {
-        if a.elements.contains(&0) {
-            bail!("--elements: element counts must be at least 1");
+/// The sweep's points, its shard, and where its tables go, as the arguments give them.
+struct Plan {
+    axes: Vec<Axis>,
+    points: Vec<Point>,
+    shard: Option<(usize, usize)>,
+    base_text: String,
+    dir: PathBuf,
+    suffix: String,
+}
+
+impl Plan {
+    fn new(a: &SweepArgs) -> Result<Self> {
+        let mut axes = Vec::new();
+        if !a.elements.is_empty() {
+            if a.elements.contains(&0) {
+                bail!("--elements: element counts must be at least 1");
+            }
+            let values = a.elements.iter().map(|n| n.to_string()).collect();
+            axes.push(Axis { key: "model.elements".into(), values });
         }
-        axes.push(Axis { key: "model.elements".into(), values: a.elements.iter().map(|n| n.to_string()).collect() });
+        for s in &a.sets {
+            axes.push(Axis::parse(s).context("--set")?);
+        }
+        let shard = match a.shard.as_deref() {
+            None => None,
+            Some("slurm") => Some(slurm_shard(&|k| std::env::var(k).ok())?),
+            Some(s) => Some(parse_shard(s)?),
+        };
+        let jitters: Vec<Jitter> = a.jitters.iter().map(|j| Jitter::parse(j)).collect::<Result<_>>()?;
+        if a.runs == 0 {
+            bail!("--runs must be at least 1");
+        }
+        if !jitters.is_empty() && a.runs < 2 {
+            bail!("--jitter needs --runs N (N >= 2)");
+        }
+        // The base scenario and every point checked before anything runs or is written.
+        load(&a.scenario)?;
+        let base_text =
+            std::fs::read_to_string(&a.scenario).with_context(|| format!("reading {}", a.scenario.display()))?;
+        let grid = grid(&axes).context("--set")?;
+        let points = if jitters.is_empty() { grid } else { monte_carlo(&base_text, grid, &jitters, a.runs, a.seed)? };
+        let mine: Vec<Point> = points.iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).cloned().collect();
+        check_points(&a.scenario, &mine)?;
+        let stem = a.scenario.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+        let dir = a.out_dir.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
+        let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
+        Ok(Self { axes, points, shard, base_text, dir, suffix })
     }
-    for s in &a.sets {
-        axes.push(Axis::parse(s)?);
+
+    fn file(&self, name: &str, ext: &str) -> PathBuf {
+        self.dir.join(format!("{name}{}.{ext}", self.suffix))
     }
-    let shard = match a.shard.as_deref() {
-        None => None,
-        Some("slurm") => Some(slurm_shard(&|k| std::env::var(k).ok())?),
-        Some(s) => Some(parse_shard(s)?),
-    };
-    // Check the base scenario before starting anything.
-    load(&a.scenario)?;
-    let stem = a.scenario.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-    let dir = a.out_dir.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
-    let csv_path = dir.join(format!("sweep{suffix}.csv"));
-    let md_path = dir.join(format!("sweep{suffix}.md"));
-    for p in [&csv_path, &md_path, &dir.join(format!("sweep{suffix}.json"))] {
+}
+
+pub(super) fn sweep(a: &SweepArgs, s: &Session) -> Result<()> {
+    let plan = Plan::new(a)?;
+    let (csv_path, md_path) = (plan.file("sweep", "csv"), plan.file("sweep", "md"));
+    for p in [&csv_path, &md_path, &plan.file("sweep", "json")] {
         if p.exists() && !a.force {
             bail!("{} exists; pass --force to overwrite it", p.display());
         }
     }
-    let jitters: Vec<Jitter> = a.jitters.iter().map(|j| Jitter::parse(j)).collect::<Result<_>>()?;
-    if a.runs == 0 {
-        bail!("--runs must be at least 1");
-    }
-    if !jitters.is_empty() && a.runs < 2 {
-        bail!("--jitter needs --runs N (N >= 2)");
-    }
-    let base_text =
-        std::fs::read_to_string(&a.scenario).with_context(|| format!("reading {}", a.scenario.display()))?;
-    let points = if jitters.is_empty() {
-        grid(&axes)?
-    } else {
-        monte_carlo(&base_text, grid(&axes)?, &jitters, a.runs, a.seed)?
-    };
-    let total = points.iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).count();
-    let bar = indicatif::ProgressBar::new(total as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, eta {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    std::fs::create_dir_all(&plan.dir).with_context(|| format!("creating {}", plan.dir.display()))?;
+    let total = plan.points.iter().filter(|p| plan.shard.is_none_or(|(i, n)| p.index % n == i)).count();
     // Under Slurm, the cores the job was given; elsewhere every core.
     let jobs = a
         .jobs
         .or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()))
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let mcap_dir = if a.mcap { Some(dir.as_path()) } else { None };
-    let n_points = points.len();
-    let rows = run_points(&a.scenario, points, shard, jobs, mcap_dir, interrupt, &|| bar.inc(1))?;
-    bar.finish_and_clear();
-    if let Some((i, n)) = shard {
+    let mcap_dir = if a.mcap { Some(plan.dir.as_path()) } else { None };
+    let progress = Progress::new(format!("sweep {}", a.scenario.display()), s.verbosity);
+    let done = AtomicUsize::new(0);
+    let tick = || {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress.update(d as f64 / total.max(1) as f64, Milestone::Yes, || format!("{d} of {total} points"));
+    };
+    let rows = run_points(&a.scenario, plan.points.clone(), plan.shard, jobs, mcap_dir, &s.interrupt, &tick)?;
+    progress.finish();
+    if let Some((i, n)) = plan.shard {
         // The manifest first: a table is only ever seen with the manifest that says what it is.
-        let sweep = format!(
-            "{} {} | {} | jitter {} | runs {} seed {}",
-            a.scenario.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned()),
-            fingerprint(base_text.as_bytes()),
-            axes.iter().map(|x| format!("{}={}", x.key, x.values.join(","))).collect::<Vec<_>>().join(" "),
-            a.jitters.join(" "),
-            a.runs,
-            a.seed
-        );
         let m = ShardManifest {
             shard: i,
             shards: n,
-            points: n_points,
+            points: plan.points.len(),
             indices: rows.iter().map(|r| r.index).collect(),
-            sweep,
+            sweep: definition(a, &plan),
         };
-        write_atomically(
-            &dir.join(format!("sweep{suffix}.json")),
-            serde_json::to_string_pretty(&m)?.as_bytes(),
-            Existing::Replace,
-        )?;
+        write_atomically(&plan.file("sweep", "json"), serde_json::to_string_pretty(&m)?.as_bytes(), Existing::Replace)?;
     }
     write_atomically(&csv_path, to_csv(&rows).as_bytes(), Existing::Replace)?;
     write_atomically(&md_path, to_markdown(&rows).as_bytes(), Existing::Replace)?;
     if a.json {
-        println!("{}", serde_json::to_string(&rows)?);
+        outln!("{}", serde_json::to_string(&rows)?)?;
     } else {
-        print!("{}", to_markdown(&rows));
-        eprintln!("wrote {} and {}", csv_path.display(), md_path.display());
+        super::output::text(&to_markdown(&rows))?;
+        s.note(format!("wrote {} and {}", csv_path.display(), md_path.display()));
     }
-    if !jitters.is_empty() {
+    if !a.jitters.is_empty() {
         let dist = distributions_markdown(&rows);
-        write_atomically(&dir.join(format!("distribution{suffix}.md")), dist.as_bytes(), Existing::Replace)?;
+        write_atomically(&plan.file("distribution", "md"), dist.as_bytes(), Existing::Replace)?;
         if !a.json {
-            println!("\nMonte Carlo, {} runs:\n{dist}", rows.len());
+            outln!("\nMonte Carlo, {} runs:\n{dist}", rows.len())?;
         }
     }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
-    if failed > 0 {
-        eprintln!("{failed} of {} points failed (see the error column)", rows.len());
-    }
-    Ok(())
+    failures(failed, rows.len(), &csv_path, a.allow_failed_points, s)
 }
 
-pub(super) fn sweep_merge(a: &MergeArgs) -> Result<()> {
+/// The sweep's definition, as a shard's manifest records it.
+fn definition(a: &SweepArgs, plan: &Plan) -> String {
+    format!(
+        "{} {} | {} | jitter {} | runs {} seed {}",
+        a.scenario.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned()),
+        fingerprint(plan.base_text.as_bytes()),
+        plan.axes.iter().map(|x| format!("{}={}", x.key, x.values.join(","))).collect::<Vec<_>>().join(" "),
+        a.jitters.join(" "),
+        a.runs,
+        a.seed
+    )
+}
+
+/// A table with failed points is an error (non-zero exit) unless the failures are the result.
+fn failures(failed: usize, rows: usize, table: &std::path::Path, allowed: bool, s: &Session) -> Result<()> {
+    if failed == 0 {
+        return Ok(());
+    }
+    if allowed {
+        s.note(format!(
+            "{failed} of {rows} points failed (the error column of {} says why); --allow-failed-points: exit 0",
+            table.display()
+        ));
+        return Ok(());
+    }
+    bail!(
+        "{failed} of {rows} points failed: the error column of {} says why (pass --allow-failed-points when failures are the result, e.g. a stability map)",
+        table.display()
+    )
+}
+
+pub(super) fn sweep_merge(a: &MergeArgs, s: &Session) -> Result<()> {
     let mut files = Vec::new();
     for p in &a.tables {
         if p.is_dir() {
@@ -226,8 +273,9 @@ pub(super) fn sweep_merge(a: &MergeArgs) -> Result<()> {
     }
     let merged = merge(&tables)?;
     write_atomically(&a.out, merged.as_bytes(), Existing::replace_if(a.force))?;
-    eprintln!("wrote {} ({} tables)", a.out.display(), tables.len());
-    Ok(())
+    s.note(format!("wrote {} ({} tables)", a.out.display(), tables.len()));
+    let (failed, rows) = failed_rows(&merged);
+    failures(failed, rows, &a.out, a.allow_failed_points, s)
 }
 
 /// `I/N` as the user wrote it.

@@ -7,6 +7,7 @@
 //! follows the run.
 
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -114,7 +115,11 @@ impl LiveView {
             .start_blocking()
             .with_context(|| format!("starting the live view on {}:{}", o.host, o.port))?;
         let port = server.port();
-        eprintln!("live view on ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)", o.host);
+        let _ = writeln!(
+            std::io::stderr(),
+            "live view on ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)",
+            o.host
+        );
         if o.wait_secs > 0.0 {
             let until = Instant::now() + Duration::from_secs_f64(o.wait_secs);
             while subs.0.load(Ordering::SeqCst) == 0 && Instant::now() < until && !o.interrupt.is_requested() {

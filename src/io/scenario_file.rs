@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::scenario::checks::invalid;
 use crate::closed_loop::scenario::{Loaded, ModelSpec, Scenario, ScenarioError};
 use crate::plant::beam::{BeamSpec, Damping};
@@ -27,7 +28,7 @@ fn resolve_model(spec: &ModelSpec, file: &str, dir: &Path) -> Result<(LinkModel,
             let model = crate::plant::urdf::load_urdf(&full)
                 .map_err(|source| ScenarioError::Model { file: file.into(), source })?;
             let text = std::fs::read_to_string(&full)
-                .map_err(|source| ScenarioError::Io { file: full.display().to_string(), source })?;
+                .map_err(|reason| ScenarioError::Io { file: full.display().to_string(), reason })?;
             Ok((model, text))
         }
         (None, Some(props)) => {
@@ -48,8 +49,20 @@ fn resolve_model(spec: &ModelSpec, file: &str, dir: &Path) -> Result<(LinkModel,
 /// Reads, checks and resolves a scenario file.
 pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|reason| ScenarioError::Io { file: file.clone(), reason })?;
     from_text(&text, path, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Reads a scenario file, applies `overrides` to its text (as `--set` on the command line; the
+/// text a run records is the edited one) and loads the result.
+pub fn load_with(path: &Path, overrides: &[Override]) -> Result<Loaded, ScenarioError> {
+    if overrides.is_empty() {
+        return load(path);
+    }
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|reason| ScenarioError::Io { file: file.clone(), reason })?;
+    let edited = apply(&text, overrides).map_err(|source| ScenarioError::Override { file, source })?;
+    from_text(&edited, path, path.parent().unwrap_or(Path::new(".")))
 }
 
 /// Checks and resolves scenario text; `path` names it in errors, `dir` resolves a relative URDF

@@ -2,6 +2,7 @@
 //! its target and is renamed into place when complete, so a failed run never leaves a truncated file
 //! under the requested name, and an existing file is replaced only when asked.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -108,9 +109,14 @@ fn clean_stale(dir: &Path, name: &str) {
             continue;
         }
         if !can_look {
-            eprintln!("warning: {} may be left over from an interrupted run", e.path().display());
+            let _ =
+                writeln!(std::io::stderr(), "warning: {} may be left over from an interrupted run", e.path().display());
         } else if !Path::new(&format!("/proc/{pid}")).exists() && std::fs::remove_file(e.path()).is_ok() {
-            eprintln!("removed {}, left by an interrupted run (process {pid})", e.path().display());
+            let _ = writeln!(
+                std::io::stderr(),
+                "removed {}, left by an interrupted run (process {pid})",
+                e.path().display()
+            );
         }
     }
 }

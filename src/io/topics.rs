@@ -9,7 +9,10 @@ use anyhow::{Context as _, Result};
 use serde::Serialize;
 use serde_json::json;
 
-use crate::closed_loop::sample::LoopSample;
+use flexlink_controller::{Command, Reference};
+
+use crate::closed_loop::actuator::ActuatorOutput;
+use crate::closed_loop::sample::{LoopSample, SensorSample, Truth};
 use crate::plant::model::LinkModel;
 use foxglove::messages::{
     Color, CubePrimitive, Duration, FrameTransform, FrameTransforms, Pose, Quaternion, SceneEntity, SceneUpdate,
@@ -305,31 +308,22 @@ pub fn json_topics() -> [(&'static str, &'static str, Vec<u8>); 5] {
     ]
 }
 
-/// The JSON messages of one control sample, in the order of `json_topics`: `put(topic, bytes)` is
-/// called once per topic with the message serialised into `buf`.
-pub fn json_messages(
-    s: &LoopSample,
-    buf: &mut Vec<u8>,
-    mut put: impl FnMut(&'static str, &[u8]) -> Result<()>,
-) -> Result<()> {
-    let r = &s.reference;
-    emit(
-        buf,
-        &mut put,
-        "/reference",
-        &ReferenceMsg {
+impl ReferenceMsg {
+    /// The message of a reference sample.
+    pub fn of(r: &Reference<f64>) -> Self {
+        Self {
             theta_d_rad: r.pos_rad,
             theta_d_dot_radps: r.vel_radps,
             theta_d_ddot_radps2: r.acc_radps2,
             theta_d_dddot_radps3: r.jerk_radps3,
-        },
-    )?;
-    let t = &s.truth;
-    emit(
-        buf,
-        &mut put,
-        "/state",
-        &StateMsg {
+        }
+    }
+}
+
+impl<'a> StateMsg<'a> {
+    /// The message of a sample's ground truth.
+    pub fn of(t: &'a Truth) -> Self {
+        Self {
             hub_angle_rad: t.q[0],
             hub_velocity_radps: t.qd[0],
             hub_acceleration_radps2: t.qdd[0],
@@ -338,28 +332,28 @@ pub fn json_messages(
             tip_deflection_m: t.tip.deflection_m,
             tip_accel_tangential_mps2: t.tip.tangential_mps2,
             tip_accel_radial_mps2: t.tip.radial_mps2,
-        },
-    )?;
-    let sn = &s.sensors;
-    emit(
-        buf,
-        &mut put,
-        "/sensors",
-        &SensorsMsg {
-            timestamp_us: sn.timestamp_us,
-            encoder_count: sn.encoder_count,
-            hub_angle_rad: sn.hub_angle_rad,
-            accel_counts: sn.accel_counts,
-            tip_accel_mps2: sn.tip_accel_mps2,
-        },
-    )?;
-    let c = &s.command;
-    let e = &c.terms.estimates;
-    emit(
-        buf,
-        &mut put,
-        "/control",
-        &ControlMsg {
+        }
+    }
+}
+
+impl SensorsMsg {
+    /// The message of what the controller saw.
+    pub fn of(s: &SensorSample) -> Self {
+        Self {
+            timestamp_us: s.timestamp_us,
+            encoder_count: s.encoder_count,
+            hub_angle_rad: s.hub_angle_rad,
+            accel_counts: s.accel_counts,
+            tip_accel_mps2: s.tip_accel_mps2,
+        }
+    }
+}
+
+impl<'a> ControlMsg<'a> {
+    /// The message of a command and the controller's learned parameters.
+    pub fn of(c: &Command<f64>, weights: &'a [f64]) -> Self {
+        let e = &c.terms.estimates;
+        Self {
             u: c.u,
             u_unlimited: c.u_unlimited,
             saturated: c.saturated,
@@ -385,22 +379,36 @@ pub fn json_messages(
             est_phi_dot_radps: e.phi_dot_radps,
             est_phi_ddot_radps2: e.phi_ddot_radps2,
             dt_secs: e.dt_secs,
-            weights: Cow::Borrowed(&s.weights),
-        },
-    )?;
-    let a = &s.actuator;
-    emit(
-        buf,
-        &mut put,
-        "/actuator",
-        &ActuatorMsg {
+            weights: Cow::Borrowed(weights),
+        }
+    }
+}
+
+impl ActuatorMsg {
+    /// The message of what the actuator did.
+    pub fn of(a: &ActuatorOutput) -> Self {
+        Self {
             voltage_v: a.voltage_v,
             drive_torque_nm: a.drive_torque_nm,
             friction_torque_nm: a.friction_torque_nm,
             hub_torque_nm: a.hub_torque_nm,
             stuck: a.stuck,
-        },
-    )
+        }
+    }
+}
+
+/// The JSON messages of one control sample, in the order of `json_topics`: `put(topic, bytes)` is
+/// called once per topic with the message serialised into `buf`.
+pub fn json_messages(
+    s: &LoopSample,
+    buf: &mut Vec<u8>,
+    mut put: impl FnMut(&'static str, &[u8]) -> Result<()>,
+) -> Result<()> {
+    emit(buf, &mut put, "/reference", &ReferenceMsg::of(&s.reference))?;
+    emit(buf, &mut put, "/state", &StateMsg::of(&s.truth))?;
+    emit(buf, &mut put, "/sensors", &SensorsMsg::of(&s.sensors))?;
+    emit(buf, &mut put, "/control", &ControlMsg::of(&s.command, &s.weights))?;
+    emit(buf, &mut put, "/actuator", &ActuatorMsg::of(&s.actuator))
 }
 
 fn emit<T: Serialize>(

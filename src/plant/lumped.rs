@@ -262,8 +262,7 @@ impl TwoDof {
             StiffnessRule::ThreeEiOverL => 3.0 * ei_l,
             StiffnessRule::ClampedFirstMode => 4.1208 * ei_l,
             StiffnessRule::FreeFirstMode => {
-                let f = super::continuum::EulerBernoulli { props: *props }
-                    .frequencies_hz(1, super::continuum::HubCondition::Free)[0];
+                let f = super::continuum::EulerBernoulli { props: *props }.frequencies_hz(1, HubCondition::Free)[0];
                 let w = 2.0 * std::f64::consts::PI * f;
                 w * w * jh * jl / (jh + jl)
             }

@@ -418,6 +418,59 @@ fn boxes(link: &urdf_rs::Link, world_from_link: &Isometry3<f64>) -> Vec<BoxVisua
         .collect()
 }
 
+/// A movable joint after the hub, as the walk found it.
+struct Movable<'a> {
+    joint: &'a urdf_rs::Joint,
+    /// How errors name it.
+    element: &'a str,
+    /// Its position at rest (world frame).
+    position: Vector3<f64>,
+    /// Its axis (world frame, unit).
+    axis: Vector3<f64>,
+    /// Its damping (N m s/rad).
+    damping: f64,
+}
+
+/// An elastic joint: it turns about the hub's axis, in the same sense, and carries a spring.
+fn elastic_joint(
+    m: &Movable,
+    hub_axis: &Vector3<f64>,
+    extras: &Extras,
+    file: &str,
+) -> Result<ElasticJoint, ModelError> {
+    let (aw, element) = (m.axis, m.element);
+    if aw.cross(hub_axis).norm() > 1e-9 || aw.dot(hub_axis) < 0.0 {
+        return Err(invalid(
+            file,
+            element,
+            format!(
+                "turns about {:?}, the hub about {:?}: every joint must turn about one common axis, in the same sense",
+                aw.as_slice(),
+                hub_axis.as_slice()
+            ),
+        ));
+    }
+    let Some(&(k, r)) = extras.springs.get(&m.joint.name) else {
+        return Err(invalid(
+            file,
+            element,
+            "elastic joint has no spring: add <gazebo reference=\"...\"><springStiffness>",
+        ));
+    };
+    check_finite(file, element, "springStiffness/springReference", &[k, r])?;
+    if k < 0.0 {
+        return Err(invalid(file, element, format!("spring stiffness {k} N m/rad must be >= 0")));
+    }
+    let pos = m.position;
+    Ok(ElasticJoint {
+        name: m.joint.name.clone(),
+        position_m: [pos.x, pos.y, pos.z],
+        stiffness_nm_per_rad: k,
+        damping_nms_per_rad: m.damping,
+        spring_reference_rad: r,
+    })
+}
+
 /// Walks the chain, composing rest poses (all joint angles zero): the first movable joint is the
 /// hub, every later one elastic (a spring, the hub's axis); fixed joints merge their link into the
 /// body before them.
@@ -463,31 +516,8 @@ fn walk_chain(
                     ));
                 }
             } else {
-                if aw.cross(&hub_axis).norm() > 1e-9 || aw.dot(&hub_axis) < 0.0 {
-                    return Err(invalid(
-                        file,
-                        &element,
-                        format!("turns about {:?}, the hub about {:?}: every joint must turn about one common axis, in the same sense", aw.as_slice(), hub_axis.as_slice()),
-                    ));
-                }
-                let Some(&(k, r)) = extras.springs.get(&j.name) else {
-                    return Err(invalid(
-                        file,
-                        &element,
-                        "elastic joint has no spring: add <gazebo reference=\"...\"><springStiffness>",
-                    ));
-                };
-                check_finite(file, &element, "springStiffness/springReference", &[k, r])?;
-                if k < 0.0 {
-                    return Err(invalid(file, &element, format!("spring stiffness {k} N m/rad must be >= 0")));
-                }
-                elastic.push(ElasticJoint {
-                    name: j.name.clone(),
-                    position_m: [pos.x, pos.y, pos.z],
-                    stiffness_nm_per_rad: k,
-                    damping_nms_per_rad: damping,
-                    spring_reference_rad: r,
-                });
+                let joint = Movable { joint: j, element: &element, position: pos, axis: aw, damping };
+                elastic.push(elastic_joint(&joint, &hub_axis, extras, file)?);
             }
             let mass = body_mass(child, &world_from_child, extras, file)?.ok_or_else(|| {
                 invalid(

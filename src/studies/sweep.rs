@@ -20,7 +20,7 @@ use crate::closed_loop::overrides::{apply, Override, OverrideError};
 use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::scenario::Loaded;
 use crate::io::mcap::{McapRecorder, RunInfo};
-use crate::io::scenario_file::from_text;
+use crate::io::scenario_file::{from_text, from_text_without_replay};
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
 use crate::plant::lumped::LumpedModel;
 
@@ -102,12 +102,8 @@ pub struct Row {
 }
 
 fn modes(l: &Loaded) -> (Vec<f64>, Vec<f64>) {
-    let lumped: Vec<f64> = LumpedModel::from_model(&l.model)
-        .modes(crate::plant::model::HubCondition::Free)
-        .hz()
-        .into_iter()
-        .take(3)
-        .collect();
+    let lumped: Vec<f64> =
+        LumpedModel::from_model(&l.model).modes(HubCondition::Free).hz().into_iter().take(3).collect();
     let beam = l.model.beam.map(|mut p| {
         // The plant's hub carries the drive's reflected rotor too.
         p.hub_inertia_kgm2 += l.scenario.actuator.reflected_inertia_kgm2();
@@ -175,6 +171,24 @@ fn simulate_point(
     let s = run(&loaded, &mut [&mut rec], Hooks::interruptible(interrupt))?.summary;
     rec.finish()?;
     Ok((loaded, s))
+}
+
+/// Checks every point before any runs: its overrides apply to the base scenario (keys that are
+/// tables, `--elements` against a URDF model) and the result is a valid scenario (unknown keys,
+/// wrong types, ranges), with the same error a scenario file would get, prefixed by the point.
+/// Nothing is run and nothing is written.
+pub fn check_points(scenario: &Path, points: &[Point]) -> Result<()> {
+    let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+    let dir = scenario.parent().unwrap_or(Path::new("."));
+    let describe =
+        |p: &Point| p.overrides.iter().map(|o| format!("{}={}", o.key, o.value_text())).collect::<Vec<_>>().join(" ");
+    for p in points {
+        let text = apply(&base, &p.overrides)
+            .with_context(|| format!("{}: point {} ({})", scenario.display(), p.index, describe(p)))?;
+        from_text_without_replay(&text, scenario, dir)
+            .with_context(|| format!("point {} ({})", p.index, describe(p)))?;
+    }
+    Ok(())
 }
 
 /// Runs the points of `grid(axes)` that belong to `shard = (i, n)` on `jobs` threads; `tick` is

@@ -193,6 +193,15 @@ pub fn row_indices(name: &str, text: &str) -> Result<Vec<usize>> {
         .collect()
 }
 
+/// `(rows whose error cell is not empty, rows)` of a sweep table (CSV text).
+pub fn failed_rows(text: &str) -> (usize, usize) {
+    let mut lines = text.lines();
+    let header = lines.next().map(split_csv_line).unwrap_or_default();
+    let Some(col) = header.iter().position(|h| h == "error") else { return (0, 0) };
+    let rows: Vec<Vec<String>> = lines.filter(|l| !l.is_empty()).map(split_csv_line).collect();
+    (rows.iter().filter(|r| r.get(col).is_some_and(|c| !c.is_empty())).count(), rows.len())
+}
+
 /// Joins shard tables (CSV text, each with its header) into one, sorted by point index; refuses
 /// tables with different columns or a point that appears twice.
 pub fn merge(tables: &[(String, String)]) -> Result<String> {

@@ -165,13 +165,21 @@ pub struct Scenario {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
-    /// Unreadable file.
-    #[error("{file}: cannot read: {source}")]
+    /// Unreadable file. (The OS reason is in the message, not a source, so it is said once.)
+    #[error("{file}: cannot read: {reason}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        reason: std::io::Error,
+    },
+    /// An override (`--set`) that cannot be applied to the file.
+    #[error("{file}: {source}")]
+    Override {
+        /// The file.
+        file: String,
+        /// Why.
+        source: crate::closed_loop::overrides::OverrideError,
     },
     /// TOML syntax, unknown key or wrong type (the message names line, column and key).
     #[error("{file}: {message}")]

@@ -60,7 +60,7 @@ pub use validation::{assess, Spread, TargetFit};
 
 use crate::closed_loop::interrupt::Interrupt;
 use identifiability::hessian;
-use search::{halton, simplex_search, Problem};
+use search::{multi_start, Descent, Problem};
 use validation::uncertainty_spread;
 
 /// One start of the multi-start search.
@@ -138,43 +138,23 @@ pub fn calibrate(
         interrupt,
     };
     let n = fit.len();
-    // The starts: the centre, then Halton points over the box.
-    let primes = [2u32, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
-    let starts: Vec<Vec<f64>> = std::iter::once(vec![0.5; n])
-        .chain((1..options.starts.max(1) as u32).map(|k| (0..n).map(|d| halton(k, primes[d % primes.len()])).collect()))
-        .collect();
-    // Each start's share of the evaluations, a fifth kept for the polish; Nelder-Mead takes about
-    // two evaluations an iteration.
-    let share = (options.max_evals * 4 / 5 / starts.len()).max(2 * n + 2);
-    let runs: Vec<Result<(Vec<f64>, f64, usize)>> =
-        starts.par_iter().map(|s| simplex_search(problem(options.budget_secs), s, 0.15, (share / 2) as u64)).collect();
-    let mut results = Vec::with_capacity(starts.len());
-    let mut search_evals = 0;
-    for (s, r) in starts.iter().zip(runs) {
-        let (to, cost, evals) = r?;
-        search_evals += evals;
-        results.push((s.clone(), to, cost));
-    }
+    let searched = multi_start(&problem, options, n)?;
     if interrupt.is_requested() {
         bail!("the calibration was interrupted during its search");
     }
-    let best_start = (0..results.len()).min_by(|&a, &b| results[a].2.total_cmp(&results[b].2)).unwrap_or(0);
-    let polish_iters = ((options.max_evals.saturating_sub(search_evals)) / 2).max(n + 1) as u64;
-    let (best, _, evals) = simplex_search(problem(options.budget_secs), &results[best_start].1, 0.02, polish_iters)?;
-    search_evals += evals;
+    let best = searched.best;
     // The Hessian and the reports are not cut by the budget.
     let report = problem(f64::INFINITY);
     let curvature = hessian(&report, &best);
     let c0 = curvature.c0;
     // The best basin: the starts that ended within 2% of the best of them (the polish may go
     // deeper from the best one).
-    let best_start_cost = results[best_start].2;
-    let within: Vec<&(Vec<f64>, Vec<f64>, f64)> =
-        results.iter().filter(|r| r.2 <= best_start_cost * 1.02 + 1e-12).collect();
+    let best_start_cost = searched.descents[searched.best_start].cost;
+    let within: Vec<&Descent> = searched.descents.iter().filter(|d| d.cost <= best_start_cost * 1.02 + 1e-12).collect();
     let basin_spread = (0..n)
         .map(|i| {
             let v = fit[i].value(best[i]).abs().max(1e-12);
-            let rel: Vec<f64> = within.iter().map(|r| fit[i].value(r.1[i]) / v - 1.0).collect();
+            let rel: Vec<f64> = within.iter().map(|d| fit[i].value(d.to[i]) / v - 1.0).collect();
             (rel.iter().copied().fold(f64::INFINITY, f64::min), rel.iter().copied().fold(f64::NEG_INFINITY, f64::max))
         })
         .collect();
@@ -195,12 +175,13 @@ pub fn calibrate(
         weakest_combination: curvature.weakest_combination.clone(),
         weakest_uncertainty: curvature.weakest_uncertainty,
         cost: c0,
-        starts: results
+        starts: searched
+            .descents
             .iter()
-            .map(|(s, to, c)| StartResult {
-                from: fit.iter().zip(s).map(|(p, &x)| p.value(x)).collect(),
-                to: fit.iter().zip(to).map(|(p, &x)| p.value(x)).collect(),
-                cost: *c,
+            .map(|d| StartResult {
+                from: fit.iter().zip(&d.from).map(|(p, &x)| p.value(x)).collect(),
+                to: fit.iter().zip(&d.to).map(|(p, &x)| p.value(x)).collect(),
+                cost: d.cost,
             })
             .collect(),
         starts_in_best_basin: within.len(),
@@ -208,7 +189,7 @@ pub fn calibrate(
         targets: fits,
         validations,
         spreads,
-        evaluations: search_evals + report.evals.load(Ordering::Relaxed),
+        evaluations: searched.evals + report.evals.load(Ordering::Relaxed),
         wall_secs: started.elapsed().as_secs_f64(),
     })
 }

@@ -147,3 +147,54 @@ pub(super) fn simplex_search(problem: Problem, start: &[f64], size: f64, iters: 
     let evals = res.problem.problem.as_ref().map_or(0, |p| p.evals.load(Ordering::Relaxed));
     Ok((best, cost, evals))
 }
+
+/// One start's descent, in normalised coordinates.
+pub(super) struct Descent {
+    /// Where it started.
+    pub(super) from: Vec<f64>,
+    /// Where it ended.
+    pub(super) to: Vec<f64>,
+    /// Its final cost.
+    pub(super) cost: f64,
+}
+
+/// What the multi-start search found.
+pub(super) struct Searched {
+    /// Every start's descent, in order.
+    pub(super) descents: Vec<Descent>,
+    /// The index of the best descent.
+    pub(super) best_start: usize,
+    /// The best descent's end polished by a second, finer simplex.
+    pub(super) best: Vec<f64>,
+    /// Evaluations the search used.
+    pub(super) evals: usize,
+}
+
+/// The multi-start search: from the centre of the box and Halton points over it, each start's
+/// simplex within its share of the evaluations (a fifth kept for the polish), in parallel; then
+/// the best end point polished. `problem(budget)` makes the problem with a wall-time budget.
+pub(super) fn multi_start<'a>(
+    problem: &(dyn Fn(f64) -> Problem<'a> + Sync),
+    options: &Options,
+    n: usize,
+) -> Result<Searched> {
+    let primes = [2u32, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+    let starts: Vec<Vec<f64>> = std::iter::once(vec![0.5; n])
+        .chain((1..options.starts.max(1) as u32).map(|k| (0..n).map(|d| halton(k, primes[d % primes.len()])).collect()))
+        .collect();
+    // Nelder-Mead takes about two evaluations an iteration.
+    let share = (options.max_evals * 4 / 5 / starts.len()).max(2 * n + 2);
+    let runs: Vec<Result<(Vec<f64>, f64, usize)>> =
+        starts.par_iter().map(|s| simplex_search(problem(options.budget_secs), s, 0.15, (share / 2) as u64)).collect();
+    let mut descents = Vec::with_capacity(starts.len());
+    let mut evals = 0;
+    for (from, r) in starts.into_iter().zip(runs) {
+        let (to, cost, e) = r?;
+        evals += e;
+        descents.push(Descent { from, to, cost });
+    }
+    let best_start = (0..descents.len()).min_by(|&a, &b| descents[a].cost.total_cmp(&descents[b].cost)).unwrap_or(0);
+    let polish_iters = ((options.max_evals.saturating_sub(evals)) / 2).max(n + 1) as u64;
+    let (best, _, e) = simplex_search(problem(options.budget_secs), &descents[best_start].to, 0.02, polish_iters)?;
+    Ok(Searched { descents, best_start, best, evals: evals + e })
+}
