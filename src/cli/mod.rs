@@ -7,6 +7,7 @@ use crate::closed_loop::interrupt::Interrupt;
 
 mod calibrate;
 mod compare;
+mod linearize;
 mod model;
 mod modes;
 pub mod output;
@@ -18,6 +19,7 @@ mod sweep;
 
 pub use calibrate::CalibrateArgs;
 pub use compare::CompareArgs;
+pub use linearize::LinearizeArgs;
 pub use model::{BeamArgs, ModelCommand};
 pub use modes::ModesArgs;
 pub use plot::PlotArgs;
@@ -75,6 +77,8 @@ pub enum Command {
     Compare(CompareArgs),
     /// Fit scenario parameters to logged experiments: the plant alone in windows, the closed loop, or the law alone.
     Calibrate(CalibrateArgs),
+    /// The plant as a linear model (A, B, C, D; continuous and ZOH at the control period) as .npz or .json.
+    Linearize(LinearizeArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
     Pulse(PulseArgs),
@@ -94,6 +98,7 @@ pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
         Command::Calibrate(a) => calibrate::calibrate_cmd(a, &s),
         Command::Compare(a) => compare::compare_runs(a, &s),
         Command::SweepMerge(a) => sweep::sweep_merge(a, &s),
+        Command::Linearize(a) => linearize::linearize_cmd(a, &s),
         Command::Modes(a) => modes::modes(a),
         Command::Pulse(a) => pulse::pulse(a),
     }

@@ -4,7 +4,7 @@
 //! Owns the one scenario schema ([`scenario`], with its sections in [`sensors`], [`actuator`],
 //! [`controllers`]) and the overrides applied to it ([`overrides`]), the loop's clock ([`clock`]),
 //! the loop itself, steppable from outside ([`sim`]), a whole run driven by a controller ([`run`]),
-//! stop requests ([`interrupt`]), what a sample carries out of it ([`sample`]), the one set of
+//! stop requests ([`interrupt`]), the plant as a linear model to design on ([`linear`]), what a sample carries out of it ([`sample`]), the one set of
 //! metric definitions ([`metrics`]) and the columns of a run's record ([`runlog`]). It reads and
 //! writes no files and never looks inside a controller.
 
@@ -12,6 +12,7 @@ pub mod actuator;
 pub mod clock;
 pub mod controllers;
 pub mod interrupt;
+pub mod linear;
 pub mod metrics;
 pub mod overrides;
 pub mod run;

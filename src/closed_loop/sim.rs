@@ -108,7 +108,8 @@ pub struct Observation {
     pub t_secs: f64,
     /// What the controller may see: the encoder and the accelerometer as the hardware gives them.
     pub sensors: SensorSample,
-    /// The reference at this sample.
+    /// The reference as a controller gets it: at the measurement's own time (whole microseconds),
+    /// as the controller crate's `control_step` evaluates it on the rig.
     pub reference: Reference<f64>,
     /// The truth, apart.
     pub truth: TrueSample,
@@ -173,6 +174,8 @@ struct State {
     dt_max_ns: u64,
     /// The tip's distance from the hub axis (the lumped model's range check).
     reach_m: f64,
+    /// The hub damping the plant integrates itself (N m s/rad): see [`State::new`].
+    plant_damping: f64,
     /// The control sample waiting for its command.
     current: Option<Observation>,
     /// The previous control sample's time (s), for a bare command's sample time.
@@ -245,7 +248,7 @@ impl<L: Borrow<Loaded>> Sim<L> {
             st.current = Some(obs);
             return Err(RunError::Command { time_secs: obs.t_secs, value: applied.u, reason: "not a finite number" });
         }
-        st.record_sample(&obs, &applied, recorders)?;
+        st.record_sample(sc, &obs, &applied, recorders)?;
         st.last_sample_secs = Some(obs.t_secs);
         st.clock.schedule_next_control(&sc.timing, &mut st.rng);
         st.run_to_next_sample(sc)?;
@@ -272,7 +275,13 @@ impl State {
         let inset = sc.sensors.accel.inset_m;
         let mut plant = match sc.physics.backend {
             Backend::Rapier => Plant::rapier(model, sc.chain_params(dt_max), inset)?,
-            Backend::Lumped => Plant::lumped(model, dt_max, inset)?,
+            Backend::Lumped => Plant::lumped(model, dt_max, inset, sc.actuator.rate_damping_nms())?,
+        };
+        // The lumped plant integrates the actuator's rate-linear torque itself: the torque handed to
+        // it gets that part back, so that at each step's start the two add up to the actuator's.
+        let plant_damping = match sc.physics.backend {
+            Backend::Lumped => sc.actuator.rate_damping_nms(),
+            Backend::Rapier => 0.0,
         };
         let mut actuator = Actuator::new(sc.actuator, mobility);
         let mut u_applied = 0.0;
@@ -299,6 +308,7 @@ impl State {
             metrics: Metrics::default(),
             dt_max_ns: secs_to_ns(dt_max).max(1),
             reach_m: (model.tip_m[0].powi(2) + model.tip_m[1].powi(2)).sqrt(),
+            plant_damping,
             current: None,
             last_sample_secs: None,
             started: Instant::now(),
@@ -360,7 +370,7 @@ impl State {
             let keep = if at(self.clock.next_sensor().0) < end { StepStart::Keep } else { StepStart::Forget };
             let omega = self.plant.hub_rate_radps();
             self.last_act = self.actuator.step(self.u_applied, omega, h);
-            self.plant.step(self.last_act.hub_torque_nm, h, keep);
+            self.plant.step(self.last_act.hub_torque_nm + self.plant_damping * omega, h, keep);
             if sc.physics.backend == Backend::Rapier {
                 self.check_divergence(sc, t0 as f64 * 1e-9 + k as f64 * h)?;
             }
@@ -425,13 +435,15 @@ impl State {
         }
         let reads = self.plant.reads();
         let sensors = self.read_sensors(sc, t_ns, reads.hub_angle_rad);
-        Ok(Observation { t_secs: t, sensors, reference: sc.reference.sample::<f64>(t), truth: reads.into() })
+        let reference = sc.reference.sample::<f64>(sensors.timestamp_us as f64 * 1e-6);
+        Ok(Observation { t_secs: t, sensors, reference, truth: reads.into() })
     }
 
     /// The command of a control sample to the actuator (now or after the latency), the truth to
     /// the metrics and the sample to the recorders (the full state only when one of them reads it).
     fn record_sample(
         &mut self,
+        sc: &Scenario,
         obs: &Observation,
         applied: &Applied,
         recorders: &mut [&mut dyn Recorder],
@@ -443,7 +455,8 @@ impl State {
         } else {
             self.clock.pending.push_back((t_ns + self.clock.latency_ns, u));
         }
-        let reference = obs.reference;
+        // The metrics and the record take the reference at the sample's exact time.
+        let reference = sc.reference.sample::<f64>(t);
         let truth = &obs.truth;
         self.metrics.push(t, reference.pos_rad - truth.hub_angle_rad, u, truth.tip_deflection_m, truth.tip_accel_mps2);
         self.metrics.push_measured(t, reference.pos_rad - applied.command.terms.estimates.theta_rad);

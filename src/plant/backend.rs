@@ -114,9 +114,13 @@ impl Plant {
         Ok(Self::with(model, Engine::Rapier(Box::new(RapierChain::new(model, params)?)), inset_m))
     }
 
-    /// The lumped model of `model`, its usual step `dt_secs`.
-    pub fn lumped(model: &LinkModel, dt_secs: f64, inset_m: f64) -> Result<Self, PlantError> {
-        let sim = ModalStepper::new(LumpedModel::from_model(model), dt_secs)?;
+    /// The lumped model of `model`, its usual step `dt_secs`, with `hub_damping_nms` added to the
+    /// hub's damping (the part of the actuator linear in the hub rate, integrated exactly here;
+    /// the caller takes it out of the torque it applies).
+    pub fn lumped(model: &LinkModel, dt_secs: f64, inset_m: f64, hub_damping_nms: f64) -> Result<Self, PlantError> {
+        let mut lumped = LumpedModel::from_model(model);
+        lumped.damping[0] += hub_damping_nms;
+        let sim = ModalStepper::new(lumped, dt_secs)?;
         Ok(Self::with(model, Engine::Lumped(Box::new(sim)), inset_m))
     }
 

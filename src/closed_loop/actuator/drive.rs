@@ -97,6 +97,36 @@ impl DriveParams {
         }
     }
 
+    /// A DC motor's `(beta_m, beta_m k_m K_g)`: torque per volt at rest (N m/V) and its back-EMF
+    /// damping (N m s/rad); `(0, 0)` for the other drives.
+    pub fn motor_constants(&self) -> (f64, f64) {
+        match *self {
+            DriveParams::DcMotor {
+                resistance_ohm,
+                torque_constant_nm_per_a,
+                back_emf_v_per_radps,
+                gear_ratio,
+                motor_efficiency,
+                gear_efficiency,
+                ..
+            } => {
+                let beta = motor_efficiency * gear_efficiency * gear_ratio * torque_constant_nm_per_a / resistance_ohm;
+                (beta, beta * back_emf_v_per_radps * gear_ratio)
+            }
+            DriveParams::FirstOrder { .. } | DriveParams::Linear { .. } => (0.0, 0.0),
+        }
+    }
+
+    /// The damping the drive puts on the hub without a lag between (N m s/rad): a DC motor's
+    /// back-EMF, a lag-free linear drive's damping; 0 when the drive's torque passes a lag.
+    pub fn direct_damping_nms(&self) -> f64 {
+        match *self {
+            DriveParams::DcMotor { .. } => self.motor_constants().1,
+            DriveParams::Linear { damping_nms_per_rad, lag_secs, .. } if lag_secs == 0.0 => damping_nms_per_rad,
+            DriveParams::Linear { .. } | DriveParams::FirstOrder { .. } => 0.0,
+        }
+    }
+
     /// Inertia the drive adds to the hub (kg m^2): the reflected rotor.
     pub fn reflected_inertia_kgm2(&self) -> f64 {
         match *self {

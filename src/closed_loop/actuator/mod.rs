@@ -65,6 +65,13 @@ impl ActuatorParams {
     pub fn reflected_inertia_kgm2(&self) -> f64 {
         self.drive.reflected_inertia_kgm2()
     }
+
+    /// The part of the hub torque linear in the hub rate, `-c omega` with this `c` (N m s/rad): the
+    /// drive's damping when no lag stands between (back-EMF) and viscous friction. The lumped
+    /// backend integrates it exactly inside the plant (docs/physics.md#the-actuator).
+    pub fn rate_damping_nms(&self) -> f64 {
+        self.drive.direct_damping_nms() + self.friction.viscous_nms_per_rad
+    }
 }
 
 /// What the actuator did over one physics step.
