@@ -6,7 +6,7 @@
 //! - the as-run intelligent experiment (rig model N = 16) on the lumped backend, its clock replayed
 //!   from the published log.
 //!
-//! `python3 benches/cost_table.py` turns the medians into the README's cost table with fitted
+//! `python3 tools/bench/cost_table.py` turns the medians into the README's cost table with fitted
 //! growth exponents.
 
 use flexlink::io::staged::Existing;

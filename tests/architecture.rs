@@ -97,9 +97,12 @@ fn files() -> Vec<(Vec<String>, String)> {
     files.iter().filter_map(|f| module_path(&src, f).map(|m| (m, code(&std::fs::read_to_string(f).unwrap())))).collect()
 }
 
+/// A unit's files: each one's module path and code.
+type UnitFiles = Vec<(Vec<String>, String)>;
+
 /// The code of every unit, its nested files together.
-fn sources() -> BTreeMap<(String, String), Vec<(Vec<String>, String)>> {
-    let mut out: BTreeMap<(String, String), Vec<(Vec<String>, String)>> = BTreeMap::new();
+fn sources() -> BTreeMap<(String, String), UnitFiles> {
+    let mut out: BTreeMap<(String, String), UnitFiles> = BTreeMap::new();
     for (path, code) in files() {
         out.entry(unit(&path)).or_default().push((path, code));
     }

@@ -68,9 +68,18 @@ enum Kind {
     Link,
 }
 
+/// What a file is, for what it can link.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Text {
+    /// Markdown: names documents and links them.
+    Markdown,
+    /// Code and the rest: names documents only.
+    Other,
+}
+
 /// Every `NAME.md#anchor` a text names, and every `](target)` link of a Markdown file:
 /// `(kind, target, anchor)`.
-fn references(text: &str, markdown: bool) -> Vec<(Kind, String, Option<String>)> {
+fn references(text: &str, kind: Text) -> Vec<(Kind, String, Option<String>)> {
     let mut out = Vec::new();
     for (i, _) in text.match_indices(".md#") {
         let start = text[..i].rfind(|c: char| !(c.is_alphanumeric() || "/_.-".contains(c))).map_or(0, |j| j + 1);
@@ -79,7 +88,7 @@ fn references(text: &str, markdown: bool) -> Vec<(Kind, String, Option<String>)>
             .map_or(text.len(), |j| i + 4 + j);
         out.push((Kind::Named, text[start..i + 3].to_string(), Some(text[i + 4..end].to_string())));
     }
-    if markdown {
+    if kind == Text::Markdown {
         let mut fenced = false;
         for line in text.lines() {
             if line.trim_start().starts_with("```") {
@@ -119,8 +128,8 @@ fn broken(root: &Path) -> Vec<String> {
         if text.contains("physics.md section") {
             problems.push(format!("{rel}: names a numbered section of physics.md; name its anchor instead"));
         }
-        let markdown = rel.ends_with(".md");
-        for (kind, target, anchor) in references(&text, markdown) {
+        let text_kind = if rel.ends_with(".md") { Text::Markdown } else { Text::Other };
+        for (kind, target, anchor) in references(&text, text_kind) {
             // Same-file anchors (`#x`), files relative to the referring one, or (named) to the root.
             let path = if target.is_empty() {
                 file.clone()

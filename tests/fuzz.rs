@@ -68,7 +68,16 @@ fn edits() -> impl Strategy<Value = Vec<Edit>> {
 }
 
 /// `text` with the edits applied; XML values are the quoted attribute values.
-fn apply(text: &str, edits: &[Edit], xml: bool) -> String {
+/// Where a file keeps its values.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Values {
+    /// After `=` (TOML).
+    Toml,
+    /// In quoted attributes (XML).
+    Xml,
+}
+
+fn apply(text: &str, edits: &[Edit], values: Values) -> String {
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     for e in edits {
         if lines.is_empty() {
@@ -79,7 +88,7 @@ fn apply(text: &str, edits: &[Edit], xml: bool) -> String {
             Edit::Value { line, value, k } => {
                 let l = &mut lines[line % n];
                 let v = VALUES[value];
-                if xml {
+                if values == Values::Xml {
                     // The k-th attribute value "..." of the line.
                     let quotes: Vec<usize> = l.match_indices('"').map(|(i, _)| i).collect();
                     if quotes.len() >= 2 {
@@ -136,7 +145,7 @@ fn mutated_scenarios_load_or_fail_clearly_and_never_hang() {
     let (valid, errors, ran) = (Cell::new(0), Cell::new(0), Cell::new(0));
     runner(2000, 1)
         .run(&edits(), |e| {
-            let mutated = apply(&text, &e, false);
+            let mutated = apply(&text, &e, Values::Toml);
             match flexlink::io::scenario_file::from_text(&mutated, &file, &dir) {
                 Err(err) => {
                     let msg = err.to_string();
@@ -182,7 +191,7 @@ fn mutated_urdfs_load_or_fail_clearly() {
     let (valid, errors) = (Cell::new(0), Cell::new(0));
     runner(2000, 2)
         .run(&edits(), |e| {
-            let mutated = apply(&text, &e, true);
+            let mutated = apply(&text, &e, Values::Xml);
             match flexlink::plant::urdf::parse_urdf(&mutated, "paper-rig-n16.urdf") {
                 Err(err) => {
                     let msg = err.to_string();
@@ -221,7 +230,7 @@ fn mutated_logs_read_or_fail_clearly() {
         .run(&edits(), |e| {
             let mutated: String = {
                 let spaced = text.replace([' ', '\t'], "=");
-                apply(&spaced, &e, false).replace('=', " ")
+                apply(&spaced, &e, Values::Toml).replace('=', " ")
             };
             match flexlink::io::runlog::read_log(&mutated, "results_int.txt") {
                 Err(err) => {
@@ -323,10 +332,10 @@ fn mutated_mcaps_read_or_fail_clearly() {
 #[test]
 fn the_mutations_are_what_they_say() {
     let t = "a = 1\nb = { c = 2, d = 3 }\n";
-    assert_eq!(apply(t, &[Edit::Value { line: 1, value: 0, k: 0 }], false), "a = 1\nb = nan , d = 3 }\n");
-    assert_eq!(apply(t, &[Edit::Drop(0)], false), "b = { c = 2, d = 3 }\n");
+    assert_eq!(apply(t, &[Edit::Value { line: 1, value: 0, k: 0 }], Values::Toml), "a = 1\nb = nan , d = 3 }\n");
+    assert_eq!(apply(t, &[Edit::Drop(0)], Values::Toml), "b = { c = 2, d = 3 }\n");
     assert_eq!(
-        apply("<a x=\"1\" y=\"2\"/>\n", &[Edit::Value { line: 0, value: 3, k: 1 }], true),
+        apply("<a x=\"1\" y=\"2\"/>\n", &[Edit::Value { line: 0, value: 3, k: 1 }], Values::Xml),
         "<a x=\"1\" y=\"-1\"/>\n"
     );
     let _ = Path::new(".");

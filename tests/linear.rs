@@ -122,7 +122,7 @@ fn a_lagged_drive_adds_its_torque_as_a_state() {
     // drifts, so solve for the rates with the angle left out).
     let rate = |m: &flexlink::closed_loop::linear::LinearModel| -> f64 {
         let a = &m.continuous.a;
-        let n = (m.states.iter().filter(|s| s.ends_with("_rad")).count()) as usize;
+        let n = m.states.iter().filter(|s| s.ends_with("_rad")).count();
         let keep: Vec<usize> = (1..a.nrows()).collect();
         let sub = DMatrix::from_fn(keep.len(), keep.len(), |r, c| a[(keep[r], keep[c])]);
         let rhs = DVector::from_fn(keep.len(), |r, _| -m.continuous.b[(keep[r], 0)]);

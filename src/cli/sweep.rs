@@ -20,6 +20,7 @@ use crate::studies::table::{
 
 /// Arguments of `flexlink sweep`.
 #[derive(Debug, Args)]
+#[allow(clippy::struct_excessive_bools, reason = "command-line flags")]
 pub struct SweepArgs {
     /// The scenario (TOML); with --elements its model must be `beam = {...}`.
     pub scenario: PathBuf,
@@ -188,7 +189,7 @@ pub(super) fn sweep(a: &SweepArgs, s: &Session) -> Result<()> {
         }
     }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
-    failures(failed, rows.len(), &csv_path, a.allow_failed_points, s)
+    failures(failed, rows.len(), &csv_path, FailedPoints::from_flag(a.allow_failed_points), s)
 }
 
 /// The sweep's definition, as a shard's manifest records it.
@@ -204,12 +205,32 @@ fn definition(a: &SweepArgs, plan: &Plan) -> String {
     )
 }
 
+/// Whether failed points fail the command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FailedPoints {
+    /// A failed point makes the exit status 1.
+    Fail,
+    /// The failures are the result (`--allow-failed-points`).
+    Allow,
+}
+
+impl FailedPoints {
+    #[allow(clippy::fn_params_excessive_bools, reason = "the boundary from a command-line flag")]
+    fn from_flag(allow: bool) -> Self {
+        if allow {
+            FailedPoints::Allow
+        } else {
+            FailedPoints::Fail
+        }
+    }
+}
+
 /// A table with failed points is an error (non-zero exit) unless the failures are the result.
-fn failures(failed: usize, rows: usize, table: &std::path::Path, allowed: bool, s: &Session) -> Result<()> {
+fn failures(failed: usize, rows: usize, table: &std::path::Path, rule: FailedPoints, s: &Session) -> Result<()> {
     if failed == 0 {
         return Ok(());
     }
-    if allowed {
+    if rule == FailedPoints::Allow {
         s.note(format!(
             "{failed} of {rows} points failed (the error column of {} says why); --allow-failed-points: exit 0",
             table.display()
@@ -275,7 +296,7 @@ pub(super) fn sweep_merge(a: &MergeArgs, s: &Session) -> Result<()> {
     write_atomically(&a.out, merged.as_bytes(), Existing::replace_if(a.force))?;
     s.note(format!("wrote {} ({} tables)", a.out.display(), tables.len()));
     let (failed, rows) = failed_rows(&merged);
-    failures(failed, rows, &a.out, a.allow_failed_points, s)
+    failures(failed, rows, &a.out, FailedPoints::from_flag(a.allow_failed_points), s)
 }
 
 /// `I/N` as the user wrote it.

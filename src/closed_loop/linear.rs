@@ -12,7 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::actuator::DriveParams;
+use super::actuator::{ActuatorParams, DriveParams};
 use super::scenario::Loaded;
 use crate::plant::kinematics::PlanarChain;
 use crate::plant::lumped::LumpedModel;
@@ -67,8 +67,9 @@ struct LinearDrive {
     lag_secs: f64,
 }
 
-fn linear_drive(drive: &DriveParams, invert: bool) -> LinearDrive {
-    let sign = if invert { -1.0 } else { 1.0 };
+fn linear_drive(actuator: &ActuatorParams) -> LinearDrive {
+    let sign = if actuator.invert { -1.0 } else { 1.0 };
+    let drive = &actuator.drive;
     match *drive {
         DriveParams::FirstOrder { gamma_per_s, gain_nm_per_u } => {
             LinearDrive { gain: sign * gain_nm_per_u, damping: 0.0, lag_secs: 1.0 / gamma_per_s }
@@ -89,7 +90,7 @@ pub fn linearize(loaded: &Loaded) -> Result<LinearModel, LinearizeError> {
     let lumped = LumpedModel::from_model(&loaded.model);
     let n = lumped.dofs();
     let minv = lumped.mass.clone().try_inverse().ok_or(LinearizeError::SingularMass)?;
-    let drive = linear_drive(&sc.actuator.drive, sc.actuator.invert);
+    let drive = linear_drive(&sc.actuator);
     let lagged = drive.lag_secs > 0.0;
     let nx = 2 * n + usize::from(lagged);
     // The hub's damping: its bearing, viscous friction, and the drive's when it acts directly.

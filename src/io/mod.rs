@@ -1,10 +1,11 @@
 //! Files into and out of runs: scenario files resolved against the files they name
 //! ([`scenario_file`]), the one reader of logged runs ([`runlog`]), the MCAP and CSV recorders, the
-//! live view, the figures, the linear model's files ([`linear`]), and the one temp-file-and-rename every output goes through ([`staged`]).
+//! live view, a run as columns for array users ([`columns`]), the figures, the linear model's files ([`linear`]), and the one temp-file-and-rename every output goes through ([`staged`]).
 //!
 //! Recorders see a run only through [`crate::closed_loop::sample::Recorder`]; nothing here steps a
 //! plant or runs a controller.
 
+pub mod columns;
 pub mod csv;
 pub mod linear;
 pub mod live;

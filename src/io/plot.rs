@@ -62,6 +62,13 @@ impl Panel {
     }
 }
 
+/// How an axis maps its values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scale {
+    Linear,
+    Log,
+}
+
 /// A figure: panels stacked vertically.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
@@ -69,9 +76,9 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
-fn padded(r: (f64, f64), log: bool) -> (f64, f64) {
+fn padded(r: (f64, f64), scale: Scale) -> (f64, f64) {
     let (a, b) = r;
-    if log {
+    if scale == Scale::Log {
         return (a / 1.2, b * 1.2);
     }
     let span = if b > a { b - a } else { a.abs().max(1.0) };
@@ -98,7 +105,8 @@ pub fn write_svg(fig: &Figure, path: &Path, existing: Existing) -> Result<Vec<Ra
                 bail!("panel {:?} has no finite data to plot", panel.title);
             }
             ranges.push(r);
-            let (x, y) = (padded(r.0, panel.log), padded(r.1, panel.log));
+            let scale = if panel.log { Scale::Log } else { Scale::Linear };
+            let (x, y) = (padded(r.0, scale), padded(r.1, scale));
             let mut b = ChartBuilder::on(area);
             b.caption(&panel.title, ("sans-serif", 18)).margin(8).x_label_area_size(35).y_label_area_size(70);
             macro_rules! draw {

@@ -17,7 +17,8 @@ pub enum Existing {
 }
 
 impl Existing {
-    /// `Replace` when the user passed `--force`.
+    /// `Replace` when the user passed `--force`: where a flag becomes this type.
+    #[allow(clippy::fn_params_excessive_bools, reason = "the boundary from a command-line flag")]
     pub fn replace_if(force: bool) -> Self {
         if force {
             Existing::Replace

@@ -22,12 +22,25 @@ use foxglove::messages::{
 /// Every topic of a run.
 pub const TOPICS: [&str; 7] = ["/reference", "/state", "/sensors", "/control", "/actuator", "/tf", "/scene"];
 
-/// A message field's JSON type (for the schema) and how it is read back.
+/// A message field's value as a column of a run's table: a number, a row of numbers, or text.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell<'a> {
+    /// A number (integers and booleans as numbers).
+    Number(f64),
+    /// A row of numbers (one column per entry).
+    Numbers(&'a [f64]),
+    /// Text.
+    Text(&'a str),
+}
+
+/// A message field's JSON type (for the schema), how it is read back, and its cell in a table.
 pub trait Field: Sized {
     /// Its JSON Schema type.
     const JSON_TYPE: &'static str;
     /// The value of a JSON field (`None` when missing or of another type).
     fn from_json(v: &serde_json::Value) -> Option<Self>;
+    /// The value as a table's cell.
+    fn cell(&self) -> Cell<'_>;
 }
 
 impl Field for f64 {
@@ -36,12 +49,18 @@ impl Field for f64 {
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_f64().or_else(|| v.is_null().then_some(f64::NAN))
     }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Number(*self)
+    }
 }
 
 impl Field for bool {
     const JSON_TYPE: &'static str = "boolean";
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_bool()
+    }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Number(f64::from(u8::from(*self)))
     }
 }
 
@@ -50,12 +69,18 @@ impl Field for u64 {
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_u64()
     }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Number(*self as f64)
+    }
 }
 
 impl Field for i64 {
     const JSON_TYPE: &'static str = "integer";
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_i64()
+    }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Number(*self as f64)
     }
 }
 
@@ -64,6 +89,9 @@ impl Field for i16 {
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_i64().and_then(|x| i16::try_from(x).ok())
     }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Number(f64::from(*self))
+    }
 }
 
 impl Field for Cow<'_, str> {
@@ -71,12 +99,18 @@ impl Field for Cow<'_, str> {
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_str().map(|s| Cow::Owned(s.to_string()))
     }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Text(self)
+    }
 }
 
 impl Field for Cow<'_, [f64]> {
     const JSON_TYPE: &'static str = "array";
     fn from_json(v: &serde_json::Value) -> Option<Self> {
         v.as_array()?.iter().map(f64::from_json).collect::<Option<Vec<f64>>>().map(Cow::Owned)
+    }
+    fn cell(&self) -> Cell<'_> {
+        Cell::Numbers(self)
     }
 }
 
@@ -99,6 +133,11 @@ macro_rules! message {
                 let mut p = serde_json::Map::new();
                 $(p.insert(stringify!($field).to_string(), property(<$ty as Field>::JSON_TYPE));)*
                 serde_json::to_vec(&json!({"title": $title, "type": "object", "properties": p})).unwrap_or_default()
+            }
+
+            /// Each field's name and cell, in order.
+            pub fn cells(&self, mut each: impl FnMut(&'static str, Cell<'_>)) {
+                $(each(stringify!($field), <$ty as Field>::cell(&self.$field));)*
             }
 
             /// Reads a message back; the error names the first field missing or of another type.

@@ -122,8 +122,14 @@ impl DriveParams {
     pub fn direct_damping_nms(&self) -> f64 {
         match *self {
             DriveParams::DcMotor { .. } => self.motor_constants().1,
-            DriveParams::Linear { damping_nms_per_rad, lag_secs, .. } if lag_secs == 0.0 => damping_nms_per_rad,
-            DriveParams::Linear { .. } | DriveParams::FirstOrder { .. } => 0.0,
+            DriveParams::Linear { damping_nms_per_rad, lag_secs, .. } => {
+                if lag_secs == 0.0 {
+                    damping_nms_per_rad
+                } else {
+                    0.0
+                }
+            }
+            DriveParams::FirstOrder { .. } => 0.0,
         }
     }
 

@@ -144,6 +144,8 @@ pub struct ModalStepper {
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
+    /// `q`, `q'`, `q''` above hold the current state (not a peek, not an older step's).
+    reconstructed: bool,
 }
 
 impl ModalStepper {
@@ -180,6 +182,7 @@ impl ModalStepper {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             qdd: vec![0.0; n],
+            reconstructed: false,
         })
     }
 
@@ -198,6 +201,7 @@ impl ModalStepper {
         let c = self.coeffs.get(&self.form, dt_secs);
         self.eta0 += advance(&self.form, c, &mut self.z, hub_torque_nm);
         self.peeked_at = f64::NAN;
+        self.reconstructed = false;
         self.tau = hub_torque_nm;
         self.time_secs += dt_secs;
     }
@@ -221,6 +225,7 @@ impl ModalStepper {
         self.eta0 = eta[0];
         self.tau = 0.0;
         self.peeked_at = f64::NAN;
+        self.reconstructed = false;
     }
 
     /// The exact state `offset_secs` into the last step (taken with [`StepStart::Keep`]), for the
@@ -305,9 +310,12 @@ impl ModalStepper {
     /// The full state `(q, q', q'')` now, `q''` the instantaneous acceleration under the held
     /// torque; reconstructed from the modes (O(N^2)).
     pub fn state(&mut self) -> (&[f64], &[f64], &[f64]) {
-        let z = std::mem::take(&mut self.z);
-        self.reconstruct(&z, self.eta0);
-        self.z = z;
+        if !self.reconstructed {
+            let z = std::mem::take(&mut self.z);
+            self.reconstruct(&z, self.eta0);
+            self.z = z;
+            self.reconstructed = true;
+        }
         (&self.q, &self.qd, &self.qdd)
     }
 
@@ -316,6 +324,7 @@ impl ModalStepper {
         let z = std::mem::take(&mut self.z_peek);
         self.reconstruct(&z, self.eta0_peek);
         self.z_peek = z;
+        self.reconstructed = false;
         (&self.q, &self.qd, &self.qdd)
     }
 

@@ -15,7 +15,7 @@ up to N = 16 with the chains' 1% physical damping; a diverged rollout is reporte
 scenario on the same model (rapier, with and without the MCAP) and on the lumped backend. Each
 figure is the median of --repeats runs; ratios are flexlink over MuJoCo at the same step.
 
-    python3 benches/mujoco_compare.py [--flexlink target/release/flexlink] [--elements 8,16,32]
+    python3 tools/bench/mujoco_compare.py [--flexlink target/release/flexlink] [--elements 8,16,32]
 
 Build flexlink first (`cargo build --release`).
 """
@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def mujoco_model(urdf_text, dt, physical_damping=True):

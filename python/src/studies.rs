@@ -1,0 +1,163 @@
+//! Studies from Python: sweeps (and Monte Carlo) as tables of arrays, calibration as a dict.
+
+use std::path::PathBuf;
+
+use flexlink::closed_loop::interrupt::Interrupt;
+use flexlink::closed_loop::metrics::COLUMNS;
+use flexlink::studies::calibrate::{calibrate as fit_logs, CostKind, FitParam, Options, Span, Target};
+use flexlink::studies::monte_carlo::{monte_carlo, Jitter};
+use flexlink::studies::sweep::{check_points, grid, run_points, Axis};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use super::{interruptible, overrides, run_error, scenario_error};
+
+/// A Python value as a TOML literal for a sweep's axis.
+fn literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
+    let d = PyDict::new(v.py());
+    d.set_item("k", v)?;
+    let o = overrides(Some(&d))?;
+    Ok(o[0].value_text())
+}
+
+/// A sweep (or, with `runs` and `jitter`, a Monte Carlo) of `scenario`: the grid of `elements` and
+/// `set={key: [values]}`, each point run in parallel on `jobs` threads. Every point's overrides are
+/// checked before the first run. Returns the table as a dict of columns: `index`, one per key (as
+/// TOML literals), `elements`, the metrics (NaN where a point failed), and `error` (None or why).
+#[pyfunction]
+#[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
+#[pyo3(signature = (scenario, elements = None, set = None, runs = 1, jitter = None, seed = 1, jobs = None))]
+pub fn sweep<'py>(
+    py: Python<'py>,
+    scenario: PathBuf,
+    elements: Option<Vec<usize>>,
+    set: Option<&Bound<'py, PyDict>>,
+    runs: usize,
+    jitter: Option<&Bound<'py, PyDict>>,
+    seed: u64,
+    jobs: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut axes = Vec::new();
+    if let Some(e) = elements {
+        axes.push(Axis { key: "model.elements".into(), values: e.iter().map(|n| n.to_string()).collect() });
+    }
+    if let Some(set) = set {
+        for (k, vs) in set.iter() {
+            let key: String = k.extract()?;
+            let values = vs.try_iter()?.map(|v| literal(&v?)).collect::<PyResult<Vec<_>>>()?;
+            axes.push(Axis { key, values });
+        }
+    }
+    let mut jitters = Vec::new();
+    if let Some(j) = jitter {
+        for (k, pct) in j.iter() {
+            let (key, pct): (String, f64) = (k.extract()?, pct.extract()?);
+            jitters.push(Jitter::parse(&format!("{key}={pct}")).map_err(|e| scenario_error(format!("{e:#}")))?);
+        }
+    }
+    let base = std::fs::read_to_string(&scenario)
+        .map_err(|e| scenario_error(format!("{}: cannot read: {e}", scenario.display())))?;
+    let g = grid(&axes).map_err(scenario_error)?;
+    let points = if jitters.is_empty() {
+        g
+    } else {
+        monte_carlo(&base, g, &jitters, runs.max(2), seed).map_err(|e| scenario_error(format!("{e:#}")))?
+    };
+    check_points(&scenario, &points).map_err(|e| scenario_error(format!("{e:#}")))?;
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let interrupt = Interrupt::new();
+    let rows = interruptible(py, &interrupt, || run_points(&scenario, points, None, jobs, None, &interrupt, &|| {}))?
+        .map_err(|e| run_error(format!("{e:#}")))?;
+    let d = PyDict::new(py);
+    d.set_item("index", PyArray1::from_vec(py, rows.iter().map(|r| r.index as u64).collect()))?;
+    if let Some(first) = rows.first() {
+        for (i, (key, _)) in first.overrides.iter().enumerate() {
+            let values: Vec<String> = rows.iter().map(|r| r.overrides[i].1.clone()).collect();
+            d.set_item(key, PyList::new(py, values)?)?;
+        }
+    }
+    d.set_item(
+        "elements",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.elements.map_or(f64::NAN, |n| n as f64)).collect()),
+    )?;
+    for (name, metric) in COLUMNS {
+        let v: Vec<f64> = rows.iter().map(|r| r.summary.as_ref().map_or(f64::NAN, metric)).collect();
+        d.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    d.set_item("error", PyList::new(py, rows.iter().map(|r| r.error.clone()))?)?;
+    Ok(d)
+}
+
+/// Fits scenario parameters to logged experiments (`flexlink calibrate`): `targets` and `validate`
+/// are `(scenario, log)` pairs, `fit` is `{key: (lo, hi)}`, `cost` one of `windows`, `closed-loop`,
+/// `both`, `law`. Returns the calibration (fitted values, identifiability, fits and predictions)
+/// as a dict.
+#[pyfunction]
+#[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
+#[pyo3(signature = (targets, fit, cost = "windows", window_secs = 0.5, validate = Vec::new(), fit_span = None,
+    validate_span = None, starts = 8, max_evals = 1200, budget_secs = 600.0, draws = 32, set = None))]
+pub fn calibrate<'py>(
+    py: Python<'py>,
+    targets: Vec<(PathBuf, PathBuf)>,
+    fit: &Bound<'py, PyDict>,
+    cost: &str,
+    window_secs: f64,
+    validate: Vec<(PathBuf, PathBuf)>,
+    fit_span: Option<(f64, f64)>,
+    validate_span: Option<(f64, f64)>,
+    starts: usize,
+    max_evals: usize,
+    budget_secs: f64,
+    draws: usize,
+    set: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let fixed = overrides(set)?;
+    let load = |(s, l): &(PathBuf, PathBuf)| -> PyResult<Target> {
+        let mut t = Target::load(s, l).map_err(|e| scenario_error(format!("{e:#}")))?;
+        t.fixed = fixed.clone();
+        Ok(t)
+    };
+    let targets = targets.iter().map(load).collect::<PyResult<Vec<_>>>()?;
+    let held_out = validate.iter().map(load).collect::<PyResult<Vec<_>>>()?;
+    let mut params = Vec::new();
+    for (k, range) in fit.iter() {
+        let (key, (lo, hi)): (String, (f64, f64)) = (k.extract()?, range.extract()?);
+        params
+            .push(format!("{key}={lo}..{hi}").parse::<FitParam>().map_err(|e| scenario_error(format!("fit: {e:#}")))?);
+    }
+    let cost = match cost {
+        "windows" => CostKind::Windows(window_secs),
+        "closed-loop" => CostKind::ClosedLoop,
+        "both" => CostKind::Both(window_secs),
+        "law" => CostKind::Law,
+        other => return Err(scenario_error(format!("cost {other:?}: expected windows, closed-loop, both or law"))),
+    };
+    let span = |s: Option<(f64, f64)>| -> PyResult<Span> {
+        match s {
+            None => Ok(Span::ALL),
+            Some((a, b)) => format!("{a}..{b}").parse::<Span>().map_err(|e| scenario_error(format!("{e:#}"))),
+        }
+    };
+    let options = Options {
+        cost,
+        starts: starts.max(1),
+        max_evals,
+        budget_secs,
+        fit_span: span(fit_span)?,
+        validate_span: span(validate_span)?,
+        draws,
+    };
+    let interrupt = Interrupt::new();
+    let c = interruptible(py, &interrupt, || fit_logs(&targets, &params, &held_out, &options, &interrupt, &|_, _| {}))?
+        .map_err(|e| run_error(format!("{e:#}")))?;
+    let text = serde_json::to_string(&c).map_err(run_error)?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Adds the studies to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    Ok(())
+}
