@@ -6,7 +6,7 @@
 //! - the as-run intelligent experiment (rig model N = 16) on the lumped backend, its clock replayed
 //!   from the published log.
 //!
-//! `python3 tools/bench/cost_table.py` turns the medians into the README's cost table with fitted
+//! `python3 tools/bench/cost_table.py` turns the medians into docs/performance.md's cost table with fitted
 //! growth exponents.
 
 use flexlink::io::staged::Existing;
@@ -26,12 +26,7 @@ fn root() -> PathBuf {
 
 /// One run of the paper scenario writing its MCAP to `out`.
 fn run_with_mcap(loaded: &Loaded, out: &Path) {
-    let info = RunInfo {
-        scenario_file: "paper-intelligent.toml",
-        scenario_text: &loaded.text,
-        urdf_text: &loaded.urdf_text,
-        seed: 1,
-    };
+    let info = RunInfo::of(loaded, "paper-intelligent.toml");
     let mut rec = McapRecorder::create(out, Existing::Replace, &loaded.model, &info, 60.0).unwrap();
     run(loaded, &mut [&mut rec], Hooks::default()).unwrap();
     rec.finish().unwrap();

@@ -82,7 +82,7 @@ pub fn run(scenario: &Path, out: &Path) -> Result<(Summary, Summary)> {
 
     // 1. The library runs the loop, with the MCAP recorder.
     let name = scenario.display().to_string();
-    let info = RunInfo { scenario_file: &name, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: 1 };
+    let info = RunInfo::of(&loaded, &name);
     let path = out.join("own-controller.mcap");
     let mut mcap =
         McapRecorder::create(&path, Existing::Replace, &loaded.model, &info, loaded.scenario.output.scene_hz)?;

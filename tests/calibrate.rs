@@ -170,7 +170,7 @@ fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
 
 /// The windows cost recovers the rig from a log flexlink made of it: the as-run
 /// intelligent experiment (the facts' rig as the truth, noise on, the real log's clock, 6 s), all six
-/// actuator parameters fitted from the README's box, whose centre is 2-6% off the truth (the case
+/// actuator parameters fitted from docs/calibration.md's box, whose centre is 2-6% off the truth (the case
 /// the closed-loop cost failed: it stopped 4-9% off, in a local minimum). The logs determine the
 /// combinations the hub's motion feels (the drive's velocity gain, each friction level and the dead
 /// band in units of the drive gain, the saturation) and those come back within 1%; the single

@@ -203,12 +203,7 @@ fn messages(path: &Path) -> (mcap::Summary, Vec<(String, u64, serde_json::Value)
 
 fn run_to_mcap(text: &str, path: &Path) -> Summary {
     let l = scenario(text);
-    let info = flexlink::io::mcap::RunInfo {
-        scenario_file: "test.toml",
-        scenario_text: text,
-        urdf_text: &l.urdf_text,
-        seed: l.scenario.seed,
-    };
+    let info = flexlink::io::mcap::RunInfo::of(&l, "test.toml");
     let mut rec = flexlink::io::mcap::McapRecorder::create(path, Existing::Replace, &l.model, &info, 60.0).unwrap();
     let s = run(&l, &mut [&mut rec], Hooks::default()).unwrap().summary;
     rec.finish().unwrap();
@@ -276,9 +271,7 @@ fn mcap_reads_back_and_is_reproducible() {
         last_e = e;
     }
     assert!((itae / s.itae - 1.0).abs() < 1e-6, "{itae} vs {}", s.itae);
-    // Metadata and attachments.
-    assert_eq!(summary.attachment_indexes.len(), 2);
-    assert_eq!(summary.metadata_indexes.len(), 1);
+    model_as_run_is_attached(&a, &summary, &text);
 
     // Same seed: the same bytes.
     let b = dir.join("b.mcap");
@@ -297,6 +290,31 @@ fn mcap_reads_back_and_is_reproducible() {
     assert_eq!(sa.iter().map(|m| m.0).collect::<Vec<_>>(), sc.iter().map(|m| m.0).collect::<Vec<_>>());
     let differing = sa.iter().zip(&sc).filter(|(x, y)| x.1["accel_counts"] != y.1["accel_counts"]).count();
     assert!(differing > sa.len() / 2, "the noise should differ: {differing} of {}", sa.len());
+}
+
+/// The MCAP's metadata and attachments: the scenario, its URDF, and the model as run, whose hub
+/// carries the drive's reflected rotor on top of the URDF's (1.7e-3 kg m^2 for the default motor),
+/// as the metadata says.
+fn model_as_run_is_attached(path: &Path, summary: &mcap::Summary, text: &str) {
+    assert_eq!(summary.attachment_indexes.len(), 3);
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let bytes = std::fs::read(path).unwrap();
+    let attached = |name: &str| {
+        let idx = summary.attachment_indexes.iter().find(|i| i.name == name).unwrap();
+        let att = mcap::read::attachment(&bytes, idx).unwrap();
+        String::from_utf8(att.data.into_owned()).unwrap()
+    };
+    let loaded = scenario(text);
+    let hub = |name: &str| {
+        flexlink::plant::urdf::parse_urdf(&attached(name), name).unwrap().bodies[0].mass.inertia_kgm2[2][2]
+    };
+    let (file_hub, run_hub) = (hub("model.urdf"), hub("model-as-run.urdf"));
+    let added = loaded.hub_inertia_added_kgm2();
+    assert!((added - 1.7e-3).abs() < 1e-4, "{added}");
+    assert!((run_hub - file_hub - added).abs() < 1e-12);
+    assert!((run_hub - loaded.model.bodies[0].mass.inertia_kgm2[2][2]).abs() < 1e-12);
+    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(meta.metadata["hub_inertia_added_kgm2"].parse::<f64>().unwrap(), added);
 }
 
 /// The corpus of bad scenarios under tests/bad_scenarios: each gives its own error naming

@@ -186,7 +186,7 @@ fn modal_damping_ratio_is_honoured() {
     assert!((z[0] - 0.02).abs() < 1e-12, "{z:?}");
 }
 
-/// The numerical damping of the default step, which the README quotes: `zeta_n = beta omega_n h / 2`
+/// The numerical damping of the default step, which docs/validation.md quotes: `zeta_n = beta omega_n h / 2`
 /// with `h = dt / iterations` (about 5.1e-3 and 1.7e-2 for the default device's first two modes at
 /// N = 8). Pins the claim that the spring compensation turns rapier's backward Euler (beta = 1) into
 /// a scheme with half the damping.

@@ -26,7 +26,7 @@ fn run_files(d: &std::path::Path) -> (PathBuf, PathBuf, f64) {
     let root = common::root();
     let l = from_text(PD, &root.join("pd.toml"), &root).unwrap();
     let (m, c) = (d.join("run.mcap"), d.join("run.csv"));
-    let info = RunInfo { scenario_file: "pd.toml", scenario_text: PD, urdf_text: &l.urdf_text, seed: 1 };
+    let info = RunInfo::of(&l, "pd.toml");
     let mut rec = McapRecorder::create(&m, Existing::Replace, &l.model, &info, 60.0).unwrap();
     let mut csv = CsvRecorder::create(&c, Existing::Replace).unwrap();
     let s = run(&l, &mut [&mut rec, &mut csv], Hooks::default()).unwrap().summary;

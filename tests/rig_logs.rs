@@ -15,7 +15,7 @@ use sha2::{Digest, Sha256};
 #[test]
 fn the_logs_are_the_published_ones() {
     // data/paper-logs/README.md gives the checksums of the authors' files; the rows and the ITAE
-    // of each log from its own columns are those the README states.
+    // of each log from its own columns are those data/paper-logs/README.md states.
     for (file, sha, rows, itae) in [
         ("results_int.txt", "21cf9e0ba57b3f48c1f99ccd661393d46d6c9a44693662c19f04397d8fa7e014", 9280, 3.441),
         ("results_ada.txt", "7d90286544f978a80315cc25e3cbf8b75b3c80971bbb57151d9056eff87bcd0b", 10166, 8.196),
@@ -53,8 +53,7 @@ fn a_scenario_replays_a_logs_clock() {
     assert!(e.contains("timing.replay_log") && e.contains("nope.txt"), "{e}");
 }
 
-/// the shipped as-run scenarios (calibrated jointly on both logs, README "The
-/// rig model, calibrated") run on the logs' own clocks and stay within the trace errors measured
+/// the shipped as-run scenarios (calibrated jointly on both logs, docs/calibration.md) run on the logs' own clocks and stay within the trace errors measured
 /// when they were fitted: hub angle 0.0279 / 0.0195 rad RMS, ITAE as logged -5.4% / -3.5%.
 #[test]
 fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
@@ -78,7 +77,7 @@ fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
 /// friction fitted by the windows cost on the first 5 s of the adaptive log (the other values from
 /// the facts), then the intelligent experiment predicted, closed loop, over its whole log.
 /// Measured: gain 8.50, Coulomb 7.00 (the box's lower end: the plant-alone windows want less
-/// friction than the closed loop shows, README "What the residuals say"); the intelligent log
+/// friction than the closed loop shows, docs/calibration.md); the intelligent log
 /// predicted within 0.120 rad RMS closed loop (0.037 rad plant alone in windows), ITAE 2.90 against
 /// 3.44. The bounds below are those figures with a margin: a prediction that gets worse fails.
 #[test]

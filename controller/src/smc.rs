@@ -9,7 +9,7 @@
 //! - `u = -Ms_hat^-1 [fs_hat + d_hat + s_r' + kappa sat(s / varphi)]` (eq. 7).
 //!
 //! `Ms_hat` is the published constant estimate; it is never derived from a plant model (for a chain
-//! measured relative to the hub the true `Ms` is exactly zero: see the paper README's "trap").
+//! measured relative to the hub the true `Ms` is exactly zero: see docs/physics.md#the-controllers).
 
 use crate::estimators::EstimatorParams;
 use crate::frontend::{Estimates, Frontend};

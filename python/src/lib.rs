@@ -479,12 +479,7 @@ struct Files {
 impl Files {
     fn open(loaded: &Loaded, mcap: Option<&Path>, csv: Option<&Path>, existing: Existing) -> PyResult<Self> {
         let file = loaded.file.display().to_string();
-        let info = RunInfo {
-            scenario_file: &file,
-            scenario_text: &loaded.text,
-            urdf_text: &loaded.urdf_text,
-            seed: loaded.scenario.seed,
-        };
+        let info = RunInfo::of(loaded, &file);
         let mcap = mcap
             .map(|p| McapRecorder::create(p, existing, &loaded.model, &info, loaded.scenario.output.scene_hz))
             .transpose()

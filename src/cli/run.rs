@@ -99,8 +99,7 @@ impl Outputs {
         let sc = &loaded.scenario;
         let existing = Existing::replace_if(a.force);
         let file = a.scenario.display().to_string();
-        let info =
-            RunInfo { scenario_file: &file, scenario_text: &loaded.text, urdf_text: &loaded.urdf_text, seed: sc.seed };
+        let info = RunInfo::of(loaded, &file);
         let mcap = match a.mcap_path() {
             Some(p) => {
                 let rec = McapRecorder::create(&p, existing, &loaded.model, &info, sc.output.scene_hz)?;

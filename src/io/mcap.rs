@@ -1,5 +1,6 @@
 //! The run's MCAP, for Foxglove and Python: the topics of `topics`, a metadata record, and the
-//! scenario and URDF as attachments.
+//! scenario, its URDF and the model as run (the URDF's hub with the drive's reflected rotor) as
+//! attachments.
 //!
 //! It writes to a temporary file beside the target and renames it when complete, so a failed or
 //! interrupted run never leaves a truncated file under the requested name.
@@ -12,7 +13,9 @@ use std::path::Path;
 use super::staged::{Existing, Staged};
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
 use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::scenario::Loaded;
 use crate::plant::model::LinkModel;
+use crate::plant::urdf::write_urdf;
 use anyhow::{bail, Context, Result};
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::Encode;
@@ -118,6 +121,21 @@ pub struct RunInfo<'a> {
     pub urdf_text: &'a str,
     /// Seed.
     pub seed: u64,
+    /// Inertia the run added to the URDF's hub (kg m^2): the drive's reflected rotor.
+    pub hub_inertia_added_kgm2: f64,
+}
+
+impl<'a> RunInfo<'a> {
+    /// The description of a loaded scenario's run; `scenario_file` names it.
+    pub fn of(loaded: &'a Loaded, scenario_file: &'a str) -> Self {
+        Self {
+            scenario_file,
+            scenario_text: &loaded.text,
+            urdf_text: &loaded.urdf_text,
+            seed: loaded.scenario.seed,
+            hub_inertia_added_kgm2: loaded.hub_inertia_added_kgm2(),
+        }
+    }
 }
 
 impl McapWriter {
@@ -157,10 +175,21 @@ impl McapWriter {
         meta.insert("scenario".to_string(), info.scenario_text.to_string());
         meta.insert("model".to_string(), model.name.clone());
         meta.insert("elements".to_string(), model.elements().to_string());
+        // The model the run stepped differs from the URDF by the drive's reflected rotor: said here,
+        // and attached as run.
+        meta.insert("hub_inertia_added_kgm2".to_string(), format!("{:?}", info.hub_inertia_added_kgm2));
         writer.write_metadata(&mcap::records::Metadata { name: "scenario".into(), metadata: meta })?;
+        let as_run = write_urdf(
+            model,
+            &format!(
+                "the model as run: {}, its hub inertia plus {:?} kg m^2 (the drive's reflected rotor)",
+                info.scenario_file, info.hub_inertia_added_kgm2
+            ),
+        );
         for (name, media, text) in [
             ("scenario.toml", "application/toml", info.scenario_text),
             ("model.urdf", "application/xml", info.urdf_text),
+            ("model-as-run.urdf", "application/xml", as_run.as_str()),
         ] {
             writer.attach(&mcap::Attachment {
                 log_time: 0,

@@ -13,7 +13,7 @@
 //! `c = -(1 - beta) k h` to every elastic joint, which turns the scheme into a theta-method with
 //! `zeta_num ~ beta omega h / 2`; it is unconditionally stable for `beta >= 0.5`. The default
 //! (`dt = 1e-3`, 2 iterations, `beta = 0.5`) was chosen by measurement; the numerical damping it
-//! leaves is pinned by a test (`tests/link.rs`) and quoted in the README.
+//! leaves is pinned by a test (`tests/link.rs`) and quoted in docs/validation.md.
 
 use rapier3d_f64::prelude::*;
 

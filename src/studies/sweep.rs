@@ -159,12 +159,7 @@ fn simulate_point(
         return Ok((loaded, s));
     };
     let name = file.display().to_string();
-    let info = RunInfo {
-        scenario_file: &name,
-        scenario_text: &text,
-        urdf_text: &loaded.urdf_text,
-        seed: loaded.scenario.seed,
-    };
+    let info = RunInfo::of(&loaded, &name);
     let path = d.join(format!("point-{}.mcap", p.index));
     let mut rec =
         McapRecorder::create(&path, Existing::Replace, &loaded.model, &info, loaded.scenario.output.scene_hz)?;

@@ -6,7 +6,7 @@ device (`flexlink model beam --elements N --damping-ratio 0.01`), with the Gazeb
 MuJoCo's URDF reader drops set on its joints, gravity off and a motor on the hub joint, and steps
 at flexlink's physics step in the paper scenario (two steps per 1/1200 s loop period). The script
 measures the numerical damping of mode 1 on both sides: flexlink's rapier chain damps it by
-zeta = beta omega h / 2 over a substep h (README, "Physics step and numerical damping"); MuJoCo's is
+zeta = beta omega h / 2 over a substep h (docs/validation.md); MuJoCo's is
 measured from free vibration (log decrement of the modal coordinate, less the physical damping
 ratio of mode 1) and is nil: its implicitfast integrator steps springs semi-implicitly, so "equal
 numerical damping" cannot be met by choosing MuJoCo's step; equal steps can. MuJoCo then

@@ -16,7 +16,8 @@ pub struct Loaded {
     pub file: PathBuf,
     /// Its text, as read (attached to run outputs).
     pub text: String,
-    /// The link model, with the drive's reflected inertia added to the hub.
+    /// The link model as run: the file's, with the drive's reflected inertia added to the hub
+    /// ([`Loaded::hub_inertia_added_kgm2`]).
     pub model: LinkModel,
     /// The model's URDF text (the file's, or generated from beam properties).
     pub urdf_text: String,
@@ -48,6 +49,12 @@ pub struct Start {
 }
 
 impl Loaded {
+    /// Inertia the run adds to the hub of the model's file (kg m^2): the drive's reflected rotor.
+    /// [`Loaded::model`] has it; [`Loaded::urdf_text`] does not.
+    pub fn hub_inertia_added_kgm2(&self) -> f64 {
+        self.scenario.actuator.reflected_inertia_kgm2()
+    }
+
     /// Replays the sample times `t` (s, from a log: shifted so the first is 0) instead of the
     /// scenario's clock; the run ends at the last one if that comes first.
     pub fn replay(&mut self, t: &[f64]) {
