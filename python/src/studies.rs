@@ -11,7 +11,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::{interruptible, overrides, run_error, scenario_error};
+use crate::run::interruptible;
+use crate::scenario::overrides;
+use crate::{run_error, scenario_error};
 
 /// A Python value as a TOML literal for a sweep's axis.
 fn literal(v: &Bound<'_, PyAny>) -> PyResult<String> {

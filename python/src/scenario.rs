@@ -1,0 +1,122 @@
+//! Scenarios from Python: `load(path, set={...})` and the `Scenario` it returns.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use flexlink::closed_loop::overrides::Override;
+use flexlink::closed_loop::scenario::Loaded;
+use flexlink::io::scenario_file::load_with;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{scenario_error, ScenarioError};
+
+/// A scenario, checked and resolved against its files: what `flexlink.run` and `flexlink.Sim` take.
+#[pyclass(frozen, module = "flexlink")]
+pub(crate) struct Scenario {
+    pub(crate) loaded: Arc<Loaded>,
+}
+
+#[pymethods]
+impl Scenario {
+    /// The scenario file.
+    #[getter]
+    fn file(&self) -> PathBuf {
+        self.loaded.file.clone()
+    }
+    /// Its text, with the overrides applied.
+    #[getter]
+    fn text(&self) -> &str {
+        &self.loaded.text
+    }
+    /// The model's URDF.
+    #[getter]
+    fn urdf(&self) -> &str {
+        &self.loaded.urdf_text
+    }
+    /// Simulated time (s).
+    #[getter]
+    fn duration_secs(&self) -> f64 {
+        self.loaded.scenario.duration_secs
+    }
+    /// The run's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.loaded.scenario.seed
+    }
+    /// The control period (s).
+    #[getter]
+    fn period_secs(&self) -> f64 {
+        self.loaded.scenario.timing.period_secs
+    }
+    /// The scenario's own controller: `intelligent`, `adaptive` or `pid`.
+    #[getter]
+    fn controller_kind(&self) -> &'static str {
+        self.loaded.scenario.controller.kind()
+    }
+    /// Elastic elements of the model.
+    #[getter]
+    fn elements(&self) -> usize {
+        self.loaded.model.elements()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario({:?}, {} controller, {} elements, {} s)",
+            self.loaded.file.display().to_string(),
+            self.controller_kind(),
+            self.elements(),
+            self.duration_secs()
+        )
+    }
+}
+
+/// `set={key: value}` as overrides: numbers, booleans and strings.
+pub(crate) fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
+    let Some(set) = set else { return Ok(Vec::new()) };
+    let mut out = Vec::new();
+    for (k, v) in set.iter() {
+        let key: String =
+            k.extract().map_err(|_| ScenarioError::new_err("set: keys are dotted scenario keys (str)"))?;
+        let literal = if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+            b.is_true().to_string()
+        } else if let Ok(i) = v.extract::<i64>() {
+            i.to_string()
+        } else if let Ok(f) = v.extract::<f64>() {
+            format!("{f:?}")
+        } else if let Ok(s) = v.extract::<String>() {
+            // A TOML string, quoted and escaped.
+            toml_quoted(&s)
+        } else {
+            return Err(ScenarioError::new_err(format!(
+                "set[{key:?}]: {} is not a number, a bool or a str",
+                v.repr().map_or_else(|_| "the value".into(), |r| r.to_string())
+            )));
+        };
+        out.push(Override::literal(&key, &literal).map_err(|e| scenario_error(format!("set: {e}")))?);
+    }
+    Ok(out)
+}
+
+pub(crate) fn toml_quoted(s: &str) -> String {
+    let mut q = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            c if c.is_control() => q.push_str(&format!("\\u{:04X}", c as u32)),
+            c => q.push(c),
+        }
+    }
+    q.push('"');
+    q
+}
+
+/// Reads, checks and resolves a scenario file, with `set` applied to its text (as `--set`).
+#[pyfunction]
+#[pyo3(signature = (path, set = None))]
+pub(crate) fn load(path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+    let o = overrides(set)?;
+    let loaded = load_with(&path, &o).map_err(scenario_error)?;
+    Ok(Scenario { loaded: Arc::new(loaded) })
+}
