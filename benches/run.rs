@@ -17,16 +17,21 @@ use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::closed_loop::scenario::{Backend, Loaded};
 use flexlink::io::live::{LiveOptions, LiveView};
-use flexlink::io::mcap::{McapRecorder, RunInfo};
+use flexlink::io::mcap::{McapRecorder, Profile, RunInfo};
 use flexlink::io::scenario_file::{from_text, load};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// One run of the paper scenario writing its MCAP to `out`.
+/// One run of the paper scenario writing its MCAP (Foxglove's profile) to `out`.
 fn run_with_mcap(loaded: &Loaded, out: &Path) {
-    let info = RunInfo::of(loaded, "paper-intelligent.toml");
+    run_with_profile(loaded, out, Profile::Foxglove);
+}
+
+/// One run of the paper scenario writing its MCAP in `profile` to `out`.
+fn run_with_profile(loaded: &Loaded, out: &Path, profile: Profile) {
+    let info = RunInfo { profile, ..RunInfo::of(loaded, "paper-intelligent.toml") };
     let mut rec = McapRecorder::create(out, Existing::Replace, &loaded.model, &info, 60.0).unwrap();
     run(loaded, &mut [&mut rec], Hooks::default()).unwrap();
     rec.finish().unwrap();
@@ -46,6 +51,10 @@ fn paper(c: &mut Criterion) {
     // Where the physics is cheap, the recorders' own cost shows.
     g.bench_function("lumped_with_mcap", |b| b.iter(|| run_with_mcap(&lumped, &out)));
     eprintln!("MCAP of the lumped run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
+    // The ROS 2 profile instead (CDR, written here).
+    g.bench_function("with_ros2_mcap", |b| b.iter(|| run_with_profile(&loaded, &out, Profile::Ros2)));
+    g.bench_function("lumped_with_ros2_mcap", |b| b.iter(|| run_with_profile(&lumped, &out, Profile::Ros2)));
+    eprintln!("ROS 2 MCAP of the lumped run: {} bytes", std::fs::metadata(&out).map_or(0, |m| m.len()));
     // The live view with no client, unpaced: the server's start and stop and the publishing.
     let live = LiveOptions {
         host: "127.0.0.1".into(),

@@ -148,6 +148,19 @@ pub fn power_spectrum(signal: &[f64], dt_secs: f64) -> (Vec<f64>, Vec<f64>) {
     (1..n / 2).map(|k| (k as f64 * df, buf[k].norm_sqr() / n as f64)).unzip()
 }
 
+/// One-sided power spectral density of a uniformly sampled signal (mean removed, Hann window),
+/// in the signal's unit squared per hertz: `(frequencies in Hz, density)`, DC excluded. Its sum
+/// times the bin width is the signal's variance (the window's power taken out).
+pub fn power_spectral_density(signal: &[f64], dt_secs: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = signal.len();
+    let (f, p) = power_spectrum(signal, dt_secs);
+    // power_spectrum gives |X_k|^2 / n; the density is 2 |X_k|^2 dt / sum(w^2).
+    let w2: f64 =
+        (0..n).map(|i| (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n.max(2) - 1) as f64).cos()).powi(2)).sum();
+    let scale = if w2 > 0.0 { 2.0 * n as f64 * dt_secs / w2 } else { 0.0 };
+    (f, p.into_iter().map(|v| v * scale).collect())
+}
+
 /// Fraction of the power of `(f, p)` in each band `[lo, hi)` (Hz).
 pub fn band_fractions(f: &[f64], p: &[f64], bands: &[(f64, f64)]) -> Vec<f64> {
     let total: f64 = p.iter().sum();
@@ -191,5 +204,16 @@ mod tests {
         assert_eq!(f.len(), 2, "{f:?}");
         assert!((f[0] / 6.4 - 1.0).abs() < 1e-4, "{f:?}");
         assert!((f[1] / 21.3 - 1.0).abs() < 1e-4, "{f:?}");
+    }
+
+    #[test]
+    fn a_density_integrates_to_the_variance() {
+        // A 17 Hz sine of amplitude 2 (variance 2) over whole periods: the density summed times the
+        // bin width gives 2, within the Hann window's leakage at the ends.
+        let dt = 1.0 / 1200.0;
+        let s: Vec<f64> = (0..12000).map(|i| 2.0 * (std::f64::consts::TAU * 17.0 * i as f64 * dt).sin()).collect();
+        let (f, p) = super::power_spectral_density(&s, dt);
+        let var: f64 = p.iter().sum::<f64>() * (f[1] - f[0]);
+        assert!((var / 2.0 - 1.0).abs() < 1e-3, "{var}");
     }
 }

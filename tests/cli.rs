@@ -8,6 +8,31 @@ fn flexlink() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flexlink"))
 }
 
+/// `flexlink run SCENARIO --out MCAP --csv CSV --force`.
+fn run_to(scenario: &std::path::Path, mcap: &std::path::Path, csv: &std::path::Path) -> std::process::Output {
+    flexlink().arg("run").arg(scenario).arg("--out").arg(mcap).arg("--csv").arg(csv).arg("--force").output().unwrap()
+}
+
+/// A shipped scenario edited by `edit`, written into `dir`, its relative paths made absolute.
+fn edited_copy(
+    name: &str,
+    dir: &std::path::Path,
+    edit: impl FnOnce(&mut toml_edit::DocumentMut),
+) -> std::path::PathBuf {
+    let scenarios = common::root().join("scenarios");
+    let mut doc: toml_edit::DocumentMut = std::fs::read_to_string(scenarios.join(name)).unwrap().parse().unwrap();
+    for (table, key) in [("model", "urdf"), ("timing", "replay_log")] {
+        let path = doc.get(table).and_then(|t| t.get(key)).and_then(|v| v.as_str()).map(|p| scenarios.join(p));
+        if let Some(path) = path {
+            doc[table][key] = toml_edit::value(path.display().to_string());
+        }
+    }
+    edit(&mut doc);
+    let out = dir.join(format!("edited-{name}"));
+    std::fs::write(&out, doc.to_string()).unwrap();
+    out
+}
+
 fn model(n: usize) -> String {
     format!("{}/models/steel-strip-n{n}.urdf", env!("CARGO_MANIFEST_DIR"))
 }
@@ -92,16 +117,7 @@ fn a_failed_run_leaves_no_output_and_keeps_what_was_there() {
     .unwrap();
     let (mcap, csv) = (dir.join("run.mcap"), dir.join("run.csv"));
     std::fs::write(&mcap, "earlier run").unwrap();
-    let out = flexlink()
-        .arg("run")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&mcap)
-        .arg("--csv")
-        .arg(&csv)
-        .arg("--force")
-        .output()
-        .unwrap();
+    let out = run_to(&scenario, &mcap, &csv);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("diverged") && !err.contains("panicked"), "{err}");
@@ -145,4 +161,107 @@ fn live_view_leaves_the_mcap_unchanged_and_stops_by_itself() {
         let e = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && e.contains(want) && !e.contains("panicked"), "{args:?}: {e}");
     }
+}
+
+/// A scenario that fails before anything runs (a shipped scenario with `duration_secs = 1e-320`,
+/// found by mutating it: its reference and log "do not overlap in time") leaves no `--out` and no
+/// `--csv`, and an earlier file under the name stays as it was.
+#[test]
+fn a_run_that_fails_before_it_starts_writes_nothing() {
+    let (_scratch, dir) = common::scratch("cli-fail-early");
+    let scenario =
+        edited_copy("paper-as-run-intelligent.toml", &dir, |doc| doc["duration_secs"] = toml_edit::value(1e-320));
+    let (mcap, csv) = (dir.join("run.mcap"), dir.join("run.csv"));
+    std::fs::write(&csv, "earlier").unwrap();
+    let out = run_to(&scenario, &mcap, &csv);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!mcap.exists(), "{err}");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "earlier");
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, ["edited-paper-as-run-intelligent.toml", "run.csv"], "{names:?}");
+}
+
+/// `flexlink ... | head -1`: the reader goes after the first line; the command ends quietly (no
+/// panic, no error line) with the status a shell gives a process its pipe closed on, 141
+/// (128 + SIGPIPE), and writes no output file it had not finished.
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    use std::io::BufRead;
+    let (_scratch, dir) = common::scratch("cli-pipe");
+    let commands: [Vec<String>; 2] = [
+        ["run", "scenarios/hub-pd.toml", "--out"]
+            .iter()
+            .map(|s| s.to_string())
+            .chain([dir.join("r.mcap").display().to_string()])
+            .collect(),
+        ["pulse", &model(8), "--duration-secs", "2.0"].iter().map(|s| s.to_string()).collect(),
+    ];
+    for args in commands {
+        let mut child = flexlink()
+            .args(&args)
+            .current_dir(common::root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+        // The reader is dropped here: the pipe is closed after one line, as `head -1` does.
+        assert!(!first.is_empty(), "{args:?}");
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked") && !err.contains("error"), "{args:?}: {err}");
+        assert!(matches!(out.status.code(), Some(0) | Some(141)), "{args:?}: {:?} {err}", out.status);
+    }
+}
+
+/// `run --set KEY=VALUE --seed N` gives the same run, byte for byte, as the file edited so.
+#[test]
+fn run_set_equals_the_edited_file() {
+    let (_scratch, dir) = common::scratch("cli-set");
+    let root = common::root();
+    let edited = edited_copy("hub-pd.toml", &dir, |doc| {
+        doc["controller"]["kp"] = toml_edit::value(8.0);
+        doc["seed"] = toml_edit::value(5);
+    });
+    let run = |args: &[&str], csv: &str| {
+        let out = flexlink()
+            .args(args)
+            .arg("--out")
+            .arg(dir.join(format!("{csv}.mcap")))
+            .arg("--csv")
+            .arg(dir.join(csv))
+            .current_dir(&root)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read(dir.join(csv)).unwrap()
+    };
+    let by_flags = run(&["run", "scenarios/hub-pd.toml", "--set", "controller.kp=8", "--seed", "5"], "a.csv");
+    let by_file = run(&["run", edited.to_str().unwrap()], "b.csv");
+    let plain = run(&["run", "scenarios/hub-pd.toml"], "c.csv");
+    assert!(by_flags == by_file, "--set and the edited file differ");
+    assert!(by_flags != plain, "--set changed nothing");
+}
+
+/// Shell completions come from the CLI's definition: bash and zsh scripts that name every command.
+#[test]
+fn completions_for_bash_and_zsh() {
+    for shell in ["bash", "zsh"] {
+        let out = flexlink().args(["completions", shell]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let script = String::from_utf8(out.stdout).unwrap();
+        for cmd in
+            ["run", "sweep", "sweep-merge", "plot", "compare", "calibrate", "linearize", "modes", "pulse", "schema"]
+        {
+            assert!(script.contains(cmd), "{shell}: no {cmd}");
+        }
+        assert!(script.contains("--histogram") && script.contains("--force"), "{shell}: flags missing");
+    }
+    let out = flexlink().args(["completions", "tcsh-ish"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }

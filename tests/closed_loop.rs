@@ -322,7 +322,8 @@ fn model_as_run_is_attached(path: &Path, summary: &mcap::Summary, text: &str) {
 #[test]
 fn bad_scenarios_give_their_own_clear_errors_and_no_output() {
     let cases = [
-        ("unknown_key.toml", "unknown field `kp_gain`"),
+        // At the key's own line, though serde reports it at the tagged table's header.
+        ("unknown_key.toml", "line 5, column 1\n  |\n5 | kp_gain = 3.0\n  | ^^^^^^^\nunknown field `kp_gain`, expected one of `kp`"),
         ("wrong_type.toml", "duration_secs"),
         ("negative_duration.toml", "`duration_secs`: -1 must be finite and > 0"),
         ("bad_range.toml", "line 6, column 11\n  |\n6 | range_g = 3\n  |           ^\ninvalid value: integer `3`, expected 2, 4 or 8"),

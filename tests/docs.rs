@@ -181,3 +181,21 @@ fn the_checker_sees_a_broken_reference() {
     assert!(p.iter().any(|m| m.contains("#missing")));
     assert!(p.iter().any(|m| m.contains("numbered section")));
 }
+
+/// The schema the shipped scenarios point editors at (`#:schema ./scenario.schema.json`) is the one
+/// `flexlink schema` derives from the types that read them (re-make it with
+/// `flexlink schema --out scenarios/scenario.schema.json --force`), and every shipped scenario
+/// names it on its first line.
+#[test]
+fn the_committed_scenario_schema_is_current() {
+    let root = common::root();
+    let committed = std::fs::read_to_string(root.join("scenarios/scenario.schema.json")).unwrap();
+    assert!(committed == flexlink::closed_loop::scenario::json_schema(), "scenarios/scenario.schema.json is stale");
+    for e in std::fs::read_dir(root.join("scenarios")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert!(text.starts_with("#:schema ./scenario.schema.json\n"), "{}: no #:schema line", p.display());
+        }
+    }
+}

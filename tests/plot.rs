@@ -1,4 +1,6 @@
-//! Plots and comparisons: files written and non-empty, their data ranges those of the run.
+//! Figures and comparisons: each written as SVG, PNG and PDF and read back by a reader flexlink did
+//! not write (roxmltree, the png decoder, lopdf), at a journal's column width, their data ranges
+//! those of the run, their tick labels short.
 
 mod common;
 
@@ -9,7 +11,7 @@ use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::io::csv::CsvRecorder;
 use flexlink::io::mcap::{McapRecorder, RunInfo};
-use flexlink::io::plot::{run_figure, sweep_figure, write_svg};
+use flexlink::io::plot::{histogram_figure, run_figure, sweep_figure, write, Figure, Mark, Scale, Width};
 use flexlink::io::runlog::{read_log, read_run};
 use flexlink::io::scenario_file::from_text;
 use flexlink::studies::compare::compare;
@@ -44,7 +46,7 @@ fn run_plot_is_written_and_spans_the_run() {
     let log = read_run(&m).unwrap();
     let fig = run_figure(&log);
     let out = d.join("run.svg");
-    let ranges = write_svg(&fig, &out, Existing::Refuse).unwrap();
+    let ranges = write(&fig, &out, Existing::Refuse).unwrap().ranges;
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.starts_with("<svg") && svg.len() > 10_000);
     assert_eq!(ranges.len(), 6);
@@ -58,9 +60,64 @@ fn run_plot_is_written_and_spans_the_run() {
     assert_eq!(umin.abs().max(umax.abs()), max_u);
     let thd = log.theta_d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     assert!(ranges[0].1 .1 >= thd);
-    // Refuses to overwrite, and PNG is refused with a clear reason.
-    assert!(write_svg(&fig, &out, Existing::Refuse).unwrap_err().to_string().contains("--force"));
-    assert!(write_svg(&fig, &d.join("run.png"), Existing::Refuse).unwrap_err().to_string().contains("only SVG"));
+    // Refuses to overwrite, and a format it does not write is refused with the ones it does.
+    assert!(write(&fig, &out, Existing::Refuse).unwrap_err().to_string().contains("--force"));
+    let e = write(&fig, &d.join("run.jpg"), Existing::Refuse).unwrap_err().to_string();
+    assert!(e.contains("run.jpg") && e.contains(".svg, .png or .pdf"), "{e}");
+    assert!(!d.join("run.jpg").exists());
+    check_formats(&fig, &d, "run");
+}
+
+/// Every format of one figure, read back by readers flexlink did not write: the SVG parses as XML
+/// and is a journal's column wide (8.5 cm single, 17 cm double), the PNG decodes at 300 dpi (1004
+/// or 2008 px, its pHYs chunk saying so), the PDF has one page 241 or 482 pt wide with its text
+/// embedded as a font. Every tick label is at most 8 characters (no `0.30000000000000004`).
+fn check_formats(fig: &Figure, d: &std::path::Path, name: &str) {
+    let (cm, px, pt) = match fig.width {
+        Width::Single => ("8.50cm", 1004, 241.0),
+        Width::Double => ("17.00cm", 2008, 482.0),
+    };
+    let svg_path = d.join(format!("{name}-f.svg"));
+    let drawn = write(fig, &svg_path, Existing::Refuse).unwrap();
+    assert!(!drawn.tick_labels.is_empty());
+    for l in &drawn.tick_labels {
+        assert!(l.chars().count() <= 8, "tick label {l:?}");
+    }
+    let text = std::fs::read_to_string(&svg_path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    assert_eq!(doc.root_element().attribute("width"), Some(cm));
+    // Each tick label is in the SVG as text.
+    for l in &drawn.tick_labels {
+        assert!(text.contains(&format!(">{l}<")), "{l:?} not drawn");
+    }
+
+    let png_path = d.join(format!("{name}-f.png"));
+    write(fig, &png_path, Existing::Refuse).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png_path).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    let info = reader.info();
+    assert_eq!(info.width, px, "{cm} at 300 dpi");
+    let dims = info.pixel_dims.expect("a pHYs chunk");
+    assert_eq!((dims.xppu, dims.yppu, dims.unit), (11811, 11811, png::Unit::Meter));
+    // Not blank: some pixels are dark (the axes and text).
+    let mut reader = reader;
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).unwrap();
+    let dark = buf[..frame.buffer_size()].iter().filter(|&&v| v < 64).count();
+    assert!(dark > 10_000, "{dark} dark samples");
+
+    let pdf_path = d.join(format!("{name}-f.pdf"));
+    write(fig, &pdf_path, Existing::Refuse).unwrap();
+    let pdf = lopdf::Document::load(&pdf_path).unwrap();
+    let pages = pdf.get_pages();
+    assert_eq!(pages.len(), 1);
+    let page = pdf.get_object(*pages.values().next().unwrap()).unwrap().as_dict().unwrap();
+    let media = page.get(b"MediaBox").unwrap().as_array().unwrap();
+    let w = media[2].as_float().unwrap() - media[0].as_float().unwrap();
+    assert!((w - pt).abs() < 0.5, "page width {w} pt");
+    let fonts =
+        pdf.objects.values().filter(|o| o.as_dict().is_ok_and(|d| d.has(b"FontFile2") || d.has(b"FontFile3"))).count();
+    assert!(fonts >= 1, "no embedded font");
 }
 
 /// A sweep table plots metric vs N and frequency error vs N (log-log) over the table's N range.
@@ -72,10 +129,38 @@ fn sweep_plot_spans_the_table() {
 2,8,8,2.4,1,1,1,1,1,1,1,1,5.30,21.2,58.6,5.28,20.9,57.4,\n";
     let fig = sweep_figure(csv, &["itae"]).unwrap();
     let (_scratch, d) = common::scratch("plot-sweep");
-    let ranges = write_svg(&fig, &d.join("s.svg"), Existing::Refuse).unwrap();
+    let ranges = write(&fig, &d.join("s.svg"), Existing::Refuse).unwrap().ranges;
     assert_eq!(ranges[0], ((2.0, 8.0), (2.4, 3.0)));
-    assert!(fig.panels[1].log);
+    assert_eq!(fig.panels[0].x.scale, Scale::Log2);
+    assert_eq!((fig.panels[1].x.scale, fig.panels[1].y.scale), (Scale::Log2, Scale::Log10));
     assert_eq!(ranges[1].0, (2.0, 8.0));
+    check_formats(&fig, &d, "sweep");
+}
+
+/// A histogram of a Monte Carlo table: its counts add up to the table's rows, a mark is drawn at
+/// its value with its label, and an unknown column is refused naming the ones there are.
+#[test]
+fn histogram_counts_every_row() {
+    let mut csv = String::from("index,itae,error\n");
+    for i in 0..50 {
+        csv.push_str(&format!("{i},{},\n", 3.0 + 0.01 * f64::from(i)));
+    }
+    let mark = Mark { x: 3.44, label: "logged".into() };
+    let fig = histogram_figure(&csv, "itae", 10, std::slice::from_ref(&mark)).unwrap();
+    let bars = &fig.panels[0].traces[0];
+    let total: f64 = bars.y.iter().sum();
+    // The step outline holds each bin's count twice (its two top corners).
+    assert_eq!(total, 100.0);
+    assert_eq!(fig.panels[0].marks, vec![mark]);
+    let (_scratch, d) = common::scratch("plot-hist");
+    let text = {
+        write(&fig, &d.join("h.svg"), Existing::Refuse).unwrap();
+        std::fs::read_to_string(d.join("h.svg")).unwrap()
+    };
+    assert!(text.contains(">logged<"));
+    check_formats(&fig, &d, "hist");
+    let e = histogram_figure(&csv, "itea", 10, &[]).unwrap_err().to_string();
+    assert!(e.contains("itea") && e.contains("itae"), "{e}");
 }
 
 /// `compare`: a run against its own 10-column log gives the same ITAE and hub angles that differ by
@@ -89,7 +174,8 @@ fn compare_a_run_with_its_own_log() {
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();
     assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
     assert!((cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4, "{} vs {}", cmp.itae_a, cmp.itae_b);
-    write_svg(&cmp.figure, &d.join("cmp.svg"), Existing::Refuse).unwrap();
+    write(&cmp.figure, &d.join("cmp.svg"), Existing::Refuse).unwrap();
+    check_formats(&cmp.figure, &d, "cmp");
     // One colour per run across every panel: every trace named after a run has that run's colour,
     // and the two runs' colours differ.
     let colour_of = |name: &str| -> Vec<Option<usize>> {

@@ -75,6 +75,17 @@ fn a_sweep_table_equals_its_single_runs() {
     }
 }
 
+/// A string value is shown as it was typed (`pid`, not the TOML literal `"pid"`) in both tables.
+#[test]
+fn string_values_are_shown_bare() {
+    let (_scratch, file) = base_file("strings");
+    let axes = vec![Axis::parse("controller.kind=pid").unwrap()];
+    let rows = run_sweep(&file, &axes, None, 1, None, &Default::default(), &|| {}).unwrap();
+    let (csv, md) = (to_csv(&rows), flexlink::studies::table::to_markdown(&rows));
+    assert!(csv.lines().nth(1).unwrap().starts_with("0,pid,"), "{csv}");
+    assert!(md.contains("| 0 | pid |") && !md.contains("\"pid\""), "{md}");
+}
+
 /// The sweep's modes against the beam's (same hub, reflected rotor included): the midpoint
 /// layout's error falls as 1/N^2, observed order 1.8-2.2 for modes 1-3 from N = 8 to 16.
 #[test]

@@ -177,6 +177,7 @@ impl<F: Real> FilteredDerivative<F> {
 /// How the hub's velocity and acceleration are estimated from the encoder angle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum HubDifferentiator {
     /// One second-order Levant differentiator on theta (the paper's choice).
@@ -209,6 +210,7 @@ impl Default for HubDifferentiator {
 /// Parameters of the estimator front end.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct EstimatorParams {
     /// Hub velocity/acceleration estimator. (default: second-order Levant, `L = 200 rad/s^3`)

@@ -21,6 +21,10 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+// The schema feature (host only) names its types with an allocated string.
+#[cfg(feature = "schemars")]
+extern crate alloc;
+
 pub mod device;
 pub mod driver;
 pub mod estimators;
@@ -120,6 +124,7 @@ impl<F: Real> Command<F> {
 /// or two different ones).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(untagged))]
 pub enum CommandLimit {
     /// `-limit <= u <= limit`.
@@ -159,6 +164,7 @@ impl<'de> serde::Deserialize<'de> for CommandLimit {
 /// The two sides of a [`CommandLimit::Bounds`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Bounds {
     /// Lowest command; `None` = no clip below. (default: `None`)

@@ -46,6 +46,7 @@ impl<F: Real> DisturbanceEstimate<F> for Adaptive<F> {
 /// Where the N Gaussian neurons sit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum NeuronLayout {
     /// The published 7 neurons (N must be 7): centres

@@ -10,6 +10,7 @@ use crate::{finish, Command, CommandLimit, Controller, Measurement, ParamError, 
 /// Parameters of the hub PID. `Default` is a stiff-ish PD for the default device.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PidParams {
     /// Proportional gain (command units per rad). (default: `6`)

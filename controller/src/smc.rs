@@ -20,6 +20,7 @@ use crate::{finish, Command, CommandLimit, Controller, Measurement, ParamError, 
 /// Sign convention of the tracking error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum ErrorSign {
     /// `e = q - q_d`, as the paper writes it.
@@ -42,6 +43,7 @@ impl ErrorSign {
 /// The sliding surface and its `s_r'`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Surface {
     /// Eq. 6 with `alpha_a`, `lambda_a`, `alpha_u`, `lambda_u`, and `s_r'` its derivative.
@@ -104,6 +106,7 @@ impl Surface {
 /// Parameters of the sliding-mode controllers. `Default` gives the published values.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SmcParams {
     /// Constant estimate of `Ms` (the input gain of s''' ... s'). (default: `12.5`)

@@ -30,6 +30,7 @@ impl<F: Real> Reference<F> {
 /// A reference trajectory, evaluated in `f64` time (seconds since the run started).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Trajectory {
     /// `theta_d = offset + amplitude cos(omega t)`; the paper's is amplitude pi/4, omega pi.

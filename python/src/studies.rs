@@ -83,7 +83,8 @@ pub fn sweep<'py>(
         "elements",
         PyArray1::from_vec(py, rows.iter().map(|r| r.elements.map_or(f64::NAN, |n| n as f64)).collect()),
     )?;
-    for (name, metric) in COLUMNS {
+    for m in COLUMNS {
+        let (name, metric) = (m.name, m.of);
         let v: Vec<f64> = rows.iter().map(|r| r.summary.as_ref().map_or(f64::NAN, metric)).collect();
         d.set_item(name, PyArray1::from_vec(py, v))?;
     }

@@ -7,7 +7,7 @@ use super::output::outln;
 use anyhow::Result;
 use clap::Args;
 
-use crate::io::plot::write_svg;
+use crate::io::plot::write;
 use crate::io::runlog::read_run;
 use crate::studies::compare::compare;
 
@@ -18,7 +18,7 @@ pub struct CompareArgs {
     pub a: PathBuf,
     /// Run B (MCAP or 10-column log).
     pub b: PathBuf,
-    /// Also draw the comparison (SVG).
+    /// Also draw the comparison: FILE.svg, FILE.png or FILE.pdf.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print JSON.
@@ -32,7 +32,11 @@ pub struct CompareArgs {
 pub(super) fn compare_runs(a: &CompareArgs, s: &super::Session) -> Result<()> {
     let (ra, rb) = (read_run(&a.a)?, read_run(&a.b)?);
     let (na, nb) = (a.a.display().to_string(), a.b.display().to_string());
-    let c = compare(&ra, &rb, &na, &nb)?;
+    // The figure's legend names each run by its file's stem.
+    let short = |p: &std::path::Path| {
+        p.file_stem().map_or_else(|| p.display().to_string(), |s| s.to_string_lossy().into_owned())
+    };
+    let c = compare(&ra, &rb, &short(&a.a), &short(&a.b))?;
     if a.json {
         outln!(
             "{}",
@@ -44,7 +48,7 @@ pub(super) fn compare_runs(a: &CompareArgs, s: &super::Session) -> Result<()> {
         outln!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad)?;
     }
     if let Some(out) = &a.out {
-        write_svg(&c.figure, out, Existing::replace_if(a.force))?;
+        write(&c.figure, out, Existing::replace_if(a.force))?;
         s.note(format!("wrote {}", out.display()));
     }
     Ok(())

@@ -7,6 +7,7 @@ use crate::closed_loop::interrupt::Interrupt;
 
 mod calibrate;
 mod compare;
+mod completions;
 mod linearize;
 mod model;
 mod modes;
@@ -15,16 +16,19 @@ mod plot;
 pub mod progress;
 mod pulse;
 mod run;
+mod schema;
 mod sweep;
 
 pub use calibrate::CalibrateArgs;
 pub use compare::CompareArgs;
+pub use completions::CompletionsArgs;
 pub use linearize::LinearizeArgs;
 pub use model::{BeamArgs, ModelCommand};
 pub use modes::ModesArgs;
 pub use plot::PlotArgs;
 pub use pulse::PulseArgs;
 pub use run::RunArgs;
+pub use schema::SchemaArgs;
 pub use sweep::{MergeArgs, SweepArgs};
 
 /// flexlink: simulate single-link flexible manipulators.
@@ -71,7 +75,7 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Join the CSV tables of sharded sweeps into one.
     SweepMerge(MergeArgs),
-    /// Plot a run (MCAP or 10-column log) or a sweep table (CSV) as SVG.
+    /// Plot a run (MCAP or 10-column log) or a sweep table (CSV) as SVG, PNG (300 dpi) or PDF.
     Plot(PlotArgs),
     /// Compare two runs (MCAP or 10-column logs): ITAE of each, RMS difference of the hub angle.
     Compare(CompareArgs),
@@ -82,6 +86,10 @@ pub enum Command {
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
     Pulse(PulseArgs),
+    /// The JSON Schema of scenario files, for editors (taplo, Even Better TOML) and validators.
+    Schema(SchemaArgs),
+    /// A shell's completion script (bash, zsh, fish, elvish, powershell), on standard output.
+    Completions(CompletionsArgs),
 }
 
 /// Runs a parsed command line; `interrupt` stops the runs it starts (the process's signals set it).
@@ -101,5 +109,7 @@ pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
         Command::Linearize(a) => linearize::linearize_cmd(a, &s),
         Command::Modes(a) => modes::modes(a),
         Command::Pulse(a) => pulse::pulse(a),
+        Command::Schema(a) => schema::schema(a, &s),
+        Command::Completions(a) => completions::completions(a),
     }
 }

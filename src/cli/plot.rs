@@ -1,25 +1,29 @@
-//! `flexlink plot`: a run or a sweep table as SVG.
+//! `flexlink plot`: a run or a sweep table as a figure (SVG, PNG or PDF, by the file's extension).
 
-use crate::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::io::plot::{histogram_figure, run_figure, sweep_figure, write_svg};
+use super::Session;
+use crate::io::plot::{histogram_figure, run_figure, sweep_figure, write, Mark};
 use crate::io::runlog::read_run;
+use crate::io::staged::Existing;
 
 /// Arguments of `flexlink plot`.
 #[derive(Debug, Args)]
 pub struct PlotArgs {
     /// A run MCAP, a 10-column log, or a sweep table (sweep.csv).
     pub input: PathBuf,
-    /// Output SVG (default: the input's name with .svg).
-    #[arg(long)]
+    /// The figure: FILE.svg, FILE.png (300 dpi) or FILE.pdf (default: the input's name with .svg).
+    #[arg(long, value_name = "FILE.svg|png|pdf")]
     pub out: Option<PathBuf>,
     /// For sweep tables: a histogram of this metric over the rows instead (Monte Carlo).
-    #[arg(long)]
+    #[arg(long, value_name = "METRIC")]
     pub histogram: Option<String>,
+    /// With --histogram: a value to mark across it, e.g. the logged one: VALUE or VALUE=LABEL.
+    #[arg(long, value_name = "VALUE[=LABEL]", requires = "histogram")]
+    pub mark: Vec<String>,
     /// For sweep tables: the metrics to plot against N.
     #[arg(long, value_delimiter = ',', default_value = "itae,tip_accel_rms_mps2,max_abs_u")]
     pub metrics: Vec<String>,
@@ -28,21 +32,28 @@ pub struct PlotArgs {
     pub force: bool,
 }
 
-pub(super) fn plot(a: &PlotArgs, s: &super::Session) -> Result<()> {
+fn mark(s: &str) -> Result<Mark> {
+    let (v, label) = s.split_once('=').unwrap_or((s, "logged"));
+    let x = v.trim().parse::<f64>().with_context(|| format!("--mark {s:?}: {v:?} is not a number"))?;
+    Ok(Mark { x, label: label.trim().to_string() })
+}
+
+pub(super) fn plot(a: &PlotArgs, s: &Session) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.input.with_extension("svg"));
-    let text_head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
-    let is_sweep = text_head.starts_with(b"index,");
+    crate::io::plot::Format::of(&out)?;
+    let head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let is_sweep = head.starts_with(b"index,");
     let fig = if let (true, Some(m)) = (is_sweep, &a.histogram) {
-        histogram_figure(&String::from_utf8_lossy(&text_head), m, 20)
+        let marks = a.mark.iter().map(|m| mark(m)).collect::<Result<Vec<_>>>()?;
+        histogram_figure(&String::from_utf8_lossy(&head), m, 20, &marks)
             .with_context(|| format!("{}", a.input.display()))?
     } else if is_sweep {
         let metrics: Vec<&str> = a.metrics.iter().map(String::as_str).collect();
-        sweep_figure(&String::from_utf8_lossy(&text_head), &metrics)
-            .with_context(|| format!("{}", a.input.display()))?
+        sweep_figure(&String::from_utf8_lossy(&head), &metrics).with_context(|| format!("{}", a.input.display()))?
     } else {
         run_figure(&read_run(&a.input)?)
     };
-    write_svg(&fig, &out, Existing::replace_if(a.force))?;
+    write(&fig, &out, Existing::replace_if(a.force))?;
     s.note(format!("wrote {}", out.display()));
     Ok(())
 }

@@ -20,7 +20,7 @@ use crate::closed_loop::sample::Recorder;
 use crate::closed_loop::scenario::Loaded;
 use crate::io::csv::CsvRecorder;
 use crate::io::live::{LiveOptions, LiveView};
-use crate::io::mcap::{McapRecorder, RunInfo};
+use crate::io::mcap::{McapRecorder, Profile, RunInfo};
 use crate::io::scenario_file::load_with;
 use crate::io::staged::Existing;
 use crate::studies::compare::{compare, Comparison};
@@ -36,6 +36,10 @@ pub struct RunArgs {
     /// Write no MCAP.
     #[arg(long, conflicts_with = "out")]
     pub no_mcap: bool,
+    /// The MCAP's messages: foxglove (JSON and Foxglove's 3D messages) or ros2 (CDR, for
+    /// `ros2 bag play` and RViz).
+    #[arg(long, value_enum, default_value_t = Profile::Foxglove, conflicts_with = "no_mcap")]
+    pub profile: Profile,
     /// Also write the paper's 10-column log as CSV.
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
@@ -99,7 +103,7 @@ impl Outputs {
         let sc = &loaded.scenario;
         let existing = Existing::replace_if(a.force);
         let file = a.scenario.display().to_string();
-        let info = RunInfo::of(loaded, &file);
+        let info = RunInfo { profile: a.profile, ..RunInfo::of(loaded, &file) };
         let mcap = match a.mcap_path() {
             Some(p) => {
                 let rec = McapRecorder::create(&p, existing, &loaded.model, &info, sc.output.scene_hz)?;

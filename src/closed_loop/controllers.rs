@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::plant::range::OutOfRange;
 
 /// The controller and its parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum ControllerSpec {
     /// The paper's intelligent controller (sliding modes + Gaussian network).

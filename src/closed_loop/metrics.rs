@@ -111,22 +111,35 @@ impl Metrics {
     }
 }
 
-/// A metric column: its name and its field of [`Summary`].
-pub type MetricColumn = (&'static str, fn(&Summary) -> f64);
+/// A metric column of tables and figures.
+#[derive(Clone, Copy, Debug)]
+pub struct Metric {
+    /// Its name in tables and JSON.
+    pub name: &'static str,
+    /// Its quantity and unit, as a figure's axis says it.
+    pub label: &'static str,
+    /// Its field of [`Summary`].
+    pub of: fn(&Summary) -> f64,
+}
 
-/// Every metric of a [`Summary`] by name, in the order tables print them.
-pub const COLUMNS: [MetricColumn; 10] = [
-    ("itae", |s| s.itae),
-    ("itae_measured", |s| s.itae_measured),
-    ("iae", |s| s.iae),
-    ("ise", |s| s.ise),
-    ("max_abs_u", |s| s.max_abs_u),
-    ("tip_deflection_rms_m", |s| s.tip_deflection_rms_m),
-    ("tip_accel_rms_mps2", |s| s.tip_accel_rms_mps2),
-    ("final_error_rad", |s| s.final_error_rad),
-    ("first_mode_energy_j", |s| s.first_mode_energy_j),
-    ("higher_mode_energy_j", |s| s.higher_mode_energy_j),
+/// Every metric of a [`Summary`], in the order tables print them.
+pub const COLUMNS: [Metric; 10] = [
+    Metric { name: "itae", label: "ITAE (rad s²)", of: |s| s.itae },
+    Metric { name: "itae_measured", label: "ITAE, measured angle (rad s²)", of: |s| s.itae_measured },
+    Metric { name: "iae", label: "IAE (rad s)", of: |s| s.iae },
+    Metric { name: "ise", label: "ISE (rad² s)", of: |s| s.ise },
+    Metric { name: "max_abs_u", label: "max |u| (command units)", of: |s| s.max_abs_u },
+    Metric { name: "tip_deflection_rms_m", label: "tip deflection RMS (m)", of: |s| s.tip_deflection_rms_m },
+    Metric { name: "tip_accel_rms_mps2", label: "tip accel. RMS (m/s²)", of: |s| s.tip_accel_rms_mps2 },
+    Metric { name: "final_error_rad", label: "final error (rad)", of: |s| s.final_error_rad },
+    Metric { name: "first_mode_energy_j", label: "mode 1 energy (J)", of: |s| s.first_mode_energy_j },
+    Metric { name: "higher_mode_energy_j", label: "modes 2+ energy (J)", of: |s| s.higher_mode_energy_j },
 ];
+
+/// The metric of a name.
+pub fn metric(name: &str) -> Option<&'static Metric> {
+    COLUMNS.iter().find(|m| m.name == name)
+}
 
 #[cfg(test)]
 mod tests {

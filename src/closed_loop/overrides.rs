@@ -86,6 +86,15 @@ impl Override {
         v.decor_mut().clear();
         v.to_string()
     }
+
+    /// The value as a table shows it: a string bare (`intelligent`, as on the command line), any
+    /// other value as its TOML literal.
+    pub fn value_display(&self) -> String {
+        match self.value.as_str() {
+            Some(s) => s.to_string(),
+            None => self.value_text(),
+        }
+    }
 }
 
 fn literal(v: &str) -> toml_edit::Value {

@@ -13,7 +13,7 @@ use crate::plant::range::{at_least, at_most, nonneg, positive, OutOfRange};
 pub const G0: f64 = 9.80665;
 
 /// Incremental encoder on the hub.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct EncoderParams {
     /// Counts per hub revolution (quadrature counts). (default: `4096`)
@@ -42,7 +42,7 @@ impl EncoderParams {
 }
 
 /// Which accelerometer axis the controller reads.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum AccelAxis {
     /// Tangent to the link (the bending direction). The paper's.
@@ -53,7 +53,7 @@ pub enum AccelAxis {
 }
 
 /// MMA8452Q at the tip.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct AccelParams {
     /// Full scale: `2`, `4` or `8` (g), the MMA8452Q's ranges. (default: `2`)
@@ -140,7 +140,7 @@ impl AccelParams {
 }
 
 /// Both sensors.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorParams {
     /// Hub encoder.
@@ -161,7 +161,7 @@ impl SensorParams {
 }
 
 /// The control loop's clock.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct TimingParams {
     /// Nominal control period (s). (default: `1/1200`, the paper's ~1.2 kHz)

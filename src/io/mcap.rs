@@ -1,6 +1,7 @@
 //! The run's MCAP, for Foxglove and Python: the topics of `topics`, a metadata record, and the
 //! scenario, its URDF and the model as run (the URDF's hub with the drive's reflected rotor) as
-//! attachments.
+//! attachments. In the ROS 2 profile ([`Profile::Ros2`]) the topics are those of [`super::ros2`]
+//! instead, with the same metadata and attachments.
 //!
 //! It writes to a temporary file beside the target and renames it when complete, so a failed or
 //! interrupted run never leaves a truncated file under the requested name.
@@ -10,6 +11,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+use super::ros2;
 use super::staged::{Existing, Staged};
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
 use crate::closed_loop::sample::{LoopSample, Recorder};
@@ -109,6 +111,17 @@ struct McapWriter {
     grid: SceneGrid,
     model: LinkModel,
     buf: Vec<u8>,
+    profile: Profile,
+}
+
+/// The messages a run's MCAP holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Profile {
+    /// flexlink's topics in JSON and the 3D view in Foxglove's own messages (protobuf).
+    #[default]
+    Foxglove,
+    /// ROS 2 messages in CDR, for `ros2 bag play` and RViz ([`super::ros2`]).
+    Ros2,
 }
 
 /// What describes a run, for the metadata record and the attachments.
@@ -123,6 +136,8 @@ pub struct RunInfo<'a> {
     pub seed: u64,
     /// Inertia the run added to the URDF's hub (kg m^2): the drive's reflected rotor.
     pub hub_inertia_added_kgm2: f64,
+    /// The messages it holds.
+    pub profile: Profile,
 }
 
 impl<'a> RunInfo<'a> {
@@ -134,8 +149,44 @@ impl<'a> RunInfo<'a> {
             urdf_text: &loaded.urdf_text,
             seed: loaded.scenario.seed,
             hub_inertia_added_kgm2: loaded.hub_inertia_added_kgm2(),
+            profile: Profile::Foxglove,
         }
     }
+}
+
+/// The schemas and channels of `profile`, by topic.
+fn register_channels(
+    writer: &mut mcap::Writer<BufWriter<File>>,
+    profile: Profile,
+) -> Result<BTreeMap<&'static str, u16>> {
+    let mut channels = BTreeMap::new();
+    match profile {
+        Profile::Foxglove => {
+            for (topic, name, schema) in json_topics() {
+                let sid = writer.add_schema(name, "jsonschema", &schema)?;
+                let cid = writer.add_channel(sid, topic, "json", &BTreeMap::new())?;
+                channels.insert(topic, cid);
+            }
+            // The 3D topics in Foxglove's own messages, with the schemas its SDK gives them.
+            for (topic, schema, encoding) in [
+                ("/tf", FrameTransforms::get_schema(), FrameTransforms::get_message_encoding()),
+                ("/scene", SceneUpdate::get_schema(), SceneUpdate::get_message_encoding()),
+            ] {
+                let schema = schema.context("the Foxglove SDK gives its messages a schema")?;
+                let sid = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+                let cid = writer.add_channel(sid, topic, &encoding, &BTreeMap::new())?;
+                channels.insert(topic, cid);
+            }
+        }
+        Profile::Ros2 => {
+            for (topic, name, schema, metadata) in ros2::topics() {
+                let sid = writer.add_schema(name, "ros2msg", schema.as_bytes())?;
+                let cid = writer.add_channel(sid, topic, "cdr", &metadata)?;
+                channels.insert(topic, cid);
+            }
+        }
+    }
+    Ok(channels)
 }
 
 impl McapWriter {
@@ -149,25 +200,13 @@ impl McapWriter {
             .compression_level(1)
             .compression_threads(0)
             .chunk_size(Some(1 << 20))
-            .profile("")
+            .profile(match info.profile {
+                Profile::Foxglove => "",
+                Profile::Ros2 => "ros2",
+            })
             .library(format!("flexlink {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))?;
-        let mut channels = BTreeMap::new();
-        for (topic, name, schema) in json_topics() {
-            let sid = writer.add_schema(name, "jsonschema", &schema)?;
-            let cid = writer.add_channel(sid, topic, "json", &BTreeMap::new())?;
-            channels.insert(topic, cid);
-        }
-        // The 3D topics in Foxglove's own messages, with the schemas its SDK gives them.
-        for (topic, schema, encoding) in [
-            ("/tf", FrameTransforms::get_schema(), FrameTransforms::get_message_encoding()),
-            ("/scene", SceneUpdate::get_schema(), SceneUpdate::get_message_encoding()),
-        ] {
-            let schema = schema.context("the Foxglove SDK gives its messages a schema")?;
-            let sid = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
-            let cid = writer.add_channel(sid, topic, &encoding, &BTreeMap::new())?;
-            channels.insert(topic, cid);
-        }
+        let channels = register_channels(&mut writer, info.profile)?;
         let mut meta = BTreeMap::new();
         meta.insert("flexlink_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         meta.insert("scenario_file".to_string(), info.scenario_file.to_string());
@@ -199,7 +238,7 @@ impl McapWriter {
                 data: std::borrow::Cow::Borrowed(text.as_bytes()),
             })?;
         }
-        Ok(Self {
+        let mut this = Self {
             writer,
             staged: Some(staged),
             channels,
@@ -207,7 +246,14 @@ impl McapWriter {
             grid: SceneGrid::new(scene_hz),
             model: model.clone(),
             buf: Vec::with_capacity(4096),
-        })
+            profile: info.profile,
+        };
+        if info.profile == Profile::Ros2 {
+            // The model as run is the description whose frames /tf gives (its root `base`, its
+            // `tip`), whatever the URDF read named them.
+            this.put("/robot_description", 0, ros2::string_msg(&as_run).bytes())?;
+        }
+        Ok(this)
     }
 
     fn put(&mut self, topic: &'static str, ns: u64, data: &[u8]) -> Result<()> {
@@ -251,12 +297,35 @@ impl McapWriter {
 
 impl McapWriter {
     fn record(&mut self, s: &LoopSample) -> Result<()> {
+        if self.profile == Profile::Ros2 {
+            return self.record_ros2(s);
+        }
         let ns = sample_ns(s);
         let mut buf = std::mem::take(&mut self.buf);
         json_messages(s, &mut buf, |topic, data| self.put(topic, ns, data))?;
         self.buf = buf;
         if self.grid.due(ns) {
             self.scene(ns, &s.truth.q)?;
+        }
+        Ok(())
+    }
+}
+
+impl McapWriter {
+    fn record_ros2(&mut self, s: &LoopSample) -> Result<()> {
+        let ns = sample_ns(s);
+        self.put("/joint_states", ns, ros2::joint_state(&self.model, s, ns).bytes())?;
+        for (topic, v) in [
+            ("/controller/hub_angle", s.sensors.hub_angle_rad),
+            ("/controller/tip_accel", s.sensors.tip_accel_mps2),
+            ("/controller/reference", s.reference.pos_rad),
+            ("/controller/command", s.command.u),
+        ] {
+            self.put(topic, ns, ros2::float64_msg(v).bytes())?;
+        }
+        if self.grid.due(ns) {
+            self.put("/tf", ns, ros2::transforms(&self.model, ns, &s.truth.q).bytes())?;
+            self.put("/link_markers", ns, ros2::markers(&self.model, ns).bytes())?;
         }
         Ok(())
     }

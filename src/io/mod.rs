@@ -11,6 +11,7 @@ pub mod linear;
 pub mod live;
 pub mod mcap;
 pub mod plot;
+pub mod ros2;
 pub mod runlog;
 pub mod scenario_file;
 pub mod staged;

@@ -5,7 +5,19 @@ use super::lumped::LumpedModel;
 use super::model::{BeamProperties, Body, ElasticJoint, HubJoint, LinkModel, MassProps};
 
 /// Where the springs go along the link (docs/physics.md#how-the-chain-converges-to-the-beam).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+    schemars::JsonSchema,
+)]
 pub enum Layout {
     /// Springs `EI/d` at the midpoints of N equal primary segments: half a segment fixed to the hub,
     /// N-1 full bodies, a half-length tip body. Second order, from above ("layout C"). The default.

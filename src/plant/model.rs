@@ -81,7 +81,7 @@ pub struct ElasticJoint {
 
 /// Physical properties of a uniform rectangular strip on a hub: the continuum the chain stands for.
 /// (In scenario files every field defaults to the default device.)
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BeamProperties {
     /// Link length from the hub axis to the tip (m).

@@ -83,7 +83,7 @@ pub struct Distribution {
 /// The distribution of a metric over the successful rows (linear interpolation between order
 /// statistics); `None` when there are none or `metric_name` is not a metric column.
 pub fn distribution(rows: &[Row], metric_name: &str) -> Option<Distribution> {
-    let (_, metric) = COLUMNS.iter().find(|(name, _)| *name == metric_name)?;
+    let metric = crate::closed_loop::metrics::metric(metric_name)?.of;
     let mut v: Vec<f64> =
         rows.iter().filter_map(|r| r.summary.as_ref()).map(metric).filter(|x| x.is_finite()).collect();
     if v.is_empty() {
@@ -101,7 +101,7 @@ pub fn distribution(rows: &[Row], metric_name: &str) -> Option<Distribution> {
 /// The distributions of every metric, as Markdown.
 pub fn distributions_markdown(rows: &[Row]) -> String {
     let mut out = String::from("| metric | min | q1 | median | q3 | max |\n|---|---|---|---|---|---|\n");
-    for (m, _) in COLUMNS {
+    for m in COLUMNS.iter().map(|m| m.name) {
         if let Some(d) = distribution(rows, m) {
             let cells = [d.min, d.q1, d.median, d.q3, d.max].map(short).join(" | ");
             out += &format!("| {m} | {cells} |\n");

@@ -123,7 +123,7 @@ pub fn run_point(
 ) -> Row {
     let mut row = Row {
         index: p.index,
-        overrides: p.overrides.iter().map(|o| (o.key.clone(), o.value_text())).collect(),
+        overrides: p.overrides.iter().map(|o| (o.key.clone(), o.value_display())).collect(),
         elements: None,
         summary: None,
         modes_hz: vec![],
@@ -175,8 +175,9 @@ fn simulate_point(
 pub fn check_points(scenario: &Path, points: &[Point]) -> Result<()> {
     let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
     let dir = scenario.parent().unwrap_or(Path::new("."));
-    let describe =
-        |p: &Point| p.overrides.iter().map(|o| format!("{}={}", o.key, o.value_text())).collect::<Vec<_>>().join(" ");
+    let describe = |p: &Point| {
+        p.overrides.iter().map(|o| format!("{}={}", o.key, o.value_display())).collect::<Vec<_>>().join(" ")
+    };
     for p in points {
         let text = apply(&base, &p.overrides)
             .with_context(|| format!("{}: point {} ({})", scenario.display(), p.index, describe(p)))?;

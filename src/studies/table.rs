@@ -21,7 +21,7 @@ fn header(axes: &[String]) -> Vec<String> {
     let mut h = vec!["index".to_string()];
     h.extend(axes.iter().cloned());
     h.push("elements".into());
-    h.extend(COLUMNS.iter().map(|(name, _)| name.to_string()));
+    h.extend(COLUMNS.iter().map(|m| m.name.to_string()));
     h.extend(["f1_hz", "f2_hz", "f3_hz", "beam_f1_hz", "beam_f2_hz", "beam_f3_hz", "error"].map(String::from));
     h
 }
@@ -34,7 +34,7 @@ fn cells(r: &Row) -> Vec<String> {
     let mut c = vec![r.index.to_string()];
     c.extend(r.overrides.iter().map(|(_, v)| v.clone()));
     c.push(r.elements.map_or(String::new(), |n| n.to_string()));
-    for (_, metric) in COLUMNS {
+    for metric in COLUMNS.iter().map(|m| m.of) {
         c.push(r.summary.as_ref().map_or(String::new(), |s| format!("{}", metric(s))));
     }
     for list in [&r.modes_hz, &r.beam_hz] {

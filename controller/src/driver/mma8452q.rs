@@ -97,6 +97,22 @@ impl serde::Serialize for Range {
     }
 }
 
+/// In a schema: one of the integers 2, 4, 8.
+#[cfg(feature = "schemars")]
+impl schemars::JsonSchema for Range {
+    fn schema_name() -> alloc::borrow::Cow<'static, str> {
+        "Range".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "Full scale (g): 2, 4 or 8, the MMA8452Q's ranges.",
+            "type": "integer",
+            "enum": [2, 4, 8]
+        })
+    }
+}
+
 #[cfg(feature = "serde")]
 impl<'de> serde::Deserialize<'de> for Range {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::plant::range::{finite, nonneg, positive, OutOfRange};
 
 /// The drive that turns the driver output into torque.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum DriveParams {
     /// The paper's actuator, eq. 2: `tau' = -gamma (tau - k u)`.

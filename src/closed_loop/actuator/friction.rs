@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::plant::range::{nonneg, positive, OutOfRange};
 
 /// Friction at the hub (gearbox and bearing), on the output side.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FrictionParams {
     /// Viscous friction (N m s/rad). (default: `1e-3`)

@@ -17,7 +17,7 @@ use friction::Friction;
 pub use friction::FrictionParams;
 
 /// The whole actuator: driver, drive and friction.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActuatorParams {
     /// The drive. (default: the SRV02-class DC motor, command in volts)

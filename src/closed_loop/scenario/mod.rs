@@ -23,7 +23,7 @@ pub mod loaded;
 pub use loaded::{Loaded, Start};
 
 /// Where the link model comes from: a URDF file, or beam properties and a number of elements.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelSpec {
     /// A URDF file, relative to the scenario file.
@@ -39,7 +39,7 @@ pub struct ModelSpec {
 }
 
 /// Simulation backend.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backend {
     /// The rapier multibody chain (nonlinear).
@@ -50,7 +50,7 @@ pub enum Backend {
 }
 
 /// Physics integration.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysicsParams {
     /// Backend. (default: `rapier`)
@@ -71,7 +71,7 @@ impl Default for PhysicsParams {
 }
 
 /// Arithmetic of the controller.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
     /// Single precision, as on the Cortex-M4F. (default)
@@ -82,7 +82,7 @@ pub enum Precision {
 }
 
 /// What the run writes besides the summary.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputParams {
     /// Rate of the 3D topics (`/tf`, `/scene`) in the MCAP (Hz). (default: `60`)
@@ -96,7 +96,7 @@ impl Default for OutputParams {
 }
 
 /// Bounds on the work a scenario may ask for, checked before a run starts.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LimitParams {
     /// Most loop, sensor and physics events a run may take (control samples, accelerometer and
@@ -122,7 +122,7 @@ fn default_reference() -> Trajectory {
 }
 
 /// A scenario file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Simulated time (s). (default: `10`)
@@ -209,11 +209,50 @@ pub enum ScenarioError {
     },
 }
 
+/// An unknown key in a table read through a tag (`[controller]`, whose `kind` picks the type) is
+/// reported by serde at the table's header; this points at the key's own line instead, in the
+/// parser's format. `None` when the error is another one or the key is not found on its own line.
+fn unknown_key_at_its_line(text: &str, e: &toml::de::Error) -> Option<String> {
+    let key = e.message().strip_prefix("unknown field `")?.split('`').next()?;
+    let span = e.span()?;
+    if !text[span.clone()].starts_with('[') {
+        return None;
+    }
+    let header_line = text[..span.start].matches('\n').count();
+    let (n, line) =
+        text.lines().enumerate().skip(header_line + 1).take_while(|(_, l)| !l.trim_start().starts_with('[')).find(
+            |(_, l)| {
+                let k = l.split('=').next().unwrap_or("").trim().trim_matches('"');
+                k == key || k.starts_with(&format!("{key}."))
+            },
+        )?;
+    let column = line.len() - line.trim_start().len();
+    let number = (n + 1).to_string();
+    let pad = " ".repeat(number.len());
+    Some(format!(
+        "TOML parse error at line {number}, column {}\n{pad} |\n{number} | {line}\n{pad} | {}{}\n{}",
+        column + 1,
+        " ".repeat(column),
+        "^".repeat(key.len()),
+        e.message().trim_end()
+    ))
+}
+
+/// The JSON Schema (draft 2020-12) of a scenario file, derived from [`Scenario`], the type that
+/// reads one: each key with its type, its documentation and its default, unknown keys refused.
+pub fn json_schema() -> String {
+    let mut schema = schemars::schema_for!(Scenario);
+    schema.insert("title".into(), "flexlink scenario".into());
+    serde_json::to_string_pretty(&schema).expect("a schema is JSON") + "\n"
+}
+
 impl Scenario {
     /// Parses scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
-        toml::from_str(text)
-            .map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string().trim_end().to_string() })
+        toml::from_str(text).map_err(|e| {
+            let message = unknown_key_at_its_line(text, &e).unwrap_or_else(|| e.to_string().trim_end().to_string());
+            ScenarioError::Parse { file: file.into(), message }
+        })
     }
 
     /// Integration settings for the rapier chain.

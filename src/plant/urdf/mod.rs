@@ -1,4 +1,4 @@
-//! URDF in and out: [`write`] (masses and inertias in `<inertial>`, boxes in `<visual>`, damping
+//! URDF in and out: [`mod@write`] (masses and inertias in `<inertial>`, boxes in `<visual>`, damping
 //! in `<dynamics damping>`, springs in the Gazebo convention, `<gazebo reference="J">
 //! <springStiffness>`, `<springReference>`, and the beam's physical properties in a
 //! `<flexlink:beam .../>` element, namespace `urn:flexlink`, that other parsers ignore; the tip point

@@ -1,0 +1,242 @@
+//! The figures flexlink draws, as data: a run's (the paper's panels and the tip's spectrum), a
+//! sweep's (each metric against N, the modes' error against the beam), a Monte Carlo histogram and
+//! two runs compared. Every axis says its quantity and unit.
+
+use anyhow::{bail, Context, Result};
+
+use super::{Axis, Figure, Mark, Panel, Scale, Style, Trace, Width};
+use crate::closed_loop::metrics::{metric, COLUMNS};
+use crate::closed_loop::runlog::RunLog;
+
+fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
+    Trace { name: name.into(), x: x.to_vec(), y: y.to_vec(), colour: None, style: Style::Line, emphasis: false }
+}
+
+/// A trace in a colour of its own, the same in every panel it appears in.
+fn coloured(name: &str, x: &[f64], y: &[f64], colour: usize) -> Trace {
+    Trace { colour: Some(colour), ..trace(name, x, y) }
+}
+
+fn time_panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
+    Panel { title: title.into(), x: Axis::linear("time (s)"), y: Axis::linear(y_label), traces, marks: vec![] }
+}
+
+/// The paper's figures for a run: hub angle, reference and error; velocity and acceleration,
+/// estimated against true (when known); tip acceleration, measured and true; the command; and the
+/// measured tip acceleration's spectrum. Two columns, 17 cm wide.
+pub fn run_figure(log: &RunLog) -> Figure {
+    let t = &log.t;
+    let err: Vec<f64> = log.theta_d.iter().zip(&log.theta).map(|(a, b)| a - b).collect();
+    let (c_ref, c_meas, c_true, c_err) = (6, 0, 1, 2);
+    let mut p1 = vec![
+        coloured("reference", t, &log.theta_d, c_ref),
+        coloured("measured", t, &log.theta, c_meas),
+        coloured("error", t, &err, c_err),
+    ];
+    let mut p2 = vec![coloured("reference", t, &log.vel_d, c_ref), coloured("estimated", t, &log.vel_est, c_meas)];
+    let mut p3 = vec![coloured("reference", t, &log.acc_d, c_ref), coloured("estimated", t, &log.acc_est, c_meas)];
+    let mut p4 = Vec::new();
+    if let Some(truth) = &log.truth {
+        p1.insert(2, coloured("true", t, &truth.hub_angle_rad, c_true));
+        p2.push(coloured("true", t, &truth.hub_rate_radps, c_true));
+        p3.push(coloured("true", t, &truth.hub_accel_radps2, c_true));
+        // The true signal under the measured one, which is noisier: the measured is drawn on top.
+        p4.push(coloured("true", t, &truth.tip_accel_mps2, c_true));
+    }
+    p4.push(Trace { emphasis: true, ..coloured("measured", t, &log.tip_accel, c_meas) });
+    Figure {
+        panels: vec![
+            time_panel("hub angle", "angle (rad)", p1),
+            time_panel("hub rate", "rate (rad/s)", p2),
+            time_panel("hub acceleration", "acceleration (rad/s²)", p3),
+            time_panel("tip acceleration", "acceleration (m/s²)", p4),
+            time_panel("command", "command (u)", vec![coloured("u", t, &log.u, c_meas)]),
+            tip_spectrum(log),
+        ],
+        columns: 2,
+        width: Width::Double,
+    }
+}
+
+/// Power spectral density of the measured tip acceleration (log-log), at the mean sample time.
+fn tip_spectrum(log: &RunLog) -> Panel {
+    let n = log.t.len();
+    let dt = if n > 1 { (log.t[n - 1] - log.t[0]) / (n - 1) as f64 } else { 1.0 };
+    let (f, p) = crate::spectral::power_spectral_density(&log.tip_accel, dt);
+    Panel {
+        title: "tip acceleration spectrum".into(),
+        x: Axis { label: "frequency (Hz)".into(), scale: Scale::Log10 },
+        y: Axis { label: "PSD ((m/s²)²/Hz)".into(), scale: Scale::Log10 },
+        traces: vec![Trace { name: String::new(), ..trace("", &f, &p) }],
+        marks: vec![],
+    }
+}
+
+/// A sweep table's columns, parsed.
+struct Table<'a> {
+    header: Vec<&'a str>,
+    rows: Vec<Vec<&'a str>>,
+}
+
+impl<'a> Table<'a> {
+    fn parse(csv: &'a str) -> Result<Self> {
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().context("empty table")?.split(',').collect();
+        if !header.contains(&"itae") {
+            bail!("not a flexlink sweep table (no `itae` column)");
+        }
+        let error = header.iter().position(|h| *h == "error");
+        let rows = lines
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|cells| error.is_none_or(|c| cells.get(c).is_none_or(|e| e.is_empty())))
+            .collect();
+        Ok(Self { header, rows })
+    }
+
+    fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| *h == name)
+    }
+
+    /// The metric columns, named for an error that lists them.
+    fn metric_names(&self) -> String {
+        COLUMNS.iter().filter(|m| self.col(m.name).is_some()).map(|m| m.name).collect::<Vec<_>>().join(", ")
+    }
+
+    fn metric_col(&self, name: &str) -> Result<(usize, &'static str)> {
+        match (self.col(name), metric(name)) {
+            (Some(c), Some(m)) => Ok((c, m.label)),
+            _ => bail!("no metric column `{name}`; the table has: {}", self.metric_names()),
+        }
+    }
+}
+
+fn num(s: &str) -> f64 {
+    s.parse::<f64>().unwrap_or(f64::NAN)
+}
+
+/// Figures for a sweep table (CSV from `flexlink sweep`): each metric against N (log-2 axis, a
+/// marker at every point), one curve per combination of the other overrides, and the modes'
+/// relative error against the beam (log-log). One column, 8.5 cm wide.
+pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
+    let table = Table::parse(csv)?;
+    let n_col = table.col("elements").context("the table has no `elements` column")?;
+    let group_cols: Vec<usize> =
+        (1..n_col).filter(|&c| table.header[c] != "model.elements" && table.header[c] != "elements").collect();
+    let mut groups: std::collections::BTreeMap<String, Vec<&Vec<&str>>> = Default::default();
+    for r in &table.rows {
+        // Legends name the value, the key once if there is one axis.
+        let key = group_cols
+            .iter()
+            .map(|&c| {
+                let short = table.header[c].rsplit('.').next().unwrap_or(table.header[c]);
+                format!("{short}={}", r[c].trim_matches('"'))
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        groups.entry(key).or_default().push(r);
+    }
+    if groups.is_empty() {
+        bail!("the table has no successful points");
+    }
+    let elements_axis = Axis { label: "elements N".into(), scale: Scale::Log2 };
+    let mut panels = Vec::new();
+    for m in metrics {
+        let (c, label) = table.metric_col(m)?;
+        let traces = groups
+            .iter()
+            .map(|(k, rows)| Trace {
+                name: k.clone(),
+                x: rows.iter().map(|r| num(r[n_col])).collect(),
+                y: rows.iter().map(|r| num(r[c])).collect(),
+                colour: None,
+                style: Style::LinePoints,
+                emphasis: false,
+            })
+            .collect();
+        let title = label.split(" (").next().unwrap_or(label).to_string();
+        panels.push(Panel { title, x: elements_axis.clone(), y: Axis::linear(label), traces, marks: vec![] });
+    }
+    let rows = groups.values().next().cloned().unwrap_or_default();
+    let mut traces = Vec::new();
+    for k in 1..=3 {
+        if let (Some(f), Some(b)) = (table.col(&format!("f{k}_hz")), table.col(&format!("beam_f{k}_hz"))) {
+            traces.push(Trace {
+                name: format!("mode {k}"),
+                x: rows.iter().map(|r| num(r[n_col])).collect(),
+                y: rows.iter().map(|r| (num(r[f]) / num(r[b]) - 1.0).abs()).collect(),
+                colour: None,
+                style: Style::LinePoints,
+                emphasis: false,
+            });
+        }
+    }
+    panels.push(Panel {
+        title: "frequency error against the beam".into(),
+        x: elements_axis,
+        y: Axis { label: "|f / f_beam − 1|".into(), scale: Scale::Log10 },
+        traces,
+        marks: vec![],
+    });
+    Ok(Figure { panels, columns: 1, width: Width::Single })
+}
+
+/// A histogram (as a step curve) of one metric over a sweep table's rows, with `marks` (the logged
+/// value) drawn across it. One column wide.
+pub fn histogram_figure(csv: &str, name: &str, bins: usize, marks: &[Mark]) -> Result<Figure> {
+    let table = Table::parse(csv)?;
+    let (c, label) = table.metric_col(name)?;
+    let v: Vec<f64> = table.rows.iter().filter_map(|r| r.get(c).map(|x| num(x))).filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        bail!("no values of `{name}`");
+    }
+    let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+    let mut counts = vec![0usize; bins];
+    for x in &v {
+        counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
+    }
+    let (mut xs, mut ys) = (vec![lo], vec![0.0]);
+    for (i, n) in counts.iter().enumerate() {
+        let (a, b) = (lo + i as f64 * width, lo + (i + 1) as f64 * width);
+        xs.extend([a, b]);
+        ys.extend([*n as f64, *n as f64]);
+    }
+    xs.push(lo + bins as f64 * width);
+    ys.push(0.0);
+    let panel = Panel {
+        title: format!("{} runs", v.len()),
+        x: Axis::linear(label),
+        y: Axis { label: "runs".into(), scale: Scale::Count },
+        traces: vec![Trace { emphasis: true, ..trace("", &xs, &ys) }],
+        marks: marks.to_vec(),
+    };
+    Ok(Figure { panels: vec![panel], columns: 1, width: Width::Single })
+}
+
+/// Two runs on shared axes: hub angles (A's reference too), their difference `diff` at times
+/// `diff_t`, and both commands. `name_a`, `name_b` are short (a file's stem).
+pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, diff_t: &[f64], diff: &[f64]) -> Figure {
+    // One colour per run across every panel: A, B, the reference, the difference.
+    let (ca, cb, cref, cdiff) = (0, 1, 6, 2);
+    Figure {
+        panels: vec![
+            time_panel(
+                "hub angle",
+                "angle (rad)",
+                vec![
+                    coloured("reference", &a.t, &a.theta_d, cref),
+                    coloured(name_a, &a.t, &a.theta, ca),
+                    coloured(name_b, &b.t, &b.theta, cb),
+                ],
+            ),
+            time_panel("difference", "A − B (rad)", vec![coloured("", diff_t, diff, cdiff)]),
+            time_panel(
+                "command",
+                "command (u)",
+                vec![coloured(name_a, &a.t, &a.u, ca), coloured(name_b, &b.t, &b.u, cb)],
+            ),
+        ],
+        columns: 1,
+        width: Width::Double,
+    }
+}
