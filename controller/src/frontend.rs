@@ -2,7 +2,7 @@
 //! estimators.
 
 use crate::estimators::{
-    ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2, LowPass,
+    ElasticEstimator, EstimatorParams, FilteredDerivative, HubDifferentiator, Levant1, Levant2, LowPass, SensorLoop,
 };
 use crate::real::Real;
 use crate::{Measurement, Reject};
@@ -33,6 +33,7 @@ enum Hub<F> {
     Levant2(Levant2<F>),
     Cascade(Levant1<F>, Levant1<F>),
     Filtered(FilteredDerivative<F>, FilteredDerivative<F>),
+    SensorLoop(SensorLoop<F>),
 }
 
 /// Sample checks, timing and estimators, shared by all controllers.
@@ -59,6 +60,7 @@ impl<F: Real> Frontend<F> {
                 FilteredDerivative::new(F::c(vel_bandwidth_radps)),
                 FilteredDerivative::new(F::c(acc_bandwidth_radps)),
             ),
+            HubDifferentiator::SensorLoop(l) => Hub::SensorLoop(SensorLoop::new(&l)),
         };
         Self {
             hub,
@@ -95,9 +97,14 @@ impl<F: Real> Frontend<F> {
         };
         self.last_us = Some(m.timestamp_us);
         let dt = F::c(dt_us as f64 * 1e-6);
-        let theta = self.hub_filter.update(m.hub_angle_rad, dt);
-        let accel = self.accel_filter.update(m.tip_accel_mps2, dt);
+        let mut theta = self.hub_filter.update(m.hub_angle_rad, dt);
+        let mut accel = self.accel_filter.update(m.tip_accel_mps2, dt);
         let (theta_dot, theta_ddot) = match &mut self.hub {
+            Hub::SensorLoop(l) => {
+                let step = l.advance_to(m.timestamp_us, theta, accel);
+                (theta, accel) = (step.theta_rad, step.tip_accel_mps2);
+                (step.theta_dot_radps, step.theta_ddot_radps2)
+            }
             Hub::Levant2(d) => {
                 let (_, v, a) = d.update(theta, dt);
                 (v, a)
@@ -138,6 +145,7 @@ impl<F: Real> Frontend<F> {
                 a.reset();
                 b.reset();
             }
+            Hub::SensorLoop(l) => l.reset(),
         }
         self.hub_filter.reset();
         self.accel_filter.reset();

@@ -244,6 +244,8 @@ pub enum ParamError {
     Zero(&'static str),
     /// Bounds that admit nothing: neither side given, or `lower >= upper`.
     EmptyBounds(&'static str),
+    /// A phase outside `[0, period)`.
+    PhaseOutsidePeriod(&'static str),
     /// `neuron_count` differs from the controller's N.
     NeuronCount {
         /// `neuron_count` in the parameters.
@@ -266,7 +268,8 @@ impl ParamError {
             | ParamError::NotPositive(n)
             | ParamError::Negative(n)
             | ParamError::Zero(n)
-            | ParamError::EmptyBounds(n) => Some(n),
+            | ParamError::EmptyBounds(n)
+            | ParamError::PhaseOutsidePeriod(n) => Some(n),
             ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => Some("neuron_count"),
         }
     }
@@ -279,6 +282,7 @@ impl ParamError {
             ParamError::Negative(_) => "must be finite and >= 0",
             ParamError::Zero(_) => "must not be 0",
             ParamError::EmptyBounds(_) => "needs `lower < upper`, or one of them",
+            ParamError::PhaseOutsidePeriod(_) => "must be >= 0 and below the period",
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
             ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
         }
@@ -293,6 +297,7 @@ impl core::fmt::Display for ParamError {
             ParamError::Negative(n) => write!(f, "`{n}` must be finite and >= 0"),
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
             ParamError::EmptyBounds(n) => write!(f, "`{n}` needs `lower < upper`, or one of them"),
+            ParamError::PhaseOutsidePeriod(n) => write!(f, "`{n}` must be >= 0 and below the period"),
             ParamError::NeuronCount { expected, got } => {
                 write!(f, "`neuron_count` is {expected} but the controller has {got} neurons")
             }
