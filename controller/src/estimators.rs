@@ -562,8 +562,8 @@ impl<F: Real> SensorLoop<F> {
             observer: TanhObserver::new(p.observer_gain_per_s, p.observer_slope_per_rad, h),
             acc: StepFilter::new(p.acc_filter_per_s, h, p.filter_step),
             tip: StepFilter::new(p.tip_filter_per_s, h, p.filter_step),
-            period_us: ((h * 1e6).round() as u64).max(1),
-            phase_us: (p.phase_secs * 1e6).round() as u64,
+            period_us: (libm::round(h * 1e6) as u64).max(1),
+            phase_us: libm::round(p.phase_secs * 1e6) as u64,
             next_us: None,
             last: SensorStep::default(),
         }
