@@ -248,7 +248,8 @@ fn run_set_equals_the_edited_file() {
     assert!(by_flags != plain, "--set changed nothing");
 }
 
-/// Shell completions come from the CLI's definition: bash and zsh scripts that name every command.
+/// Shell completions and the man page come from the CLI's definition: bash and zsh scripts that
+/// name every command, and a roff page.
 #[test]
 fn completions_for_bash_and_zsh() {
     for shell in ["bash", "zsh"] {
@@ -264,4 +265,9 @@ fn completions_for_bash_and_zsh() {
     }
     let out = flexlink().args(["completions", "tcsh-ish"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // The man page, as roff, names the program and its commands.
+    let out = flexlink().arg("man").output().unwrap();
+    let page = String::from_utf8(out.stdout).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(page.contains(".TH flexlink") && page.contains("sweep") && page.contains("completions"), "{page:.300}");
 }

@@ -1,5 +1,6 @@
-//! `flexlink completions SHELL`: the shell's completion script, generated from the command line's
-//! definition (clap_complete), on standard output.
+//! `flexlink completions SHELL` and `flexlink man`: the shell's completion script (clap_complete)
+//! and the man page (clap_mangen, roff), generated from the command line's definition, on standard
+//! output.
 
 use anyhow::Result;
 use clap::{Args, CommandFactory};
@@ -18,5 +19,12 @@ pub(super) fn completions(a: &CompletionsArgs) -> Result<()> {
     let mut script = Vec::new();
     clap_complete::generate(a.shell, &mut super::Cli::command(), "flexlink", &mut script);
     text(&String::from_utf8_lossy(&script))?;
+    Ok(())
+}
+
+pub(super) fn man() -> Result<()> {
+    let mut page = Vec::new();
+    clap_mangen::Man::new(super::Cli::command()).render(&mut page)?;
+    text(&String::from_utf8_lossy(&page))?;
     Ok(())
 }

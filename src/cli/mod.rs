@@ -90,6 +90,8 @@ pub enum Command {
     Schema(SchemaArgs),
     /// A shell's completion script (bash, zsh, fish, elvish, powershell), on standard output.
     Completions(CompletionsArgs),
+    /// The man page (roff), on standard output: `flexlink man > flexlink.1`.
+    Man,
 }
 
 /// Runs a parsed command line; `interrupt` stops the runs it starts (the process's signals set it).
@@ -111,5 +113,6 @@ pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
         Command::Pulse(a) => pulse::pulse(a),
         Command::Schema(a) => schema::schema(a, &s),
         Command::Completions(a) => completions::completions(a),
+        Command::Man => completions::man(),
     }
 }
