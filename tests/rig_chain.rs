@@ -52,18 +52,21 @@ fn angles_per_step(log: &flexlink::closed_loop::runlog::RunLog, k: &[i64]) -> (i
     (k0, x)
 }
 
-/// RMS of `e` as a share of `col`'s range (max - min).
-fn rms_share(e: &[f64], col: &[f64]) -> f64 {
-    let (sum, n) = e.iter().fold((0.0, 0usize), |(s, n), e| (s + e * e, n + 1));
+/// A column's range, max - min.
+fn range(col: &[f64]) -> f64 {
     let (lo, hi) = col.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    (sum / n as f64).sqrt() / (hi - lo)
+    hi - lo
+}
+
+/// RMS of `e` as a share of `col`'s range.
+fn rms_share(e: &[f64], col: &[f64]) -> f64 {
+    (e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64).sqrt() / range(col)
 }
 
 fn median_share(e: &[f64], col: &[f64]) -> f64 {
     let mut a: Vec<f64> = e.iter().map(|v| v.abs()).collect();
     a.sort_by(f64::total_cmp);
-    let (lo, hi) = col.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    a[a.len() / 2] / (hi - lo)
+    a[a.len() / 2] / range(col)
 }
 
 /// The chain's velocity and acceleration at each row (the step it read), from column 3.
@@ -97,7 +100,7 @@ fn the_slipped_rk4_step_is_e_to_the_z_minus_one() {
 }
 
 /// Columns 6 and 8 of both logs from column 3 alone, over every row: the RMS error below 0.5% of
-/// the column's range (the bound), the median below 0.05%. The dirty derivatives the
+/// the column's range, the median below 0.05%. The dirty derivatives the
 /// as-run scenarios use instead (100 rad/s, then 4.7 rad/s, on the rows' clock) are at least 20
 /// times further off in the median.
 #[test]
@@ -194,7 +197,7 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
 /// rig's own logged estimates (the commands correlate at 0.9995 and better), so the chain is a
 /// faithful stand-in for the rig's estimators in the laws. Against the logged command (column 10)
 /// these laws reach 0.905 (intelligent) and 0.935 (adaptive), with the chain or with the logged
-/// estimates alike: short of the 0.997 / 0.9998 the facts report for "the as-run laws",
+/// estimates alike: short of the 0.997 / 0.9998 an outside analysis reports for "the as-run laws",
 /// which are therefore not the laws the shipped scenarios hold (docs/rig-estimators.md).
 #[test]
 fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {

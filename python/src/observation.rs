@@ -1,6 +1,7 @@
 //! What Python sees of a control sample: the `Observation`, the `Estimates` the crate's estimators
 //! make of it, the `Truth` apart, and the `Estimator` itself.
 
+use flexlink::closed_loop::controllers::cast_estimates;
 use flexlink::closed_loop::scenario::Precision;
 use flexlink::closed_loop::sim::Observation as SimObservation;
 use flexlink_controller::frontend::{Estimates as CrateEstimates, Frontend};
@@ -34,15 +35,16 @@ pub(crate) struct Estimates {
 
 impl<F: Real> From<CrateEstimates<F>> for Estimates {
     fn from(e: CrateEstimates<F>) -> Self {
+        let e = cast_estimates(&e);
         Self {
-            dt_secs: e.dt_secs.to_f64(),
-            theta_rad: e.theta_rad.to_f64(),
-            theta_dot_radps: e.theta_dot_radps.to_f64(),
-            theta_ddot_radps2: e.theta_ddot_radps2.to_f64(),
-            tip_accel_mps2: e.tip_accel_mps2.to_f64(),
-            phi_rad: e.phi_rad.to_f64(),
-            phi_dot_radps: e.phi_dot_radps.to_f64(),
-            phi_ddot_radps2: e.phi_ddot_radps2.to_f64(),
+            dt_secs: e.dt_secs,
+            theta_rad: e.theta_rad,
+            theta_dot_radps: e.theta_dot_radps,
+            theta_ddot_radps2: e.theta_ddot_radps2,
+            tip_accel_mps2: e.tip_accel_mps2,
+            phi_rad: e.phi_rad,
+            phi_dot_radps: e.phi_dot_radps,
+            phi_ddot_radps2: e.phi_ddot_radps2,
         }
     }
 }

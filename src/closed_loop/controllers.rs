@@ -98,6 +98,20 @@ pub fn build_controller<F: Real>(spec: &ControllerSpec) -> Result<Box<dyn Contro
     })
 }
 
+/// Estimates in any arithmetic as f64.
+pub fn cast_estimates<F: Real>(e: &flexlink_controller::Estimates<F>) -> flexlink_controller::Estimates<f64> {
+    flexlink_controller::Estimates {
+        dt_secs: e.dt_secs.to_f64(),
+        theta_rad: e.theta_rad.to_f64(),
+        theta_dot_radps: e.theta_dot_radps.to_f64(),
+        theta_ddot_radps2: e.theta_ddot_radps2.to_f64(),
+        tip_accel_mps2: e.tip_accel_mps2.to_f64(),
+        phi_rad: e.phi_rad.to_f64(),
+        phi_dot_radps: e.phi_dot_radps.to_f64(),
+        phi_ddot_radps2: e.phi_ddot_radps2.to_f64(),
+    }
+}
+
 pub(crate) fn cast_command<F: Real>(c: &Command<F>) -> Command<f64> {
     let t = &c.terms;
     let e = &t.estimates;
@@ -116,16 +130,7 @@ pub(crate) fn cast_command<F: Real>(c: &Command<F>) -> Command<f64> {
             e: t.e.to_f64(),
             e_dot: t.e_dot.to_f64(),
             e_ddot: t.e_ddot.to_f64(),
-            estimates: flexlink_controller::Estimates {
-                dt_secs: e.dt_secs.to_f64(),
-                theta_rad: e.theta_rad.to_f64(),
-                theta_dot_radps: e.theta_dot_radps.to_f64(),
-                theta_ddot_radps2: e.theta_ddot_radps2.to_f64(),
-                tip_accel_mps2: e.tip_accel_mps2.to_f64(),
-                phi_rad: e.phi_rad.to_f64(),
-                phi_dot_radps: e.phi_dot_radps.to_f64(),
-                phi_ddot_radps2: e.phi_ddot_radps2.to_f64(),
-            },
+            estimates: cast_estimates(e),
         },
     }
 }

@@ -244,26 +244,24 @@ pub fn float64_msg(v: f64) -> Cdr {
     c
 }
 
-/// The URDF's joint names, hub first: the names `/joint_states` carries.
-pub fn joint_names(model: &LinkModel) -> Vec<&str> {
-    std::iter::once(model.hub_joint.name.as_str()).chain(model.elastic.iter().map(|j| j.name.as_str())).collect()
-}
-
 /// The sample's `sensor_msgs/msg/JointState`: true joint angles and rates; effort the hub's drive
 /// torque and zero at the unactuated joints.
 pub fn joint_state(model: &LinkModel, s: &LoopSample, ns: u64) -> Cdr {
-    let names = joint_names(model);
+    let n = 1 + model.elastic.len();
     let mut c = Cdr::new();
     c.header(ns, "");
-    c.len(names.len());
-    for n in &names {
-        c.string(n);
+    c.len(n);
+    c.string(&model.hub_joint.name);
+    for j in &model.elastic {
+        c.string(&j.name);
     }
     c.f64s(&s.truth.q);
     c.f64s(&s.truth.qd);
-    let mut effort = vec![0.0; names.len()];
-    effort[0] = s.actuator.drive_torque_nm;
-    c.f64s(&effort);
+    c.len(n);
+    c.f64(s.actuator.drive_torque_nm);
+    for _ in 1..n {
+        c.f64(0.0);
+    }
     c
 }
 

@@ -1,4 +1,4 @@
-"""What calling flexlink from Python costs (the issue's speed targets), medians of several runs.
+"""What calling flexlink from Python costs, medians of several runs.
 
 - a Python controller: a 10-s, 1.2 kHz lumped run of the hub PD scenario with a Python callable
   that returns a constant, against the same run with the built-in PID (both keeping only the
