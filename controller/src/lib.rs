@@ -33,10 +33,12 @@ pub mod network;
 pub mod pid;
 pub mod real;
 pub mod smc;
+pub mod spec;
 pub mod trajectory;
 
 pub use frontend::Estimates;
 pub use real::Real;
+pub use spec::{AnyController, ControllerSpec};
 pub use trajectory::{Reference, Trajectory};
 
 /// One sample from the hardware: all a controller ever sees of the plant.
@@ -258,6 +260,11 @@ pub enum ParamError {
         /// The controller's N.
         got: usize,
     },
+    /// A neuron count [`AnyController`] does not hold ([`spec::SUPPORTED_NEURON_COUNTS`]).
+    UnsupportedNeuronCount {
+        /// `neuron_count` in the parameters.
+        got: usize,
+    },
 }
 
 impl ParamError {
@@ -270,7 +277,9 @@ impl ParamError {
             | ParamError::Zero(n)
             | ParamError::EmptyBounds(n)
             | ParamError::PhaseOutsidePeriod(n) => Some(n),
-            ParamError::NeuronCount { .. } | ParamError::PublishedLayoutNeedsSeven { .. } => Some("neuron_count"),
+            ParamError::NeuronCount { .. }
+            | ParamError::PublishedLayoutNeedsSeven { .. }
+            | ParamError::UnsupportedNeuronCount { .. } => Some("neuron_count"),
         }
     }
 
@@ -285,6 +294,7 @@ impl ParamError {
             ParamError::PhaseOutsidePeriod(_) => "must be >= 0 and below the period",
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
             ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
+            ParamError::UnsupportedNeuronCount { .. } => "is not one of 1, 3, 5, 7, 9, 11, 15, 21",
         }
     }
 }
@@ -303,6 +313,9 @@ impl core::fmt::Display for ParamError {
             }
             ParamError::PublishedLayoutNeedsSeven { got } => {
                 write!(f, "the published neuron layout has 7 neurons, not {got}: use a uniform layout")
+            }
+            ParamError::UnsupportedNeuronCount { got } => {
+                write!(f, "`neuron_count` {got} is not one of {:?}", spec::SUPPORTED_NEURON_COUNTS)
             }
         }
     }

@@ -35,7 +35,7 @@ impl Scenario {
         self.actuator.validate().map_err(|e| e.below("actuator"))?;
         self.sensors.validate().map_err(|e| e.below("sensors"))?;
         self.timing.validate().map_err(|e| e.below("timing"))?;
-        self.controller.validate().map_err(|e| e.below("controller"))?;
+        crate::closed_loop::controllers::validate(&self.controller).map_err(|e| e.below("controller"))?;
         self.reference.validate().map_err(|e| OutOfRange::new("reference", e.to_string()))?;
         positive("output.scene_hz", self.output.scene_hz)?;
         at_most("output.scene_hz", self.output.scene_hz, 1e3, "Hz")?;
