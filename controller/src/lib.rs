@@ -29,6 +29,7 @@ pub mod device;
 pub mod driver;
 pub mod estimators;
 pub mod frontend;
+pub mod link;
 pub mod network;
 pub mod pid;
 pub mod real;

@@ -4,7 +4,7 @@
 //! replayed clock, the comparison with the log): a failure anywhere leaves no output and the
 //! files that were there before.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::output::outln;
 use anyhow::{Context, Result};
@@ -14,6 +14,7 @@ use super::progress::{Milestone, Progress};
 use super::Session;
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::Override;
+use crate::closed_loop::pil::{run_pil, PilOptions, PilReport, FAR_RAD};
 use crate::closed_loop::run::{run, Hooks};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::sample::Recorder;
@@ -65,6 +66,14 @@ pub struct RunArgs {
     /// With --live: wait up to SECS for a client to subscribe before the run starts.
     #[arg(long, value_name = "SECS", default_value_t = 0.0, requires = "live")]
     pub live_wait: f64,
+    /// Run the controller on an emulated Cortex-M4F (processor-in-the-loop: the firmware of
+    /// controller/pil in QEMU's mps2-an386, fed the simulated samples over its UART); the run's
+    /// outputs are as without, and the target's step costs, stack and sizes are reported.
+    #[arg(long)]
+    pub pil: bool,
+    /// With --pil: the firmware image (default: the workspace's build of controller/pil).
+    #[arg(long, value_name = "FILE.elf", requires = "pil")]
+    pub pil_image: Option<PathBuf>,
 }
 
 impl RunArgs {
@@ -177,10 +186,16 @@ pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
     let bar = Progress::new(format!("run {file}"), s.verbosity);
     let mut progress =
         |f: f64| bar.update(f, Milestone::No, || format!("{:.1} of {:.1} s", f * sc.duration_secs, sc.duration_secs));
-    let outcome = {
+    let (outcome, pil) = {
         let mut recorders = outputs.recorders();
-        run(&loaded, &mut recorders, Hooks::interruptible(&s.interrupt).with_progress(&mut progress))
-            .with_context(|| format!("running {file}"))?
+        let hooks = Hooks::interruptible(&s.interrupt).with_progress(&mut progress);
+        if a.pil {
+            let opts = PilOptions::new(a.pil_image.clone(), Path::new(env!("CARGO_MANIFEST_DIR")));
+            let (o, r) = run_pil(&loaded, &opts, &mut recorders, hooks).with_context(|| format!("running {file}"))?;
+            (o, Some(r))
+        } else {
+            (run(&loaded, &mut recorders, hooks).with_context(|| format!("running {file}"))?, None)
+        }
     };
     bar.finish();
     let mut summary = outcome.summary;
@@ -195,15 +210,65 @@ pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
     };
     let mcap = outputs.commit()?;
     if a.json {
-        outln!("{}", summary_json(&summary, against.as_ref())?)?;
+        outln!("{}", summary_json(&summary, against.as_ref(), pil.as_ref())?)?;
     } else {
         print_summary(&file, &loaded, &summary, against.as_ref(), mcap.as_ref())?;
+        if let Some(r) = &pil {
+            print_pil(r)?;
+        }
     }
     Ok(())
 }
 
-fn summary_json(s: &Summary, against: Option<&(PathBuf, Comparison)>) -> Result<String> {
+fn print_pil(r: &PilReport) -> std::io::Result<()> {
+    outln!(
+        "  on the emulated Cortex-M4F: {} samples; commands equal to the host f32 build's in {} of them (max |du| {:.3e}), references in {}",
+        r.samples,
+        r.samples - r.host_mismatches,
+        r.max_abs_du,
+        r.samples - r.reference_mismatches
+    )?;
+    for (name, c) in [("far", &r.far), ("tracking", &r.tracking)] {
+        if c.steps > 0 {
+            outln!(
+                "  {name} (|e| {} {} rad, {} steps): median {:.0} instructions per step ({:.0} of them the reference), max {:.0}: {:.1} us at 120 MHz and 1 cycle per instruction",
+                if name == "far" { ">" } else { "<=" },
+                FAR_RAD,
+                c.steps,
+                c.median_instructions,
+                c.median_reference_instructions,
+                c.max_instructions,
+                c.max_instructions / 120.0
+            )?;
+        }
+    }
+    if r.dwt_cycles_per_1000_nops == 0 {
+        outln!("  DWT cycle counter: reads 0 (QEMU does not model it); the counts above are instructions")?;
+    }
+    if r.overruns_at_120mhz > 0 {
+        outln!(
+            "  OVERRUN: {} steps longer than the {:.0} us period at 120 MHz",
+            r.overruns_at_120mhz,
+            r.period_secs * 1e6
+        )?;
+    }
+    outln!(
+        "  stack high-water {} of {} bytes ({} the main loop's frame); .text {} B, .rodata {} B, .data {} B, .bss {} B",
+        r.stack_used_bytes,
+        r.stack_size_bytes,
+        r.main_frame_bytes,
+        r.text_bytes,
+        r.rodata_bytes,
+        r.data_bytes,
+        r.bss_bytes
+    )
+}
+
+fn summary_json(s: &Summary, against: Option<&(PathBuf, Comparison)>, pil: Option<&PilReport>) -> Result<String> {
     let mut v = serde_json::to_value(s)?;
+    if let (Some(r), Some(obj)) = (pil, v.as_object_mut()) {
+        obj.insert("pil".into(), serde_json::to_value(r)?);
+    }
     if let (Some((path, c)), Some(obj)) = (against, v.as_object_mut()) {
         obj.insert(
             "against_log".into(),

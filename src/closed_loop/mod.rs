@@ -15,6 +15,7 @@ pub mod interrupt;
 pub mod linear;
 pub mod metrics;
 pub mod overrides;
+pub mod pil;
 pub mod run;
 pub mod runlog;
 pub mod sample;

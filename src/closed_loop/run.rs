@@ -6,14 +6,14 @@
 //! goes to the metrics and, only when someone records, to the recorders.
 
 use flexlink_controller::device::{control_step, Device};
-use flexlink_controller::{Controller, Measurement, Real};
+use flexlink_controller::{Command, Controller, Measurement, Real, Trajectory};
 
 use super::controllers::{build_controller, cast_command};
 use super::interrupt::Interrupt;
 use super::metrics::Summary;
 use super::sample::Recorder;
 use super::scenario::{Loaded, Precision};
-use super::sim::{Applied, RunError, Sim};
+use super::sim::{Applied, Observation, RunError, Sim};
 
 /// What a run hears from and tells its caller: stop requests (checked at every control sample) and
 /// progress (the fraction of the run done, at every 1%).
@@ -76,16 +76,59 @@ pub fn run(loaded: &Loaded, recorders: &mut [&mut dyn Recorder], hooks: Hooks) -
     }
 }
 
+/// Where a run's commands come from: a controller in this process ([`run_with`]), or one that runs
+/// elsewhere and can fail (on an emulated target: [`super::pil`]).
+pub trait CommandSource<F: Real> {
+    /// The command for one control sample: the measurement as the controller sees it, the reference
+    /// it evaluates at the measurement's time.
+    fn command(&mut self, obs: &Observation, reference: &Trajectory) -> Result<Command<F>, RunError>;
+    /// The learned parameters after the last command, for the recorders.
+    fn weights(&self) -> &[F];
+}
+
+/// A controller in this process, through the device abstraction.
+struct InProcess<'c, F> {
+    controller: &'c mut dyn Controller<F>,
+    device: SimDevice<F>,
+}
+
+impl<F: Real> CommandSource<F> for InProcess<'_, F> {
+    fn command(&mut self, obs: &Observation, reference: &Trajectory) -> Result<Command<F>, RunError> {
+        self.device.next = obs.measurement();
+        let cmd = match control_step(&mut self.device, self.controller, reference, 0) {
+            Ok(c) => c,
+            Err(never) => match never {},
+        };
+        // control_step applies exactly `cmd.u`.
+        self.device.applied = None;
+        Ok(cmd)
+    }
+    fn weights(&self) -> &[F] {
+        self.controller.weights()
+    }
+}
+
 /// Runs a loaded scenario with a given controller, any implementation of the controller crate's
 /// [`Controller`] (the simulator never looks inside it).
 pub fn run_with<F: Real>(
     loaded: &Loaded,
     controller: &mut dyn Controller<F>,
     recorders: &mut [&mut dyn Recorder],
+    hooks: Hooks,
+) -> Result<RunOutcome, RunError> {
+    let mut source = InProcess { controller, device: SimDevice { next: Measurement::default(), applied: None } };
+    run_from(loaded, &mut source, recorders, hooks)
+}
+
+/// Runs a loaded scenario with the commands of `source`: the one loop behind [`run`] and
+/// [`run_with`], and processor-in-the-loop runs.
+pub fn run_from<F: Real>(
+    loaded: &Loaded,
+    source: &mut dyn CommandSource<F>,
+    recorders: &mut [&mut dyn Recorder],
     mut hooks: Hooks,
 ) -> Result<RunOutcome, RunError> {
     let mut sim = Sim::new(loaded)?;
-    let mut device = SimDevice { next: Measurement::default(), applied: None };
     let duration = loaded.scenario.duration_secs;
     let mut last_progress = 0.0;
     let mut weights = Vec::new();
@@ -93,15 +136,10 @@ pub fn run_with<F: Real>(
         if hooks.interrupt.is_requested() {
             return Err(RunError::Interrupted { time_secs: obs.t_secs });
         }
-        device.next = obs.measurement();
-        let cmd = match control_step(&mut device, controller, &loaded.scenario.reference, 0) {
-            Ok(c) => c,
-            Err(never) => match never {},
-        };
-        let u = device.applied.take().map_or(0.0, |u| u.to_f64());
+        let cmd = source.command(&obs, &loaded.scenario.reference)?;
         weights.clear();
-        weights.extend(controller.weights().iter().map(|w| w.to_f64()));
-        sim.apply(Applied { u, command: &cast_command(&cmd), weights: &weights }, recorders)?;
+        weights.extend(source.weights().iter().map(|w| w.to_f64()));
+        sim.apply(Applied { u: cmd.u.to_f64(), command: &cast_command(&cmd), weights: &weights }, recorders)?;
         let frac = obs.t_secs / duration;
         if frac - last_progress >= 0.01 {
             last_progress = frac;

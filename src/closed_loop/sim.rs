@@ -74,6 +74,9 @@ pub enum RunError {
         /// Where the run had got to (s).
         time_secs: f64,
     },
+    /// The controller on its target (processor-in-the-loop) failed.
+    #[error("processor-in-the-loop: {0}")]
+    Target(String),
 }
 
 /// The plant's true hub and tip at a control sample: for metrics and for the user, never for the

@@ -1,0 +1,505 @@
+//! Processor-in-the-loop: the controller crate's firmware (`controller/pil`) on an emulated
+//! Cortex-M4F (QEMU's `mps2-an386`), fed the simulated sensor samples over its UART at the loop's
+//! clock; its commands drive the plant. Everything else about the run is unchanged.
+//!
+//! The emulator runs with `-icount shift=7` (every instruction advances the virtual clock by 128 ns),
+//! so the target's SysTick, read around each `control_step`, counts instructions: the firmware
+//! calibrates it over 1000 `nop`s at configuration. QEMU does not model the pipeline, so these are
+//! instruction counts, not cycles; its DWT cycle counter is reported as the target reads it.
+//!
+//! Each command is checked against the host's own `f32` build of the same controller fed the same
+//! sample: the report counts the samples whose command (every term, bit for bit) or reference
+//! differs.
+
+use std::collections::VecDeque;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command as Process, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use flexlink_controller::link::{self, Configure, Facts, FrameReader, LinkError, Reader, Ready, Reply, Writer};
+use flexlink_controller::{AnyController, Command, Controller, ControllerSpec, Trajectory};
+
+use super::run::{run_from, CommandSource, Hooks, RunOutcome};
+use super::sample::Recorder;
+use super::scenario::{Loaded, Precision};
+use super::sim::{Observation, RunError};
+
+/// The emulator program, unless `FLEXLINK_QEMU` names another.
+pub const QEMU: &str = "qemu-system-arm";
+/// The Debian package that has it.
+pub const QEMU_PACKAGE: &str = "qemu-system-arm";
+/// Where the workspace builds the firmware image, relative to the workspace root.
+pub const IMAGE: &str = "target/pil/thumbv7em-none-eabihf/release/flexlink-pil";
+/// The command that builds it, from the workspace root.
+pub const BUILD_IMAGE: &str = "cargo build --release --manifest-path controller/pil/Cargo.toml";
+
+/// How long the target may take to answer one frame.
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(10);
+/// A sample is "far" from the reference when the measured tracking error exceeds this (rad).
+pub const FAR_RAD: f64 = 0.05;
+
+/// Why a processor-in-the-loop run could not go on.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PilError {
+    /// The emulator is not installed.
+    #[error(
+        "`{program}` was not found: install Debian's package `{QEMU_PACKAGE}` (or name the emulator in FLEXLINK_QEMU)"
+    )]
+    EmulatorMissing {
+        /// What was looked for.
+        program: String,
+    },
+    /// The firmware image is not built.
+    #[error("the firmware image {} does not exist: build it with `{BUILD_IMAGE}`", path.display())]
+    ImageMissing {
+        /// Where it was looked for.
+        path: PathBuf,
+    },
+    /// Only the target's arithmetic travels over the link.
+    #[error("processor-in-the-loop runs the controller in f32, as the target builds it: the scenario sets controller_precision = \"f64\"")]
+    Precision,
+    /// The emulator could not be started or talked to.
+    #[error("the emulator: {0}")]
+    Io(#[from] std::io::Error),
+    /// The emulator ended while the run needed it.
+    #[error("the emulator exited mid-run ({status}){}", stderr_tail(stderr))]
+    Exited {
+        /// How it ended.
+        status: String,
+        /// The end of what it wrote to stderr.
+        stderr: String,
+    },
+    /// The target said nothing in time.
+    #[error("the target did not answer within {} s", ANSWER_TIMEOUT.as_secs())]
+    Timeout,
+    /// A frame from the target was malformed.
+    #[error("malformed reply from the target: {0}")]
+    Malformed(LinkError),
+    /// The target refused a frame.
+    #[error("the target refused: {0}")]
+    Refused(String),
+}
+
+fn stderr_tail(s: &str) -> String {
+    let t = s.trim();
+    if t.is_empty() {
+        String::new()
+    } else {
+        let tail: String = t.chars().rev().take(400).collect::<Vec<_>>().into_iter().rev().collect();
+        format!(": {tail}")
+    }
+}
+
+impl From<PilError> for RunError {
+    fn from(e: PilError) -> Self {
+        RunError::Target(e.to_string())
+    }
+}
+
+/// Where the emulator and the image are.
+#[derive(Clone, Debug)]
+pub struct PilOptions {
+    /// The emulator program.
+    pub emulator: PathBuf,
+    /// The firmware image (ELF).
+    pub image: PathBuf,
+}
+
+impl PilOptions {
+    /// The emulator from `FLEXLINK_QEMU` (else [`QEMU`] on the path), the image given or the
+    /// workspace's build of it under `root`.
+    pub fn new(image: Option<PathBuf>, root: &Path) -> Self {
+        let emulator = std::env::var_os("FLEXLINK_QEMU").map_or_else(|| PathBuf::from(QEMU), PathBuf::from);
+        Self { emulator, image: image.unwrap_or_else(|| root.join(IMAGE)) }
+    }
+}
+
+/// The commands' cost over a class of samples, in target instructions (SysTick ticks over the
+/// calibration's ticks per instruction) and DWT cycles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct CostStats {
+    /// Samples in the class.
+    pub steps: usize,
+    /// Median instructions per `control_step`.
+    pub median_instructions: f64,
+    /// Largest.
+    pub max_instructions: f64,
+    /// Median DWT cycles (0 where the counter does not count).
+    pub median_dwt_cycles: f64,
+    /// Median instructions of evaluating the reference (part of the step's).
+    pub median_reference_instructions: f64,
+}
+
+impl CostStats {
+    fn of(c: Costs) -> Self {
+        let Costs { instructions: mut instr, mut cycles, mut reference } = c;
+        let median = |v: &mut Vec<f64>| {
+            if v.is_empty() {
+                return 0.0;
+            }
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            if n % 2 == 1 {
+                v[n / 2]
+            } else {
+                0.5 * (v[n / 2 - 1] + v[n / 2])
+            }
+        };
+        Self {
+            steps: instr.len(),
+            median_instructions: median(&mut instr),
+            max_instructions: instr.iter().copied().fold(0.0, f64::max),
+            median_dwt_cycles: median(&mut cycles),
+            median_reference_instructions: median(&mut reference),
+        }
+    }
+}
+
+/// Per-step costs of one class of samples.
+#[derive(Default)]
+struct Costs {
+    instructions: Vec<f64>,
+    cycles: Vec<f64>,
+    reference: Vec<f64>,
+}
+
+/// What a processor-in-the-loop run measured on the target.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PilReport {
+    /// Control samples exchanged.
+    pub samples: usize,
+    /// SysTick ticks over 1000 `nop`s (the instruction calibration).
+    pub ticks_per_1000_nops: u32,
+    /// DWT cycles over the same (0: QEMU's counter does not count).
+    pub dwt_cycles_per_1000_nops: u32,
+    /// Samples far from the reference (`|e| >` [`FAR_RAD`]).
+    pub far: CostStats,
+    /// Samples tracking it.
+    pub tracking: CostStats,
+    /// Samples whose command differs from the host `f32` build's, bit for bit in any term.
+    pub host_mismatches: usize,
+    /// Largest `|u_target - u_host|`.
+    pub max_abs_du: f64,
+    /// Samples whose reference differs from the host's evaluation.
+    pub reference_mismatches: usize,
+    /// The control period (s).
+    pub period_secs: f64,
+    /// Steps longer than the period at 120 MHz and one cycle per instruction (a lower bound on a
+    /// real M4F's time).
+    pub overruns_at_120mhz: usize,
+    /// The target's own facts: stack high-water mark and sections.
+    pub stack_used_bytes: u32,
+    /// The stack's size.
+    pub stack_size_bytes: u32,
+    /// Of the deepest use, the firmware's main loop's frame (its buffers); the rest is the step's.
+    pub main_frame_bytes: u32,
+    /// `.text` bytes.
+    pub text_bytes: u32,
+    /// `.rodata` bytes.
+    pub rodata_bytes: u32,
+    /// `.data` bytes.
+    pub data_bytes: u32,
+    /// `.bss` bytes.
+    pub bss_bytes: u32,
+}
+
+/// The emulator, killed by its process id when this is dropped (end of run, error, Ctrl-C), or by
+/// the watchdog when the target is silent for [`ANSWER_TIMEOUT`] while an answer is due.
+struct Emulator {
+    child: Arc<Mutex<Child>>,
+    stdin: ChildStdin,
+    stdout: ChildStdout,
+    stderr: Arc<Mutex<Vec<u8>>>,
+    watchdog: Arc<Watchdog>,
+}
+
+/// When an answer is due (milliseconds since `epoch`, 0 when none is), and whether the watchdog
+/// stopped the emulator.
+struct Watchdog {
+    epoch: Instant,
+    due_ms: AtomicU64,
+    fired: AtomicBool,
+    done: AtomicBool,
+}
+
+impl Watchdog {
+    fn arm(&self) {
+        let due = self.epoch.elapsed() + ANSWER_TIMEOUT;
+        self.due_ms.store(due.as_millis().max(1) as u64, Ordering::Relaxed);
+    }
+    fn disarm(&self) {
+        self.due_ms.store(0, Ordering::Relaxed);
+    }
+    /// Checks every 50 ms; kills the emulator when an answer is overdue.
+    fn watch(&self, child: &Mutex<Child>) {
+        while !self.done.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(50));
+            let due = self.due_ms.load(Ordering::Relaxed);
+            if due != 0 && self.epoch.elapsed().as_millis() as u64 > due {
+                self.fired.store(true, Ordering::Relaxed);
+                if let Ok(mut c) = child.lock() {
+                    let _ = c.kill();
+                }
+                return;
+            }
+        }
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        self.watchdog.done.store(true, Ordering::Relaxed);
+        if let Ok(mut c) = self.child.lock() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// The controller on the emulated target: a [`CommandSource`] for [`super::run::run_from`].
+pub struct Target {
+    emulator: Emulator,
+    frames: FrameReader,
+    pending: VecDeque<u8>,
+    ready: Ready,
+    reply: Reply,
+    host: AnyController<f32>,
+    period_secs: f64,
+    costs: [Costs; 2],
+    report: PilReport,
+}
+
+impl Target {
+    /// Starts the emulator with the image and configures the controller.
+    pub fn start(
+        opts: &PilOptions,
+        spec: &ControllerSpec,
+        reference: &Trajectory,
+        period_secs: f64,
+    ) -> Result<Self, PilError> {
+        if !opts.image.is_file() {
+            return Err(PilError::ImageMissing { path: opts.image.clone() });
+        }
+        let host = spec.build::<f32>().map_err(|e| PilError::Refused(format!("controller: {e}")))?;
+        let emulator = spawn(opts)?;
+        let mut t = Self {
+            emulator,
+            frames: FrameReader::default(),
+            pending: VecDeque::new(),
+            ready: Ready::default(),
+            reply: Reply {
+                command: Command::default(),
+                reference: Default::default(),
+                weights: [0.0; link::MAX_WEIGHTS],
+                weight_count: 0,
+                cost: Default::default(),
+            },
+            host,
+            period_secs,
+            costs: Default::default(),
+            report: PilReport { period_secs, ..PilReport::default() },
+        };
+        let mut buf = [0u8; link::MAX_PAYLOAD];
+        let mut w = Writer::new(&mut buf);
+        Configure { spec: *spec, reference: *reference, start_us: 0 }.write(&mut w).map_err(PilError::Malformed)?;
+        let payload = t.exchange(link::CONFIGURE, w.written(), link::READY)?;
+        t.ready = Ready::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
+        if t.ready.ticks_per_1000_nops == 0 {
+            return Err(PilError::Malformed(LinkError::BadValue("ticks_per_1000_nops")));
+        }
+        Ok(t)
+    }
+
+    /// Asks the target for its facts, ends the emulator, and gives the report.
+    pub fn finish(mut self) -> Result<PilReport, PilError> {
+        let payload = self.exchange(link::REPORT, &[], link::FACTS)?;
+        let f = Facts::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
+        let mut r = std::mem::take(&mut self.report);
+        r.ticks_per_1000_nops = self.ready.ticks_per_1000_nops;
+        r.dwt_cycles_per_1000_nops = self.ready.cycles_per_1000_nops;
+        let [far, tracking] = std::mem::take(&mut self.costs);
+        r.far = CostStats::of(far);
+        r.tracking = CostStats::of(tracking);
+        r.main_frame_bytes = f.main_frame_bytes;
+        r.stack_used_bytes = f.stack_used_bytes;
+        r.stack_size_bytes = f.stack_size_bytes;
+        r.text_bytes = f.text_bytes;
+        r.rodata_bytes = f.rodata_bytes;
+        r.data_bytes = f.data_bytes;
+        r.bss_bytes = f.bss_bytes;
+        Ok(r)
+    }
+
+    /// Sends one frame and waits for the answer of kind `expect`; a refusal, another kind, a bad
+    /// frame, silence or the emulator's end is an error.
+    fn exchange(&mut self, kind: u8, payload: &[u8], expect: u8) -> Result<Vec<u8>, PilError> {
+        let mut out = vec![0u8; payload.len() + link::OVERHEAD];
+        let n = link::frame(kind, payload, &mut out).map_err(PilError::Malformed)?;
+        if self.emulator.stdin.write_all(&out[..n]).and_then(|()| self.emulator.stdin.flush()).is_err() {
+            return Err(self.exited());
+        }
+        loop {
+            while let Some(b) = self.pending.pop_front() {
+                match self.frames.push(b).map_err(PilError::Malformed)? {
+                    None => {}
+                    Some(k) if k == expect => return Ok(self.frames.payload().to_vec()),
+                    Some(link::REFUSED) => {
+                        return Err(PilError::Refused(String::from_utf8_lossy(self.frames.payload()).into_owned()))
+                    }
+                    Some(k) => return Err(PilError::Malformed(LinkError::UnexpectedKind(k))),
+                }
+            }
+            // Read in this thread, whatever has arrived: the UART sends a byte at a time.
+            let mut buf = [0u8; 1024];
+            self.emulator.watchdog.arm();
+            let got = self.emulator.stdout.read(&mut buf);
+            self.emulator.watchdog.disarm();
+            match got {
+                Ok(n) if n > 0 => self.pending.extend(&buf[..n]),
+                _ if self.emulator.watchdog.fired.load(Ordering::Relaxed) => return Err(PilError::Timeout),
+                _ => return Err(self.exited()),
+            }
+        }
+    }
+
+    fn exited(&mut self) -> PilError {
+        let status = match self.emulator.child.lock().map(|mut c| c.wait()) {
+            Ok(Ok(s)) => s.to_string(),
+            Ok(Err(e)) => e.to_string(),
+            Err(_) => "unknown status".into(),
+        };
+        let stderr =
+            String::from_utf8_lossy(&self.emulator.stderr.lock().map(|s| s.clone()).unwrap_or_default()).into_owned();
+        PilError::Exited { status, stderr }
+    }
+}
+
+fn spawn(opts: &PilOptions) -> Result<Emulator, PilError> {
+    use std::os::unix::process::CommandExt as _;
+    let mut cmd = Process::new(&opts.emulator);
+    cmd.args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-display", "none", "-monitor", "none"])
+        // Every instruction 128 ns of virtual time: the 25 MHz SysTick then counts 3.2 ticks per
+        // instruction, enough to tell every instruction apart.
+        .args(["-serial", "stdio", "-icount", "shift=7", "-kernel"])
+        .arg(&opts.image)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        // Its own process group: a terminal's Ctrl-C reaches flexlink, which stops it.
+        .process_group(0);
+    let mut child = cmd.spawn().map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => PilError::EmulatorMissing { program: opts.emulator.display().to_string() },
+        _ => PilError::Io(e),
+    })?;
+    let (Some(stdin), Some(stdout), Some(mut err)) = (child.stdin.take(), child.stdout.take(), child.stderr.take())
+    else {
+        let _ = child.kill();
+        return Err(PilError::Io(std::io::Error::other("the emulator's pipes were not opened")));
+    };
+    let stderr = Arc::new(Mutex::new(Vec::new()));
+    let sink = Arc::clone(&stderr);
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 1024];
+        while let Ok(n) = err.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            if let Ok(mut s) = sink.lock() {
+                s.extend_from_slice(&buf[..n]);
+            }
+        }
+    });
+    let child = Arc::new(Mutex::new(child));
+    let watchdog = Arc::new(Watchdog {
+        epoch: Instant::now(),
+        due_ms: AtomicU64::new(0),
+        fired: AtomicBool::new(false),
+        done: AtomicBool::new(false),
+    });
+    let (w, c) = (Arc::clone(&watchdog), Arc::clone(&child));
+    std::thread::spawn(move || w.watch(&c));
+    Ok(Emulator { child, stdin, stdout, stderr, watchdog })
+}
+
+/// Every term of a command, bit for bit, as the link carries it.
+fn bits(c: &Command<f32>) -> Vec<u8> {
+    let r = Reply {
+        command: *c,
+        reference: Default::default(),
+        weights: [0.0; link::MAX_WEIGHTS],
+        weight_count: 0,
+        cost: Default::default(),
+    };
+    let mut buf = [0u8; link::MAX_PAYLOAD];
+    let mut w = Writer::new(&mut buf);
+    let _ = r.write(&mut w);
+    w.written().to_vec()
+}
+
+impl CommandSource<f32> for Target {
+    fn command(&mut self, obs: &Observation, reference: &Trajectory) -> Result<Command<f32>, RunError> {
+        let m = obs.measurement::<f32>();
+        let mut buf = [0u8; 32];
+        let mut w = Writer::new(&mut buf);
+        link::write_sample(&m, &mut w).map_err(PilError::Malformed)?;
+        let payload = self.exchange(link::SAMPLE, w.written(), link::REPLY)?;
+        self.reply = Reply::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
+        // The host's own f32 build, fed the same sample.
+        let r = reference.sample::<f32>(m.timestamp_us as f64 * 1e-6);
+        let host = self.host.step(&m, &r);
+        let rep = &mut self.report;
+        rep.samples += 1;
+        if bits(&host) != bits(&self.reply.command) {
+            rep.host_mismatches += 1;
+            rep.max_abs_du = rep.max_abs_du.max(f64::from((host.u - self.reply.command.u).abs()));
+        }
+        let same_ref = [r.pos_rad, r.vel_radps, r.acc_radps2, r.jerk_radps3].map(f32::to_bits)
+            == [
+                self.reply.reference.pos_rad,
+                self.reply.reference.vel_radps,
+                self.reply.reference.acc_radps2,
+                self.reply.reference.jerk_radps3,
+            ]
+            .map(f32::to_bits);
+        if !same_ref {
+            rep.reference_mismatches += 1;
+        }
+        let per = 1000.0 / f64::from(self.ready.ticks_per_1000_nops);
+        let instr = f64::from(self.reply.cost.ticks) * per;
+        if instr / 120e6 > self.period_secs {
+            rep.overruns_at_120mhz += 1;
+        }
+        let class = usize::from((obs.reference.pos_rad - f64::from(m.hub_angle_rad)).abs() <= FAR_RAD);
+        let costs = &mut self.costs[class];
+        costs.instructions.push(instr);
+        costs.cycles.push(f64::from(self.reply.cost.cycles));
+        costs.reference.push(f64::from(self.reply.cost.reference_ticks) * per);
+        Ok(self.reply.command)
+    }
+
+    fn weights(&self) -> &[f32] {
+        self.reply.weights()
+    }
+}
+
+/// Runs a loaded scenario with its controller on the emulated target: the run's outputs as
+/// [`super::run::run`] gives them, and what the target measured.
+pub fn run_pil(
+    loaded: &Loaded,
+    opts: &PilOptions,
+    recorders: &mut [&mut dyn Recorder],
+    hooks: Hooks,
+) -> Result<(RunOutcome, PilReport), RunError> {
+    let sc = &loaded.scenario;
+    if sc.controller_precision != Precision::F32 {
+        return Err(PilError::Precision.into());
+    }
+    let mut target = Target::start(opts, &sc.controller, &sc.reference, sc.timing.period_secs)?;
+    let outcome = run_from(loaded, &mut target, recorders, hooks)?;
+    let report = target.finish()?;
+    Ok((outcome, report))
+}
