@@ -1,9 +1,10 @@
-//! Puts memory.x where the linker script of cortex-m-rt finds it.
+//! Puts memory.x where the linker script of cortex-m-rt finds it, and links with that script.
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     fs::copy("memory.x", out.join("memory.x")).expect("memory.x beside Cargo.toml");
     println!("cargo:rustc-link-search={}", out.display());
+    println!("cargo:rustc-link-arg-bins=-Tlink.x");
     println!("cargo:rerun-if-changed=memory.x");
 }

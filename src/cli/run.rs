@@ -28,6 +28,8 @@ use crate::studies::compare::{compare, Comparison};
 
 /// Arguments of `flexlink run`.
 #[derive(Debug, Args)]
+// Switches on the command line are flags; clap gives them as bools.
+#[allow(clippy::struct_excessive_bools)]
 pub struct RunArgs {
     /// The scenario (TOML).
     pub scenario: PathBuf,

@@ -34,7 +34,7 @@ pub const QEMU_PACKAGE: &str = "qemu-system-arm";
 /// Where the workspace builds the firmware image, relative to the workspace root.
 pub const IMAGE: &str = "target/pil/thumbv7em-none-eabihf/release/flexlink-pil";
 /// The command that builds it, from the workspace root.
-pub const BUILD_IMAGE: &str = "cargo build --release --manifest-path controller/pil/Cargo.toml";
+pub const BUILD_IMAGE: &str = "cd controller/pil && cargo build --release";
 
 /// How long the target may take to answer one frame.
 const ANSWER_TIMEOUT: Duration = Duration::from_secs(10);

@@ -9,9 +9,9 @@
 //! it reports its stack's high-water mark (the stack is painted at reset) and its sections' sizes
 //! from the linker's symbols.
 //!
-//! Build: `cargo build --release` here (the target and the linker script are in
-//! `.cargo/config.toml`); the image is `target/pil/thumbv7em-none-eabihf/release/flexlink-pil`
-//! under the workspace.
+//! Build: `cargo build --release` in this folder (its `.cargo/config.toml` names the target, which
+//! cargo reads from the folder it runs in); the image is
+//! `target/pil/thumbv7em-none-eabihf/release/flexlink-pil` under the workspace.
 #![no_std]
 #![no_main]
 
@@ -180,14 +180,34 @@ struct HostDevice {
     applied: f32,
 }
 
+/// Marks where a step begins in an instruction trace (`qemu -d exec`; tools/bench/pil_cycles.py):
+/// called before the timer is read, so not counted in the step's ticks.
+#[inline(never)]
+#[no_mangle]
+extern "C" fn pil_step_begins() {
+    // SAFETY: no memory, no registers; one `nop` (the two markers must differ, or the compiler
+    // merges them).
+    unsafe { core::arch::asm!("nop", options(nomem, nostack, preserves_flags)) };
+}
+
+/// Marks where it ends, after the timer is read.
+#[inline(never)]
+#[no_mangle]
+extern "C" fn pil_step_ends() {
+    // SAFETY: as above; two `nop`s.
+    unsafe { core::arch::asm!("nop", "nop", options(nomem, nostack, preserves_flags)) };
+}
+
 impl Device<f32> for HostDevice {
     type Error = core::convert::Infallible;
     fn read(&mut self) -> Result<Measurement<f32>, Self::Error> {
+        pil_step_begins();
         self.start = (SYST::get_current(), DWT::cycle_count());
         Ok(self.sample)
     }
     fn apply(&mut self, u: f32) -> Result<(), Self::Error> {
         let (t1, c1) = (SYST::get_current(), DWT::cycle_count());
+        pil_step_ends();
         // SysTick counts down, 24 bits.
         self.cost = StepCost {
             ticks: self.start.0.wrapping_sub(t1) & 0x00FF_FFFF,
@@ -248,7 +268,8 @@ struct Configured {
 fn main() -> ! {
     paint_stack();
     let main_frame_bytes = (addr_of!(_stack_start) as usize - cortex_m::register::msp::read() as usize) as u32;
-    let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| loop {});
+    // Taken once, here, at reset: it cannot be gone.
+    let Some(mut cp) = cortex_m::Peripherals::take() else { panic!("the core peripherals were taken") };
     cp.SYST.set_clock_source(SystClkSource::Core);
     cp.SYST.set_reload(0x00FF_FFFF);
     cp.SYST.clear_current();
@@ -339,5 +360,7 @@ fn main() -> ! {
 fn panic(info: &core::panic::PanicInfo) -> ! {
     let mut uart = Uart::new();
     uart.refuse(format_args!("panic: {}", info.message()));
-    loop {}
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
