@@ -68,8 +68,14 @@ fn shown_figures(root: &Path) -> BTreeSet<String> {
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
         for (i, _) in text.match_indices("![") {
+            // An image is `![alt](target)` on one line, the target right after the alt's `]`
+            // (`#![no_std]` in prose is none).
             let rest = &text[i..];
-            let Some(open) = rest.find("](") else { continue };
+            let rest = &rest[..rest.find('\n').unwrap_or(rest.len())];
+            let Some(open) = rest.find(']') else { continue };
+            if !rest[open..].starts_with("](") {
+                continue;
+            }
             let Some(close) = rest[open..].find(')') else { continue };
             let target = &rest[open + 2..open + close];
             let name = target.rsplit('/').next().unwrap();

@@ -185,25 +185,27 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
                 theta_rad: log.theta[i],
                 theta_dot_radps: vel[i],
                 theta_ddot_radps2: acc[i],
-                tip_accel_mps2: log.tip_accel[i],
+                tip_accel_mps2: log.tip_accel_mps2(i, params.estimator.link_length_m),
                 ..Estimates::default()
             };
-            law(&est, &loaded.scenario.reference.sample::<f64>(log.t[i] - log.t[0])).clamp(lo, hi)
+            law(&est, &loaded.scenario.reference.sample::<f64>(log.t[i])).clamp(lo, hi)
         })
         .collect()
 }
 
-/// The shipped as-run laws fed the chain's velocity and acceleration give what they give fed the
-/// rig's own logged estimates (the commands correlate at 0.9995 and better), so the chain is a
-/// faithful stand-in for the rig's estimators in the laws. Against the logged command (column 10)
-/// these laws reach 0.905 (intelligent) and 0.935 (adaptive), with the chain or with the logged
-/// estimates alike: short of the 0.997 / 0.9998 an outside analysis reports for "the as-run laws",
-/// which are therefore not the laws the shipped scenarios hold (docs/rig-estimators.md).
+/// The shipped as-run laws (the law the logs reveal) fed each log's angle and tip acceleration, on
+/// the log's own clock (column 2 is the reference there), give the logged command (column 10) with
+/// correlation >= 0.997 (intelligent) and >= 0.9998 (adaptive) fed the rig's own logged estimates
+/// (columns 6 and 8). Fed the chain's estimates instead: >= 0.997 (intelligent, measured 0.99724)
+/// and >= 0.999 (adaptive, measured 0.99943, short of 0.9998: the adaptive law integrates `s`, and
+/// the chain's velocity is furthest off next to the sensor steps no row read). Column 9 enters as
+/// the law's `a` (the paper's logs hold the tip acceleration over the arm, rad/s^2): read as m/s^2
+/// it would be divided by the arm once more, and the correlations fall to 0.905 / 0.935.
 #[test]
 fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
-    for (name, scenario, floor) in [
-        ("results_int.txt", "paper-as-run-intelligent.toml", 0.90),
-        ("results_ada.txt", "paper-as-run-adaptive.toml", 0.93),
+    for (name, scenario, chain_floor, rig_floor) in [
+        ("results_int.txt", "paper-as-run-intelligent.toml", 0.997, 0.997),
+        ("results_ada.txt", "paper-as-run-adaptive.toml", 0.999, 0.9998),
     ] {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
@@ -216,7 +218,17 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
             "{name}: {scenario}'s law against column 10: through the chain correlation {chain:.5} (slope {slope:.3}), through the logged estimates {rig:.5}; the two commands {same:.6}"
         );
         assert!(same > 0.999, "{name}: {same}");
-        assert!((chain - rig).abs() < 1e-3 && chain > floor, "{name}: {chain} {rig}");
+        assert!(chain >= chain_floor && rig >= rig_floor, "{name}: {chain} {rig}");
+        // The rig's reference is the paper's on the log's own clock: column 2 is it to the log's 6 decimals
+        // (5e-7 rad, and 5e-7 s of time at up to 2.5 rad/s).
+        let reference = flexlink::io::scenario_file::load(&common::root().join("scenarios").join(scenario))
+            .unwrap()
+            .scenario
+            .reference;
+        let off = (0..log.t.len())
+            .map(|i| (reference.sample::<f64>(log.t[i]).pos_rad - log.theta_d[i]).abs())
+            .fold(0.0, f64::max);
+        assert!(off < 2e-6, "{name}: column 2 is {off} rad from the reference at the log's time");
     }
 }
 

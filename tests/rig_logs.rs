@@ -123,11 +123,10 @@ fn a_short_cross_validation_on_the_real_logs() {
 /// and its velocity estimate within 5 samples; shifts of up to 200 samples either way were tried.
 /// So the 45-68 ms command-to-angle lag the plant-alone (windows) residuals ask for is in the rig,
 /// not in how the log was written. Measured RMS differences at the best shift: command 0.66 / 1.05
-/// against a spread of 1.9, velocity 0.14 / 0.19 rad/s against 1.5 / 2.1. The law gives the logged
-/// command only in part (printed with `--nocapture`): the logged command is 0.86 times the law's
-/// (intelligent, correlation 0.94) and 0.76 times it less an offset that grows to about -0.9 over
-/// the run, alternating with the reference's period (adaptive, correlation 0.92): a term of the
-/// real adaptive law that the as-run law lacks.
+/// against a spread of 1.9, velocity 0.14 / 0.19 rad/s against 1.5 / 2.1. Through these dirty
+/// derivatives the law gives the logged command at 0.89 / 0.84 times (correlation 0.98 / 0.97,
+/// printed with `--nocapture`); through the rig's own estimator chain at 0.997 / 0.999
+/// (`tests/rig_chain.rs`).
 #[test]
 fn the_logged_command_follows_the_logged_angle_without_a_shift() {
     use flexlink::closed_loop::controllers::build_controller;
@@ -146,7 +145,7 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
             let m = Measurement {
                 timestamp_us: (t * 1e6).round() as u64,
                 hub_angle_rad: r.theta[i],
-                tip_accel_mps2: r.tip_accel[i],
+                tip_accel_mps2: r.tip_accel_mps2(i, spec.estimator().link_length_m),
             };
             let cmd = c.step(&m, &l.scenario.reference.sample::<f64>(t));
             u.push(cmd.u);

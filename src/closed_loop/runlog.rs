@@ -22,12 +22,28 @@ pub struct RunLog {
     pub acc_d: Vec<f64>,
     /// Estimated acceleration (rad/s^2).
     pub acc_est: Vec<f64>,
-    /// Measured tip acceleration (m/s^2).
+    /// Measured tip acceleration, as the file has it: in [`RunLog::tip_accel_unit`]
+    /// ([`RunLog::tip_accel_mps2`] gives it in m/s^2).
     pub tip_accel: Vec<f64>,
+    /// The unit of `tip_accel`.
+    pub tip_accel_unit: TipAccelUnit,
     /// Control signal.
     pub u: Vec<f64>,
     /// Ground truth, when the source is a run MCAP.
     pub truth: Option<TruthColumns>,
+}
+
+/// The unit of a log's tip-acceleration column (the 10-column format's ninth).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TipAccelUnit {
+    /// m/s^2, the accelerometer's reading: flexlink's own logs (their header says
+    /// `tip_accel_mps2`) and run MCAPs.
+    #[default]
+    MetresPerSecond2,
+    /// The law's `a = a_tip / L` (rad/s^2), the tangential tip acceleration over the arm: the paper's
+    /// logs, whose laws use the column as it stands (docs/rig-estimators.md), and any 10-column file
+    /// without flexlink's header.
+    PerArm,
 }
 
 /// The ground truth of a run, per sample.
@@ -44,6 +60,15 @@ pub struct TruthColumns {
 }
 
 impl RunLog {
+    /// The tip acceleration of sample `i` in m/s^2, for an accelerometer `link_length_m` from the
+    /// hub axis (the scenario's `controller.estimator.link_length_m`).
+    pub fn tip_accel_mps2(&self, i: usize, link_length_m: f64) -> f64 {
+        match self.tip_accel_unit {
+            TipAccelUnit::MetresPerSecond2 => self.tip_accel[i],
+            TipAccelUnit::PerArm => self.tip_accel[i] * link_length_m,
+        }
+    }
+
     /// ITAE of `theta_d - theta` (measured angle, as a log has it), by the one metric definition.
     pub fn itae(&self) -> f64 {
         let mut m = Metrics::default();

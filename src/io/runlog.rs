@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::topics::{ControlMsg, ReferenceMsg, StateMsg};
-use crate::closed_loop::runlog::{RunLog, TruthColumns};
+use crate::closed_loop::runlog::{RunLog, TipAccelUnit, TruthColumns};
 
 /// Reads a run: an MCAP written by `flexlink run`, or a 10-column log (CSV or whitespace
 /// separated: time, desired and actual angle, error, desired and estimated velocity, desired and
@@ -111,7 +111,9 @@ pub fn read_mcap(data: &[u8]) -> Result<RunLog> {
 
 /// Parses a 10-column log; errors name the line.
 pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
-    let mut log = RunLog::default();
+    // The paper's logs have no header and their tip acceleration is the law's `a`; flexlink's own
+    // CSV names its ninth column `tip_accel_mps2`.
+    let mut log = RunLog { tip_accel_unit: TipAccelUnit::PerArm, ..RunLog::default() };
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -122,7 +124,13 @@ pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
         let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
         let nums = match nums {
             Ok(v) => v,
-            Err(_) if log.t.is_empty() => continue, // a header line
+            Err(_) if log.t.is_empty() => {
+                // A header line.
+                if cols.get(8) == Some(&"tip_accel_mps2") {
+                    log.tip_accel_unit = TipAccelUnit::MetresPerSecond2;
+                }
+                continue;
+            }
             Err(_) => bail!("{file}:{}: not a number in {line:?}", n + 1),
         };
         if nums.len() != 10 {

@@ -59,15 +59,17 @@ pub fn simulate(t: &Target, overrides: &[Override]) -> Result<(Vec<f64>, Vec<f64
 }
 
 /// The law alone on a log: the scenario's controller (with the overrides, in f64) fed the log's own
-/// angle and tip acceleration at its sample times. Those are the inputs after the rig's filters, so
-/// the scenario's input filters (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the
-/// law's command at each logged sample.
+/// angle and tip acceleration (in m/s^2, [`crate::closed_loop::runlog::RunLog::tip_accel_mps2`]) at
+/// its sample times. Those are the inputs after the rig's filters, so the scenario's input filters
+/// (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the law's command at each
+/// logged sample.
 pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
     let loaded = t.loaded(overrides)?;
     let mut spec = loaded.scenario.controller;
     let estimator = spec.estimator_mut();
     estimator.hub_filter_secs = 0.0;
     estimator.accel_filter_secs = 0.0;
+    let link = estimator.link_length_m;
     let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
     let t0 = t.t0();
     Ok((0..t.log.t.len())
@@ -76,7 +78,7 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
             let m = Measurement {
                 timestamp_us: (time * 1e6).round() as u64,
                 hub_angle_rad: t.log.theta[i],
-                tip_accel_mps2: t.log.tip_accel[i],
+                tip_accel_mps2: t.log.tip_accel_mps2(i, link),
             };
             c.step(&m, &loaded.scenario.reference.sample::<f64>(time)).u
         })
@@ -170,7 +172,7 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
             u: t.log.u[i0..i1].to_vec(),
             k: 0,
             hub: LowPass::settled(tau, t.log.theta[i0]),
-            accel: LowPass::settled(tau_a, t.log.tip_accel[i0] * link),
+            accel: LowPass::settled(tau_a, t.log.tip_accel_mps2(i0, link)),
             last_us: None,
         };
         let mut rec = Traces { angle: Vec::with_capacity(i1 - i0), u: Vec::new() };
