@@ -174,33 +174,43 @@ fn emulator_of(pid: u32) -> Option<u32> {
     children.split_whitespace().filter_map(|c| c.parse().ok()).next()
 }
 
+/// `flexlink run --pil` on the hub-PD scenario for 60 s with `extra` arguments, once its emulator
+/// has started: the child and the emulator's process id.
+// The caller waits on the child it gets back.
+#[allow(clippy::zombie_processes)]
+fn start_long_pil_run(img: &Path, extra: &[&std::ffi::OsStr]) -> (std::process::Child, u32) {
+    let mut child = flexlink()
+        .current_dir(root())
+        .args(["run", "scenarios/hub-pd.toml", "--set", "duration_secs=60", "--pil", "--pil-image"])
+        .arg(img)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    loop {
+        if let Some(q) = emulator_of(child.id()) {
+            return (child, q);
+        }
+        if t.elapsed() > Duration::from_secs(20) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("no emulator started");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// Killing the emulator mid-run: a clear error, a non-zero exit, no partial output; and the
-/// emulator of a run that ends normally or is interrupted is gone afterwards.
+/// emulator of a run that is interrupted is gone afterwards.
 #[test]
 fn killing_the_emulator_mid_run_leaves_nothing() {
     let img = image();
     let (_g, d) = common::scratch("pil-kill");
     let (mcap, csv) = (d.join("run.mcap"), d.join("run.csv"));
-    let child = flexlink()
-        .current_dir(root())
-        .args(["run", "scenarios/hub-pd.toml", "--set", "duration_secs=60", "--pil", "--pil-image"])
-        .arg(&img)
-        .arg("--out")
-        .arg(&mcap)
-        .arg("--csv")
-        .arg(&csv)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t = Instant::now();
-    let qemu = loop {
-        if let Some(q) = emulator_of(child.id()) {
-            break q;
-        }
-        assert!(t.elapsed() < Duration::from_secs(20), "no emulator started");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (child, qemu) =
+        start_long_pil_run(&img, &["--out".as_ref(), mcap.as_os_str(), "--csv".as_ref(), csv.as_os_str()]);
     // Let it run a while, then kill it.
     std::thread::sleep(Duration::from_millis(1500));
     assert!(Command::new("kill").args(["-KILL", &qemu.to_string()]).status().unwrap().success());
@@ -211,22 +221,7 @@ fn killing_the_emulator_mid_run_leaves_nothing() {
     assert_no_outputs(&d);
 
     // Ctrl-C (SIGINT to flexlink; the emulator, in its own process group, is stopped by flexlink).
-    let child = flexlink()
-        .current_dir(root())
-        .args(["run", "scenarios/hub-pd.toml", "--set", "duration_secs=60", "--no-mcap", "--pil", "--pil-image"])
-        .arg(&img)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let t = Instant::now();
-    let qemu = loop {
-        if let Some(q) = emulator_of(child.id()) {
-            break q;
-        }
-        assert!(t.elapsed() < Duration::from_secs(20), "no emulator started");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (child, qemu) = start_long_pil_run(&img, &["--no-mcap".as_ref()]);
     std::thread::sleep(Duration::from_millis(1000));
     assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
     let o = child.wait_with_output().unwrap();

@@ -256,13 +256,13 @@ fn print_pil(r: &PilReport) -> std::io::Result<()> {
     }
     outln!(
         "  stack high-water {} of {} bytes ({} the main loop's frame); .text {} B, .rodata {} B, .data {} B, .bss {} B",
-        r.stack_used_bytes,
-        r.stack_size_bytes,
-        r.main_frame_bytes,
-        r.text_bytes,
-        r.rodata_bytes,
-        r.data_bytes,
-        r.bss_bytes
+        r.target.stack_used_bytes,
+        r.target.stack_size_bytes,
+        r.target.main_frame_bytes,
+        r.target.text_bytes,
+        r.target.rodata_bytes,
+        r.target.data_bytes,
+        r.target.bss_bytes
     )
 }
 

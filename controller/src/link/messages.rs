@@ -201,6 +201,7 @@ impl Reply {
 
 /// What the target knows about itself: its stack's high-water mark and its image's sections.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Facts {
     /// Deepest stack use since reset (bytes), from the painted stack.
     pub stack_used_bytes: u32,

@@ -194,19 +194,8 @@ pub struct PilReport {
     /// real M4F's time).
     pub overruns_at_120mhz: usize,
     /// The target's own facts: stack high-water mark and sections.
-    pub stack_used_bytes: u32,
-    /// The stack's size.
-    pub stack_size_bytes: u32,
-    /// Of the deepest use, the firmware's main loop's frame (its buffers); the rest is the step's.
-    pub main_frame_bytes: u32,
-    /// `.text` bytes.
-    pub text_bytes: u32,
-    /// `.rodata` bytes.
-    pub rodata_bytes: u32,
-    /// `.data` bytes.
-    pub data_bytes: u32,
-    /// `.bss` bytes.
-    pub bss_bytes: u32,
+    #[serde(flatten)]
+    pub target: Facts,
 }
 
 /// The controller on the emulated target: a [`CommandSource`] for [`super::run::run_from`].
@@ -273,13 +262,7 @@ impl Target {
         let [far, tracking] = std::mem::take(&mut self.costs);
         r.far = CostStats::of(far);
         r.tracking = CostStats::of(tracking);
-        r.main_frame_bytes = f.main_frame_bytes;
-        r.stack_used_bytes = f.stack_used_bytes;
-        r.stack_size_bytes = f.stack_size_bytes;
-        r.text_bytes = f.text_bytes;
-        r.rodata_bytes = f.rodata_bytes;
-        r.data_bytes = f.data_bytes;
-        r.bss_bytes = f.bss_bytes;
+        r.target = f;
         Ok(r)
     }
 
