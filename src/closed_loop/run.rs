@@ -38,10 +38,10 @@ impl<'a> Hooks<'a> {
     }
 }
 
-/// The simulator's side of the device abstraction: the latest sensor outputs in, the command out.
+/// The simulator's side of the device abstraction: the latest sensor outputs in; the command it
+/// applies is the one `control_step` returns, which the loop takes from there.
 struct SimDevice<F> {
     next: Measurement<F>,
-    applied: Option<F>,
 }
 
 impl<F: Real> Device<F> for SimDevice<F> {
@@ -49,8 +49,7 @@ impl<F: Real> Device<F> for SimDevice<F> {
     fn read(&mut self) -> Result<Measurement<F>, Self::Error> {
         Ok(self.next)
     }
-    fn apply(&mut self, u: F) -> Result<(), Self::Error> {
-        self.applied = Some(u);
+    fn apply(&mut self, _u: F) -> Result<(), Self::Error> {
         Ok(())
     }
 }
@@ -99,8 +98,6 @@ impl<F: Real> CommandSource<F> for InProcess<'_, F> {
             Ok(c) => c,
             Err(never) => match never {},
         };
-        // control_step applies exactly `cmd.u`.
-        self.device.applied = None;
         Ok(cmd)
     }
     fn weights(&self) -> &[F] {
@@ -116,7 +113,7 @@ pub fn run_with<F: Real>(
     recorders: &mut [&mut dyn Recorder],
     hooks: Hooks,
 ) -> Result<RunOutcome, RunError> {
-    let mut source = InProcess { controller, device: SimDevice { next: Measurement::default(), applied: None } };
+    let mut source = InProcess { controller, device: SimDevice { next: Measurement::default() } };
     run_from(loaded, &mut source, recorders, hooks)
 }
 

@@ -310,19 +310,23 @@ impl Target {
     }
 }
 
-/// Every term of a command, bit for bit, as the link carries it.
-fn bits(c: &Command<f32>) -> Vec<u8> {
-    let r = Reply {
-        command: *c,
-        reference: Default::default(),
-        weights: [0.0; link::MAX_WEIGHTS],
-        weight_count: 0,
-        cost: Default::default(),
+/// Whether two commands agree in every term, bit for bit: their encodings as the link carries them.
+fn same_bits(a: &Command<f32>, b: &Command<f32>) -> bool {
+    let encode = |c: &Command<f32>, buf: &mut [u8; link::MAX_PAYLOAD]| {
+        let r = Reply {
+            command: *c,
+            reference: Default::default(),
+            weights: [0.0; link::MAX_WEIGHTS],
+            weight_count: 0,
+            cost: Default::default(),
+        };
+        let mut w = Writer::new(buf);
+        let _ = r.write(&mut w);
+        w.len()
     };
-    let mut buf = [0u8; link::MAX_PAYLOAD];
-    let mut w = Writer::new(&mut buf);
-    let _ = r.write(&mut w);
-    w.written().to_vec()
+    let (mut x, mut y) = ([0u8; link::MAX_PAYLOAD], [0u8; link::MAX_PAYLOAD]);
+    let (n, m) = (encode(a, &mut x), encode(b, &mut y));
+    x[..n] == y[..m]
 }
 
 impl CommandSource<f32> for Target {
@@ -338,7 +342,7 @@ impl CommandSource<f32> for Target {
         let host = self.host.step(&m, &r);
         let rep = &mut self.report;
         rep.samples += 1;
-        if bits(&host) != bits(&self.reply.command) {
+        if !same_bits(&host, &self.reply.command) {
             rep.host_mismatches += 1;
             rep.max_abs_du = rep.max_abs_du.max(f64::from((host.u - self.reply.command.u).abs()));
         }
