@@ -8,7 +8,7 @@ use flexlink::closed_loop::run::Hooks;
 use flexlink::io::csv::CsvRecorder;
 use flexlink::io::scenario_file::from_text;
 use flexlink::io::staged::Existing;
-use flexlink::studies::calibrate::{calibrate, CostKind, FitParam, Options, Target};
+use flexlink::studies::calibrate::{calibrate, law_commands, CostKind, FitParam, Options, Span, Target};
 
 const RIG: &str = r#"
 duration_secs = 4.0
@@ -155,17 +155,7 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
 /// A log flexlink writes from a shipped scenario (its values the truth, noise on), in `dir`, as
 /// a calibration target with that scenario.
 fn flexlink_log(dir: &std::path::Path, scenario: &str) -> Target {
-    let root = common::root();
-    let source = root.join("scenarios").join(scenario);
-    let text = std::fs::read_to_string(&source).unwrap().replace("../", &format!("{}/", root.display()));
-    let truth = dir.join("truth.toml");
-    std::fs::write(&truth, &text).unwrap();
-    let log = dir.join("made.csv");
-    let loaded = flexlink::io::scenario_file::load(&truth).unwrap();
-    let mut csv = CsvRecorder::create(&log, Existing::Replace).unwrap();
-    run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
-    csv.finish().unwrap();
-    Target::load(&truth, &log).unwrap()
+    flexlink_log_with(dir, scenario, "", "")
 }
 
 /// The windows cost recovers the rig from a log flexlink made of it: the as-run
@@ -225,4 +215,51 @@ fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
     for ((name, got), want) in c.params.iter().zip([12.5, 109.0, 20.0]) {
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want}");
     }
+}
+
+/// A log flexlink writes from a shipped scenario with one piece of its text replaced, as a target.
+fn flexlink_log_with(dir: &std::path::Path, scenario: &str, from: &str, to: &str) -> Target {
+    let root = common::root();
+    let text = std::fs::read_to_string(root.join("scenarios").join(scenario)).unwrap();
+    assert!(text.contains(from), "{scenario} has no {from:?}");
+    let text = text.replace(from, to).replace("../", &format!("{}/", root.display()));
+    let truth = dir.join("truth.toml");
+    std::fs::write(&truth, &text).unwrap();
+    let log = dir.join("made.csv");
+    let loaded = flexlink::io::scenario_file::load(&truth).unwrap();
+    let mut csv = CsvRecorder::create(&log, Existing::Replace).unwrap();
+    run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
+    csv.finish().unwrap();
+    Target::load(&truth, &log).unwrap()
+}
+
+/// With the rig's own estimator chain (`paper-as-run-intelligent-two-inertia.toml`, its values the
+/// truth, noise on, the real log's clock), the costs that read a log's filtered angle see it as the
+/// rig formed it. The plant alone, driven by the logged command in windows, is filtered by the
+/// sensor loop's stepped filter on the loop's own clock, and its start states come from the logged
+/// angle on the loop's step times (on the rows' clock the 2-ms staircase puts its noise into the
+/// start rates: 0.0155 rad at the truth on the heavy hub below, against 0.0025). The law cost,
+/// which would replay the law on the logged rows, is refused with a reason: the rows show only
+/// the latest completed sensor step, and a replay misses the steps no row shows.
+///
+/// On the light hub itself the windows stay 0.0165 rad off at the truth: its coupled mode
+/// (the hub swinging against the link) is in no window's start state, as the 65-ms filter and the
+/// start states' polynomials take it out of the logged angle. That is the floor under the windows
+/// cost on this rig, asserted here so that a change to it is seen.
+#[test]
+fn the_costs_see_a_log_through_the_sensor_loops_own_filters() {
+    let (_scratch, dir) = common::scratch("cal-sensor-loop");
+    let scenario = "paper-as-run-intelligent-two-inertia.toml";
+    let heavy = flexlink_log_with(&dir, scenario, "hub_inertia_kgm2 = 1.6198e-4", "hub_inertia_kgm2 = 1.8e-2");
+    let windows =
+        |t: &Target| flexlink::studies::calibrate::assess(t, &[], Span::ALL, 0.5).unwrap().windows_hub_angle_rms_rad;
+    let w = windows(&heavy);
+    eprintln!("windows at the truth, heavy hub: {w:.5} rad");
+    assert!(w < 0.004, "{w}");
+    let light = flexlink_log_with(&dir, scenario, "", "");
+    let w = windows(&light);
+    eprintln!("windows at the truth, the rig's light hub: {w:.5} rad");
+    assert!(w < 0.02, "{w}");
+    let refused = law_commands(&light, &[]).unwrap_err().to_string();
+    assert!(refused.contains("truth.toml") && refused.contains("sensor loop"), "{refused}");
 }

@@ -156,7 +156,7 @@ fn stiction_holds_below_break_away_and_releases_above() {
         let mut act = Actuator::new(params, mobility);
         let mut plant = Plant::rapier(&model, ChainParams { dt_secs: 5e-4, ..ChainParams::default() }, 0.0).unwrap();
         for _ in 0..2000 {
-            let out = act.step(volts, plant.hub_rate_radps(), 5e-4);
+            let out = act.step(volts, plant.hub_angle_rad(), plant.hub_rate_radps(), 5e-4);
             plant.step(out.hub_torque_nm, 5e-4, flexlink::plant::backend::StepStart::Forget);
         }
         let theta = plant.hub_angle_rad();

@@ -16,8 +16,18 @@ use nalgebra::{DMatrix, DVector};
 /// nonlinear parts off (no Coulomb friction or stiction, no dead band, no saturation to speak of, no
 /// DAC), `drive` and viscous friction as given.
 fn scenario(drive: &str, viscous: f64) -> flexlink::closed_loop::scenario::Loaded {
+    scenario_with(drive, viscous, "", 0.5)
+}
+
+/// [`scenario`] with more `[actuator]` keys and another duration.
+fn scenario_with(
+    drive: &str,
+    viscous: f64,
+    actuator: &str,
+    duration_secs: f64,
+) -> flexlink::closed_loop::scenario::Loaded {
     let text = format!(
-        r#"duration_secs = 0.5
+        r#"duration_secs = {duration_secs}
 [model]
 beam = {{}}
 elements = 8
@@ -29,6 +39,7 @@ drive = {drive}
 saturation_u = 1e6
 dead_band_u = 0.0
 dac_bits = 0
+{actuator}
 [actuator.friction]
 viscous_nms_per_rad = {viscous}
 coulomb_nm = 0.0
@@ -132,4 +143,39 @@ fn a_lagged_drive_adds_its_torque_as_a_state() {
     let (a, b) = (rate(&direct), rate(&lagged));
     assert!((a / b - 1.0).abs() < 1e-9, "{a} vs {b}");
     assert!((a - 0.5 / 0.2).abs() < 1e-6, "{a}");
+}
+
+/// A restoring torque `-k theta` at the hub: in the linear model the rigid mode's double zero
+/// becomes the pendulum `+- i sqrt(k / J)` with `J = M_00` the whole link's inertia about the hub
+/// (for `k` far below the joints' stiffness: 1.0e-3 low at 0.01 N m/rad, the link's own give); in
+/// the simulator, driven by a held command through the driver's offset, the hub settles where the
+/// spring balances the drive, `theta = g (u + offset) / k` (friction off, within 1e-6 rad after 30
+/// time constants).
+#[test]
+fn a_restoring_torque_makes_the_hub_a_pendulum_and_balances_the_drive() {
+    let base = scenario(r#"{ kind = "linear", gain_nm_per_u = 0.1, damping_nms_per_rad = 0.0, lag_secs = 0.0 }"#, 0.0);
+    let j = LumpedModel::from_model(&base.model).mass[(0, 0)];
+    let k = 1e-2;
+    let with = |drive: &str| scenario_with(drive, 0.0, &format!("restoring_nm_per_rad = {k}\noffset_u = 0.05"), 30.0);
+    let undamped = with(r#"{ kind = "linear", gain_nm_per_u = 0.1, damping_nms_per_rad = 0.0, lag_secs = 0.0 }"#);
+    let m = linearize(&undamped).unwrap();
+    let mut poles: Vec<_> = m.continuous.a.complex_eigenvalues().iter().copied().collect();
+    poles.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let w = (k / j).sqrt();
+    assert!((poles[0].norm() / w - 1.0).abs() < 2e-3 && poles[0].re.abs() < 1e-6 * w, "{:?} vs {w}", poles[0]);
+    // Critically damped by the drive: c = 2 sqrt(k J), time constant sqrt(J / k).
+    let c = 2.0 * (k * j).sqrt();
+    let damped =
+        with(&format!(r#"{{ kind = "linear", gain_nm_per_u = 0.1, damping_nms_per_rad = {c}, lag_secs = 0.0 }}"#));
+    assert!(30.0 / w < 30.0, "{}", 30.0 / w);
+    let mut sim = Sim::new(&damped).unwrap();
+    let u = 0.15;
+    let mut last = None;
+    while let Some(obs) = sim.observation().copied() {
+        last = Some(obs.truth.hub_angle_rad);
+        sim.step(u).unwrap();
+    }
+    let want = 0.1 * (u + 0.05) / k;
+    let got = last.unwrap();
+    assert!((got - want).abs() < 1e-6, "{got} vs {want}");
 }

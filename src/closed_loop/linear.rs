@@ -96,6 +96,9 @@ pub fn linearize(loaded: &Loaded) -> Result<LinearModel, LinearizeError> {
     // The hub's damping: its bearing, viscous friction, and the drive's when it acts directly.
     let mut damping = lumped.damping.clone();
     damping[0] += sc.actuator.friction.viscous_nms_per_rad + if lagged { 0.0 } else { drive.damping };
+    // A restoring torque at the hub is a spring from the hub to the base.
+    let mut stiffness = lumped.stiffness.clone();
+    stiffness[0] += sc.actuator.restoring_nm_per_rad;
     let mut a = DMatrix::zeros(nx, nx);
     let mut b = DMatrix::zeros(nx, 2);
     for i in 0..n {
@@ -103,7 +106,7 @@ pub fn linearize(loaded: &Loaded) -> Result<LinearModel, LinearizeError> {
     }
     for r in 0..n {
         for c in 0..n {
-            a[(n + r, c)] = -minv[(r, c)] * lumped.stiffness[c];
+            a[(n + r, c)] = -minv[(r, c)] * stiffness[c];
             a[(n + r, n + c)] = -minv[(r, c)] * damping[c];
         }
         // Torque at the hub enters through M^-1 e_0.

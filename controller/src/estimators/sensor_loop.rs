@@ -46,6 +46,18 @@ impl<F: Real> StepFilter<F> {
         Self { gain: F::c(step.gain(d_per_s * h_secs)), y: F::ZERO, started: false }
     }
 
+    /// A filter already at `y`, as if it had run there.
+    pub fn settled(d_per_s: f64, h_secs: f64, step: FilterStep, y: F) -> Self {
+        Self { y, started: true, ..Self::new(d_per_s, h_secs, step) }
+    }
+
+    /// The time constant of the continuous first-order filter that closes on a held input by the
+    /// same factor a step (s): `-h / ln(1 - g)` for gain `g`; 64.7 ms for the rig's angle filter
+    /// (`d = 15 /s`, `h = 2 ms`, slipped RK4).
+    pub fn equivalent_tau_secs(d_per_s: f64, h_secs: f64, step: FilterStep) -> f64 {
+        -h_secs / libm::log(1.0 - step.gain(d_per_s * h_secs))
+    }
+
     /// One step.
     pub fn update(&mut self, x: F) -> F {
         if self.started {

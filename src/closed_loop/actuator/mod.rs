@@ -33,6 +33,13 @@ pub struct ActuatorParams {
     pub dac_bits: u32,
     /// Motor polarity: a positive command turns the hub negative. (default: `false`)
     pub invert: bool,
+    /// A zero error of the driver (command units): added to the command at its input, before the
+    /// polarity, saturation and dead band. (default: `0`)
+    pub offset_u: f64,
+    /// A restoring torque on the hub, `-restoring_nm_per_rad theta` (N m/rad): cables or a spring
+    /// to the base pulling the hub back to its zero; friction holds against it like against the
+    /// drive. (default: `0`, none)
+    pub restoring_nm_per_rad: f64,
 }
 
 impl Default for ActuatorParams {
@@ -44,6 +51,8 @@ impl Default for ActuatorParams {
             dead_band_u: 0.1,
             dac_bits: 12,
             invert: false,
+            offset_u: 0.0,
+            restoring_nm_per_rad: 0.0,
         }
     }
 }
@@ -55,6 +64,10 @@ impl ActuatorParams {
         self.friction.validate().map_err(|e| e.below("friction"))?;
         positive("saturation_u", self.saturation_u)?;
         nonneg("dead_band_u", self.dead_band_u)?;
+        if !self.offset_u.is_finite() {
+            return Err(OutOfRange::new("offset_u", format!("{} must be finite", self.offset_u)));
+        }
+        nonneg("restoring_nm_per_rad", self.restoring_nm_per_rad)?;
         if self.dac_bits > 32 {
             return Err(OutOfRange::new("dac_bits", format!("{} must be at most 32", self.dac_bits)));
         }
@@ -83,7 +96,7 @@ pub struct ActuatorOutput {
     pub drive_torque_nm: f64,
     /// Friction torque on the hub (N m).
     pub friction_torque_nm: f64,
-    /// Net hub torque, drive plus friction (N m).
+    /// Net hub torque, drive plus friction plus the restoring torque (N m).
     pub hub_torque_nm: f64,
     /// The hub is held by stiction.
     pub stuck: bool,
@@ -115,17 +128,18 @@ impl Actuator {
         driver::driver_output(&self.p, u)
     }
 
-    /// Torque on the hub over the next physics step of `dt` seconds, for command `u` and hub rate
-    /// `omega`.
-    pub fn step(&mut self, u: f64, omega: f64, dt: f64) -> ActuatorOutput {
+    /// Torque on the hub over the next physics step of `dt` seconds, for command `u`, hub angle
+    /// `theta` and hub rate `omega`.
+    pub fn step(&mut self, u: f64, theta: f64, omega: f64, dt: f64) -> ActuatorOutput {
         let v = self.driver_output(u);
         let drive = self.drive.torque_nm(v, omega, dt);
-        let friction = self.friction.torque_nm(drive, omega, dt);
+        let applied = drive - self.p.restoring_nm_per_rad * theta;
+        let friction = self.friction.torque_nm(applied, omega, dt);
         ActuatorOutput {
             voltage_v: v,
             drive_torque_nm: drive,
             friction_torque_nm: friction,
-            hub_torque_nm: drive + friction,
+            hub_torque_nm: applied + friction,
             stuck: self.friction.stuck(),
         }
     }
@@ -163,9 +177,33 @@ mod tests {
             ..ActuatorParams::default()
         };
         let mut a = Actuator::new(p, 500.0);
-        let t1 = a.step(1.0, 1.0, 1e-3).drive_torque_nm;
-        let t0 = a.step(1.0, 0.0, 1e-3).drive_torque_nm;
+        let t1 = a.step(1.0, 0.0, 1.0, 1e-3).drive_torque_nm;
+        let t0 = a.step(1.0, 0.0, 0.0, 1e-3).drive_torque_nm;
         assert!((t0 - 0.1284).abs() < 1e-3, "{t0}");
         assert!(((t0 - t1) - 0.0690).abs() < 1e-3, "{}", t0 - t1);
+    }
+
+    #[test]
+    fn the_offset_enters_before_the_dead_band_and_the_restoring_torque_is_held_by_stiction() {
+        let p = ActuatorParams { dac_bits: 0, offset_u: 0.15, ..ActuatorParams::default() };
+        let a = Actuator::new(p, 500.0);
+        // 0.05 + 0.15 = 0.2, less the 0.1 dead band.
+        assert!((a.driver_output(0.05) - 0.1).abs() < 1e-15);
+        assert_eq!(a.driver_output(-0.15), 0.0);
+        let friction = FrictionParams {
+            coulomb_nm: 0.03,
+            stiction_nm: 0.05,
+            viscous_nms_per_rad: 0.0,
+            ..FrictionParams::default()
+        };
+        let spring =
+            |k: f64| ActuatorParams { dac_bits: 0, restoring_nm_per_rad: k, friction, ..ActuatorParams::default() };
+        // At rest, no command, 0.2 rad from zero: 0.04 N m is held, 0.06 N m breaks free.
+        let mut held = Actuator::new(spring(0.2), 500.0);
+        let out = held.step(0.0, 0.2, 0.0, 1e-3);
+        assert!(out.stuck && out.hub_torque_nm.abs() < 1e-12, "{out:?}");
+        let mut moves = Actuator::new(spring(0.3), 500.0);
+        let out = moves.step(0.0, 0.2, 0.0, 1e-3);
+        assert!(!out.stuck && (out.hub_torque_nm + 0.06 - 0.03).abs() < 1e-12, "{out:?}");
     }
 }

@@ -3,10 +3,9 @@
 //! the log's own inputs.
 
 use anyhow::Result;
-use flexlink_controller::estimators::LowPass;
+use flexlink_controller::estimators::{EstimatorParams, HubDifferentiator, LowPass, SensorLoopParams, StepFilter};
 use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference, Status, Terms};
 
-use super::derivatives::local_slope_curvature;
 use super::target::{in_span, windows, Span, Target};
 use crate::closed_loop::controllers::build_controller;
 use crate::closed_loop::overrides::Override;
@@ -62,13 +61,24 @@ pub fn simulate(t: &Target, overrides: &[Override]) -> Result<(Vec<f64>, Vec<f64
 /// angle and tip acceleration (in m/s^2, [`crate::closed_loop::runlog::RunLog::tip_accel_mps2`]) at
 /// its sample times. Those are the inputs after the rig's filters, so the scenario's input filters
 /// (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the law's command at each
-/// logged sample.
+/// logged sample. Refused for a scenario whose estimator is the rig's sensor loop: its log holds
+/// only the latest completed step at each row, and a replay cannot run the steps no row shows
+/// (9% of them in the paper's logs; on flexlink's own log of the two-inertia rig the replayed
+/// command was 0.19 of its spread off).
 pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
     let loaded = t.loaded(overrides)?;
     let mut spec = loaded.scenario.controller;
     let estimator = spec.estimator_mut();
     estimator.hub_filter_secs = 0.0;
     estimator.accel_filter_secs = 0.0;
+    if matches!(estimator.hub, HubDifferentiator::SensorLoop(_)) {
+        anyhow::bail!(
+            "{}: the law cost replays the law on the logged angle, and this scenario's estimator is the rig's sensor loop \
+             (`controller.estimator.hub`), whose steps a log shows only where a row read them; fit the law with an \
+             estimator that runs on every sample, or fit the plant with --cost windows or closed-loop",
+            t.scenario.display()
+        );
+    }
     let link = estimator.link_length_m;
     let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
     let t0 = t.t0();
@@ -85,12 +95,77 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
         .collect())
 }
 
+/// The rig's angle filter as the scenario's estimator has it: the continuous first-order filter of
+/// `hub_filter_secs`, or the sensor loop's stepped filter on its own clock.
+#[derive(Clone, Copy, Debug)]
+enum RigFilter {
+    Continuous(f64),
+    Stepped(SensorLoopParams),
+}
+
+impl RigFilter {
+    fn of(est: &EstimatorParams) -> Self {
+        match est.hub {
+            HubDifferentiator::SensorLoop(p) => RigFilter::Stepped(p),
+            _ => RigFilter::Continuous(est.hub_filter_secs),
+        }
+    }
+
+    /// The time constant of the continuous filter it amounts to (s).
+    fn tau_secs(self) -> f64 {
+        match self {
+            RigFilter::Continuous(tau) => tau,
+            RigFilter::Stepped(p) => {
+                StepFilter::<f64>::equivalent_tau_secs(p.angle_filter_per_s, p.period_secs, p.filter_step)
+            }
+        }
+    }
+
+    /// The filter at `y` for a run whose clock starts `from_secs` after the log's first sample.
+    fn settled(self, y: f64, from_secs: f64) -> AngleFilter {
+        match self {
+            RigFilter::Continuous(tau) => AngleFilter::Continuous(LowPass::settled(tau, y)),
+            RigFilter::Stepped(p) => {
+                let period_us = (p.period_secs * 1e6).round().max(1.0) as u64;
+                let shift = ((from_secs * 1e6).round() as u64) % period_us;
+                let phase_us = (p.phase_secs * 1e6).round() as u64;
+                AngleFilter::Stepped {
+                    filter: StepFilter::settled(p.angle_filter_per_s, p.period_secs, p.filter_step, y),
+                    period_us,
+                    next_us: (phase_us + period_us - shift) % period_us,
+                }
+            }
+        }
+    }
+}
+
+/// A [`RigFilter`] with its state.
+enum AngleFilter {
+    Continuous(LowPass<f64>),
+    Stepped { filter: StepFilter<f64>, period_us: u64, next_us: u64 },
+}
+
+impl AngleFilter {
+    fn update(&mut self, x: f64, now_us: u64, dt: f64) -> f64 {
+        match self {
+            AngleFilter::Continuous(f) => f.update(x, dt),
+            AngleFilter::Stepped { filter, period_us, next_us } => {
+                while *next_us <= now_us {
+                    filter.update(x);
+                    *next_us += *period_us;
+                }
+                filter.y
+            }
+        }
+    }
+}
+
 /// The rig's own filter on the simulated encoder, and the logged command in place of the law: the
 /// plant alone, seen the way the log saw it.
 struct LoggedCommand {
     u: Vec<f64>,
     k: usize,
-    hub: LowPass<f64>,
+    hub: AngleFilter,
     accel: LowPass<f64>,
     last_us: Option<u64>,
 }
@@ -99,7 +174,7 @@ impl Controller<f64> for LoggedCommand {
     fn step(&mut self, m: &Measurement<f64>, _r: &Reference<f64>) -> Command<f64> {
         let dt = self.last_us.map_or(0.0, |l| m.timestamp_us.saturating_sub(l) as f64 * 1e-6);
         self.last_us = Some(m.timestamp_us);
-        let theta = self.hub.update(m.hub_angle_rad, dt);
+        let theta = self.hub.update(m.hub_angle_rad, m.timestamp_us, dt);
         let accel = self.accel.update(m.tip_accel_mps2, dt);
         let u = self.u.get(self.k).copied().unwrap_or(0.0);
         self.k += 1;
@@ -138,7 +213,8 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
     let base = t.loaded(overrides)?;
     // The rig's hub and accelerometer filters and its link, from the scenario's estimator.
     let est = *base.scenario.controller.estimator();
-    let (tau, tau_a, link) = (est.hub_filter_secs, est.accel_filter_secs, est.link_length_m);
+    let filter = RigFilter::of(&est);
+    let (tau, tau_a, link) = (filter.tau_secs(), est.accel_filter_secs, est.link_length_m);
     // The link's state at each window's start, from its response to the logged hub motion since the
     // log began (at rest): a smoother of sorts that needs no friction or drive parameter.
     let theta_ddot: Vec<f64> = t.angle_derivatives().iter().map(|(d2, d3)| d2 + tau * d3).collect();
@@ -148,7 +224,7 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
         let mut l = base.clone();
         l.scenario.duration_secs = f64::INFINITY;
         l.replay(&t.log.t[i0..i1]);
-        let (d1, d2) = local_slope_curvature(&t.log.t, &t.log.theta, i0);
+        let (d1, d2) = t.angle_slope_curvature(i0);
         // The commands logged before the window that act in it, the loop's latency after they
         // were sampled; the one in effect at its start.
         let latency = l.scenario.timing.latency_secs;
@@ -171,7 +247,7 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
         let mut c = LoggedCommand {
             u: t.log.u[i0..i1].to_vec(),
             k: 0,
-            hub: LowPass::settled(tau, t.log.theta[i0]),
+            hub: filter.settled(t.log.theta[i0], t.log.t[i0] - t.log.t[0]),
             accel: LowPass::settled(tau_a, t.log.tip_accel_mps2(i0, link)),
             last_us: None,
         };

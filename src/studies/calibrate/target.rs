@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
-use super::derivatives::local_derivatives;
+use super::derivatives::{local_derivatives, local_slope_curvature};
 use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::scenario::Loaded;
 use crate::io::runlog::read_run;
 use crate::io::scenario_file::{from_text, from_text_without_replay};
+use flexlink_controller::estimators::HubDifferentiator;
 
 /// A parameter to fit: a dotted scenario key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,6 +107,8 @@ pub struct Target {
     pub log_file: PathBuf,
     /// Overrides applied to the scenario before the fitted values (e.g. `physics.backend`).
     pub fixed: Vec<Override>,
+    /// When each logged angle was formed (see [`Target::angle_times`]), formed on first use.
+    angle_times: std::sync::OnceLock<Vec<f64>>,
     /// The logged angle's second and third derivatives at every sample, from the log alone
     /// (formed on first use, then shared by every evaluation of the windows cost).
     angle_derivatives: std::sync::OnceLock<Vec<(f64, f64)>>,
@@ -123,6 +126,7 @@ impl Target {
             log: read_run(log)?,
             log_file: log.to_path_buf(),
             fixed: Vec::new(),
+            angle_times: std::sync::OnceLock::new(),
             angle_derivatives: std::sync::OnceLock::new(),
         })
     }
@@ -140,13 +144,45 @@ impl Target {
         self.log.t[0]
     }
 
+    /// When each logged angle was formed (s, on the log's clock): the row's own time, or, when the
+    /// scenario's estimator is the rig's sensor loop, the time of the latest step at or before the
+    /// row (the loop's period and phase as the scenario gives them, without the fitted values):
+    /// the rows then hold a staircase of 2-ms steps, whose curvature on the rows' own clock is noise
+    /// a window's start rate would inherit.
+    pub(super) fn angle_times(&self) -> &[f64] {
+        self.angle_times.get_or_init(|| {
+            let stepped = self.loaded(&[]).ok().and_then(|l| match l.scenario.controller.estimator().hub {
+                HubDifferentiator::SensorLoop(p) => Some(p),
+                _ => None,
+            });
+            let t0 = self.t0();
+            self.log
+                .t
+                .iter()
+                .map(|&t| match stepped {
+                    Some(p) if t - t0 >= p.phase_secs => {
+                        t0 + p.phase_secs + ((t - t0 - p.phase_secs) / p.period_secs).floor() * p.period_secs
+                    }
+                    _ => t,
+                })
+                .collect()
+        })
+    }
+
+    /// Slope and curvature of the logged angle at sample `i`'s time, fitted on the times the angles
+    /// were formed.
+    pub(super) fn angle_slope_curvature(&self, i: usize) -> (f64, f64) {
+        local_slope_curvature(self.angle_times(), &self.log.theta, self.log.t[i])
+    }
+
     /// Second and third derivatives of the logged angle at each sample (a cubic over 15 ms either
-    /// side).
+    /// side, on the times the angles were formed).
     pub(super) fn angle_derivatives(&self) -> &[(f64, f64)] {
         self.angle_derivatives.get_or_init(|| {
+            let times = self.angle_times();
             (0..self.log.t.len())
                 .map(|i| {
-                    let [_, _, d2, d3] = local_derivatives::<4>(&self.log.t, &self.log.theta, i, 0.015, 6);
+                    let [_, _, d2, d3] = local_derivatives::<4>(times, &self.log.theta, self.log.t[i], 0.015, 6);
                     (d2, d3)
                 })
                 .collect()
