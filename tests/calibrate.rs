@@ -195,6 +195,21 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
     ] {
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want} ({p:?})");
     }
+    // The report's combinations are those, evaluated on the fitted scenario. (Its time constant,
+    // the whole inertia over the damping, 5.6 ms on this heavy-hub rig whose drive is nearly a
+    // velocity source, is the damping alone here, which moves along the valley.)
+    let combination = |prefix: &str| c.combinations.iter().find(|k| k.name.starts_with(prefix)).unwrap();
+    for (name, got, want) in [
+        ("speed gain", combination("speed gain").value, g0 / d0),
+        ("breakaway", combination("breakaway").value, fs0 / g0 + db0),
+        ("sliding", combination("sliding").value, fc0 / g0 + db0),
+    ] {
+        assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want} ({:?})", c.combinations);
+    }
+    eprintln!("{:#?}", c.combinations);
+    for prefix in ["speed gain", "breakaway", "sliding"] {
+        assert!(combination(prefix).relative_uncertainty < 0.1, "{:?}", c.combinations);
+    }
 }
 
 /// The law cost (`--cost law`: the controller alone, fed a log's own angle and acceleration, its

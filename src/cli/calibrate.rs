@@ -239,6 +239,16 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
         };
         outln!("  least determined together (relative changes): {} ({how})", parts.join(", "))?;
     }
+    for k in &c.combinations {
+        let how = if k.relative_uncertainty <= 0.1 {
+            format!("+-{:.1}%", 100.0 * k.relative_uncertainty)
+        } else if k.relative_uncertainty.is_finite() {
+            format!("+-{:.1}%, NOT determined by these logs", 100.0 * k.relative_uncertainty)
+        } else {
+            "NOT determined by these logs".into()
+        };
+        outln!("  combination: {} = {:.4} {}   {how}", k.name, k.value, k.unit)?;
+    }
     for f in &c.targets {
         outln!("{}", fit_line("fitted", f))?;
     }

@@ -58,16 +58,16 @@ pub struct LinearModel {
 }
 
 /// The drive's linear part: `tau = gain u - damping omega` reached directly, or through a lag.
-struct LinearDrive {
+pub(crate) struct LinearDrive {
     /// Torque per unit command at steady state (N m), the polarity included.
-    gain: f64,
+    pub(crate) gain: f64,
     /// Damping on the hub rate (N m s/rad).
-    damping: f64,
+    pub(crate) damping: f64,
     /// Time constant of the lag (s); 0 = none.
-    lag_secs: f64,
+    pub(crate) lag_secs: f64,
 }
 
-fn linear_drive(actuator: &ActuatorParams) -> LinearDrive {
+pub(crate) fn linear_drive(actuator: &ActuatorParams) -> LinearDrive {
     let sign = if actuator.invert { -1.0 } else { 1.0 };
     let drive = &actuator.drive;
     match *drive {

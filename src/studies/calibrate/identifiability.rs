@@ -10,8 +10,12 @@ use super::search::Problem;
 pub(super) struct Curvature {
     pub(super) c0: f64,
     pub(super) h: nalgebra::DMatrix<f64>,
-    /// `2 dJ H^-1` over the felt parameters, in normalised units (indices into the fit).
+    /// `2 dJ H^-1` over the felt parameters, in normalised units (indices into the fit), where it is
+    /// positive definite.
     pub(super) covariance: Option<(Vec<usize>, nalgebra::DMatrix<f64>)>,
+    /// The same `2 dJ H^-1` wherever the felt parameters' Hessian is invertible (the single values'
+    /// and the combinations' uncertainties read its diagonal and its quadratic forms).
+    pub(super) spread: Option<(Vec<usize>, nalgebra::DMatrix<f64>)>,
     pub(super) relative_uncertainty: Vec<f64>,
     pub(super) weakest_combination: Vec<f64>,
     pub(super) weakest_uncertainty: f64,
@@ -65,6 +69,7 @@ pub(super) fn hessian(problem: &Problem, best: &[f64]) -> Curvature {
     let sub_inv = sub.clone().try_inverse();
     let mut relative_uncertainty = vec![f64::INFINITY; n];
     let mut covariance = None;
+    let spread = sub_inv.as_ref().map(|hi| (felt.clone(), hi * (2.0 * dj)));
     if let Some(hi) = &sub_inv {
         for (a, &i) in felt.iter().enumerate() {
             if hi[(a, a)] > 0.0 {
@@ -97,5 +102,5 @@ pub(super) fn hessian(problem: &Problem, best: &[f64]) -> Curvature {
             weakest_uncertainty = (2.0 * dj / eig.eigenvalues[k]).sqrt();
         }
     }
-    Curvature { c0, h: hess, covariance, relative_uncertainty, weakest_combination, weakest_uncertainty }
+    Curvature { c0, h: hess, covariance, spread, relative_uncertainty, weakest_combination, weakest_uncertainty }
 }

@@ -37,8 +37,8 @@
 //!
 //! The folder: [`target`] (experiments, parameters, spans), [`costs`] (the three costs and their
 //! simulations), [`search`] (the multi-start simplex), [`identifiability`] (the Hessian and what it
-//! says), [`validation`] (scoring fits and held-out draws), [`derivatives`] (a log's local
-//! derivatives).
+//! says), [`combinations`] (the rig's determined combinations), [`validation`] (scoring fits and
+//! held-out draws), [`derivatives`] (a log's local derivatives).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -46,6 +46,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 
+pub mod combinations;
 pub mod costs;
 pub mod derivatives;
 pub mod identifiability;
@@ -53,6 +54,7 @@ pub mod search;
 pub mod target;
 pub mod validation;
 
+pub use combinations::Combination;
 pub use costs::{law_commands, simulate, window_residuals, CostKind};
 pub use search::Options;
 pub use target::{FitParam, Span, Target};
@@ -93,6 +95,10 @@ pub struct Calibration {
     /// How far the parameters can move along that combination (relative, the norm of the move)
     /// before the cost rises by 10%; infinite if the Hessian is not positive there.
     pub weakest_uncertainty: f64,
+    /// The rig's combinations a hub's log determines (time constant, speed gain, friction levels in
+    /// units of command) on the first target's scenario with the fitted values, those the fitted
+    /// values move.
+    pub combinations: Vec<Combination>,
     /// Final cost.
     pub cost: f64,
     /// The starts of the search, in order.
@@ -174,6 +180,7 @@ pub fn calibrate(
         relative_uncertainty: curvature.relative_uncertainty.clone(),
         weakest_combination: curvature.weakest_combination.clone(),
         weakest_uncertainty: curvature.weakest_uncertainty,
+        combinations: combinations::combinations(&targets[0], fit, &best, &curvature),
         cost: c0,
         starts: searched
             .descents
