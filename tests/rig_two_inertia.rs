@@ -1,0 +1,105 @@
+//! The two-inertia rig (a light hub with back-EMF damping carrying the link, the rig's own
+//! estimator chain) against the published logs: the plant alone fitted on each log, the shipped
+//! calibrated scenarios, the prediction across controllers and across time. The fitted values
+//! below are what the commands in docs/rig-prediction.md printed; these tests evaluate the model at
+//! them against the logs (one evaluation each, no search), so a change to the model shows here.
+//! Which data each fit saw is named at each.
+
+mod common;
+
+use flexlink::closed_loop::overrides::Override;
+use flexlink::studies::calibrate::{assess, Span, Target, TargetFit};
+
+const KEYS: [&str; 7] = [
+    "model.beam.hub_inertia_kgm2",
+    "actuator.drive.gain_nm_per_u",
+    "actuator.drive.damping_nms_per_rad",
+    "actuator.friction.coulomb_nm",
+    "actuator.friction.stiction_nm",
+    "actuator.dead_band_u",
+    "actuator.saturation_u",
+];
+
+fn target(name: &str) -> Target {
+    let root = common::root();
+    let log = if name == "intelligent" { "results_int.txt" } else { "results_ada.txt" };
+    Target::load(
+        &root.join(format!("scenarios/paper-as-run-{name}-two-inertia.toml")),
+        &root.join("data/paper-logs").join(log),
+    )
+    .unwrap()
+}
+
+fn with(values: &[f64]) -> Vec<Override> {
+    KEYS.iter().zip(values).map(|(k, &v)| Override::number(k, v)).collect()
+}
+
+fn report(what: &str, f: &TargetFit) {
+    eprintln!(
+        "{what}: {:.1}-{:.1} s: closed loop {:.4} rad, ITAE {:.3} vs {:.3} ({:+.1}%); plant alone in windows {:.4} rad",
+        f.from_secs,
+        f.to_secs,
+        f.hub_angle_rms_rad,
+        f.itae_sim,
+        f.itae_log,
+        100.0 * (f.itae_sim / f.itae_log - 1.0),
+        f.windows_hub_angle_rms_rad
+    );
+}
+
+/// The plant alone fitted on each log by itself (`--cost windows`, seven values: the hub inertia,
+/// the drive's gain and damping, Coulomb friction, stiction, dead band, saturation; the drive's
+/// 2.4 ms lag, the link, the laws and the estimator chain as the scenarios have them): within
+/// 0.03 rad of the intelligent log and 0.045 rad of the adaptive one in 0.5-s windows, with no
+/// delay and no longer filter (measured 0.0133 / 0.0342). Saw: each log its own. The same values
+/// run closed loop on the log they were fitted to, which the rigid-hub rig's windows fits could not
+/// do (their 45-68 ms of lag broke the laws): 0.0226 / 0.0163 rad, ITAE +2.4% / -0.2% at the
+/// printed values (at the fit's own digits the sensitive intelligent run gave 0.0242, +3.2%).
+#[test]
+fn the_plant_alone_fits_each_log_within_its_bound() {
+    for (name, values, bound) in [
+        ("intelligent", [0.000396, 0.092587, 0.024868, 0.147814, 0.189096, 0.006352, 3.227054], 0.03),
+        ("adaptive", [0.000598, 0.108333, 0.053430, 0.095367, 0.234573, 0.120071, 3.393346], 0.045),
+    ] {
+        let f = assess(&target(name), &with(&values), Span::ALL, 0.5).unwrap();
+        report(name, &f);
+        assert!(f.windows_hub_angle_rms_rad <= bound, "{name}: {f:?}");
+        assert!(f.hub_angle_rms_rad < 0.03 && (f.itae_sim / f.itae_log - 1.0).abs() < 0.05, "{name}: {f:?}");
+    }
+}
+
+/// The offset and restoring keys after the seven.
+fn with_offset_restoring(values: &[f64; 9]) -> Vec<Override> {
+    let mut o = with(&values[..7]);
+    o.push(Override::number("actuator.offset_u", values[7]));
+    o.push(Override::number("actuator.restoring_nm_per_rad", values[8]));
+    o
+}
+
+/// Across time: fitted closed loop on 0-6 s of both logs (the seven values, the driver's offset and
+/// the restoring torque; `--fit-span ..6`), the unseen 6-10 s of both predicted within 0.02 rad:
+/// 0.0091 / 0.0142 rad, ITAE over the span -1.4% / +4.1% at these printed values (0.0096 / 0.0152
+/// rad, -0.7% / +4.2% at the fit's own digits). Saw: 0-6 s of each log.
+#[test]
+fn fitted_on_the_first_six_seconds_the_last_four_are_predicted() {
+    let values = [0.000327, 0.105276, 0.027431, 0.162004, 0.216938, 0.124696, 3.435632, -0.030240, 0.007901];
+    let span: Span = "6..".parse().unwrap();
+    for name in ["intelligent", "adaptive"] {
+        let f = assess(&target(name), &with_offset_restoring(&values), span, 0.5).unwrap();
+        report(name, &f);
+        assert!(f.hub_angle_rms_rad <= 0.02, "{name}: {f:?}");
+        assert!((f.itae_sim / f.itae_log - 1.0).abs() < 0.1, "{name}: {f:?}");
+    }
+}
+
+/// Across controllers: the plant alone fitted on the intelligent log only (the values of the first
+/// test above), run closed loop with the adaptive law on the adaptive log's clock, predicts that
+/// run within 0.05 rad and its ITAE within 20%: 0.0320 rad, ITAE 9.33 against 8.20 (+13.9%) at
+/// these printed values (0.0310 rad, +13.1% at the fit's own digits). Saw: the intelligent log only.
+#[test]
+fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
+    let values = [0.000396, 0.092587, 0.024868, 0.147814, 0.189096, 0.006352, 3.227054];
+    let f = assess(&target("adaptive"), &with(&values), Span::ALL, 0.5).unwrap();
+    report("adaptive, predicted", &f);
+    assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim / f.itae_log - 1.0).abs() <= 0.2, "{f:?}");
+}
