@@ -92,7 +92,7 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let source = RIG
+    let source = format!("#:schema ./scenario.schema.json{RIG}")
         .replace("duration_secs = 4.0", "# my rig, as I believe it is\nduration_secs = 4.0 # seconds")
         .replace("resistance_ohm = 2.6", "resistance_ohm = 2.0")
         .replace("coulomb_nm = 0.03", "# from the datasheet\ncoulomb_nm = 0.045 # N m");
@@ -110,21 +110,23 @@ fn a_calibrated_scenario_differs_from_its_source_only_in_the_fitted_values() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let written = std::fs::read_to_string(&out).unwrap();
-    // The note: a header and one line per fitted value, with the value it replaces.
+    // The note, below the editor's `#:schema` line, which stays the first: a header and one line
+    // per fitted value, with the value it replaces.
     let lines: Vec<&str> = written.lines().collect();
-    assert!(lines[0].starts_with("# flexlink calibrate (closed-loop cost"), "{written}");
+    assert_eq!(lines[0], "#:schema ./scenario.schema.json", "{written}");
+    assert!(lines[1].starts_with("# flexlink calibrate (closed-loop cost"), "{written}");
     assert!(
-        lines[1].starts_with("#   actuator.drive.resistance_ohm = ")
-            && lines[1].ends_with("(was 2.0; fitted within 1.5..4.0)"),
+        lines[2].starts_with("#   actuator.drive.resistance_ohm = ")
+            && lines[2].ends_with("(was 2.0; fitted within 1.5..4.0)"),
         "{written}"
     );
     assert!(
-        lines[2].starts_with("#   actuator.friction.coulomb_nm = ")
-            && lines[2].ends_with("(was 0.045; fitted within 0.01..0.05)"),
+        lines[3].starts_with("#   actuator.friction.coulomb_nm = ")
+            && lines[3].ends_with("(was 0.045; fitted within 0.01..0.05)"),
         "{written}"
     );
-    let body = &lines[3..];
-    let src: Vec<&str> = source.lines().collect();
+    let body = &lines[4..];
+    let src: Vec<&str> = source.lines().skip(1).collect();
     assert_eq!(body.len(), src.len(), "{written}");
     let value = |l: &str, key: &str| -> f64 {
         let rest = &l[l.find(&format!("{key} = ")).unwrap() + key.len() + 3..];

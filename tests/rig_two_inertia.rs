@@ -103,3 +103,28 @@ fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
     report("adaptive, predicted", &f);
     assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim / f.itae_log - 1.0).abs() <= 0.2, "{f:?}");
 }
+
+/// The shipped `paper-as-run-<name>-two-inertia-fitted.toml` (the joint closed-loop fit on both logs,
+/// the seven values, the driver's offset and the restoring torque), run with `flexlink run`: the
+/// figures docs/rig-prediction.md reports, measured, not targets. 0.0134 / 0.0222 rad from the logs,
+/// ITAE +5.8% / +6.7%: the intelligent trace within 0.02 rad, the adaptive one and both ITAEs short
+/// of the 0.02 rad and 5% asked of them. Saw: both logs.
+#[test]
+fn the_shipped_two_inertia_scenarios_against_their_logs() {
+    for (name, rms, itae) in [("intelligent", 0.0134, 3.641), ("adaptive", 0.0222, 8.746)] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+            .current_dir(common::root())
+            .args(["run", &format!("scenarios/paper-as-run-{name}-two-inertia-fitted.toml"), "--no-mcap", "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let got_rms = v["against_log"]["hub_angle_rms_diff_rad"].as_f64().unwrap();
+        let got_itae = v["against_log"]["itae_run"].as_f64().unwrap();
+        eprintln!("{name}: {got_rms:.4} rad, ITAE {got_itae:.3} (log {})", v["against_log"]["itae_log"]);
+        assert!(
+            (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
+            "{name}: {got_rms} rad, ITAE {got_itae}"
+        );
+    }
+}

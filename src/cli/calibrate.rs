@@ -181,7 +181,13 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
     for (out, t) in a.outs.iter().zip(&targets) {
         let overrides: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
         let text = apply(&t.text, &overrides)?;
-        write_atomically(out, (calibration_note(&t.text, &c, fit, a) + &text).as_bytes(), Existing::Replace)?;
+        let note = calibration_note(&t.text, &c, fit, a);
+        // An editor's `#:schema` line stays the first.
+        let written = match text.split_once('\n') {
+            Some((first, rest)) if first.starts_with("#:schema") => format!("{first}\n{note}{rest}"),
+            _ => note + &text,
+        };
+        write_atomically(out, written.as_bytes(), Existing::Replace)?;
         s.note(format!("wrote {}", out.display()));
     }
     Ok(())

@@ -71,7 +71,9 @@ pub(super) fn combinations(t: &Target, fit: &[FitParam], best: &[f64], c: &Curva
                 return None;
             }
             let felt = c.spread.as_ref().map(|(felt, _)| felt.clone()).unwrap_or_default();
-            let unbounded = g.iter().enumerate().any(|(i, d)| !(d.abs() < 1e-12 * scale) && !felt.contains(&i));
+            // A value the combination moves with (or whose step failed, NaN) that the cost does not feel.
+            let moves = |d: f64| d.is_nan() || d.abs() >= 1e-12 * scale;
+            let unbounded = g.iter().enumerate().any(|(i, &d)| moves(d) && !felt.contains(&i));
             let relative_uncertainty = match &c.spread {
                 Some((felt, cov)) if !unbounded => {
                     let var: f64 = (0..felt.len())

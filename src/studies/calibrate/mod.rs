@@ -9,7 +9,8 @@
 //!   one. The controller is out of the loop, so the cost is as smooth as the plant: a stick-slip
 //!   branch change or the intelligent run's bistability moves one window, not the rest of the run.
 //!   The logged angle is the rig's encoder angle after a first-order filter of time constant
-//!   `tau` (`controller.estimator.hub_filter_secs`), so the hub at a window's start is
+//!   `tau` (`controller.estimator.hub_filter_secs`; for the rig's sensor loop, its stepped filter,
+//!   run on the loop's clock, and the `tau` it amounts to), so the hub at a window's start is
 //!   `theta = theta_f + tau theta_f'` and its rate `theta_f' + tau theta_f''`, the derivatives of
 //!   the logged angle from a local quadratic fit (8 ms either side); the simulated filter starts at
 //!   the logged `theta_f`, the link straight, the drive settled at the command held.
