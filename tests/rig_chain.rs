@@ -290,27 +290,3 @@ hub = { kind = "sensor-loop", phase_secs = 0.001483, filter_step = "slipped-rk4"
     let e = flexlink::io::scenario_file::from_text(&bad, &root.join("s.toml"), &root).unwrap_err().to_string();
     assert!(e.contains("phase_secs") && e.contains("below the period"), "{e}");
 }
-
-/// The two-inertia rig as an analysis outside flexlink found it (one fit on the intelligent log;
-/// `scenarios/paper-as-run-*-two-inertia.toml`, nothing fitted here), run on flexlink's 16-element
-/// chain: the figures docs/paper-experiment.md reports, measured, not targets. On its own log it
-/// misses by 0.065 rad (ITAE -24%); on the adaptive log, a prediction, 0.012 rad (ITAE +1.0%).
-#[test]
-fn the_two_inertia_rig_as_found() {
-    for (name, rms, itae) in [("intelligent", 0.0654, 2.606), ("adaptive", 0.0122, 8.279)] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
-            .current_dir(common::root())
-            .args(["run", &format!("scenarios/paper-as-run-{name}-two-inertia.toml"), "--no-mcap", "--json"])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let got_rms = v["against_log"]["hub_angle_rms_diff_rad"].as_f64().unwrap();
-        let got_itae = v["against_log"]["itae_run"].as_f64().unwrap();
-        eprintln!("{name}: {got_rms:.4} rad, ITAE {got_itae:.3} (log {})", v["against_log"]["itae_log"]);
-        assert!(
-            (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
-            "{name}: {got_rms} rad, ITAE {got_itae}"
-        );
-    }
-}

@@ -104,6 +104,37 @@ fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
     assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim / f.itae_log - 1.0).abs() <= 0.2, "{f:?}");
 }
 
+/// `flexlink run SCENARIO --json` from the repository's root: the hub angle's RMS difference from
+/// the scenario's log and the run's ITAE as logged.
+fn run_against_log(scenario: &str) -> (f64, f64) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
+        .current_dir(common::root())
+        .args(["run", scenario, "--no-mcap", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (rms, itae) =
+        (v["against_log"]["hub_angle_rms_diff_rad"].as_f64().unwrap(), v["against_log"]["itae_run"].as_f64().unwrap());
+    eprintln!("{scenario}: {rms:.4} rad, ITAE {itae:.3} (log {})", v["against_log"]["itae_log"]);
+    (rms, itae)
+}
+
+/// The two-inertia rig as an analysis outside flexlink found it (one fit on the intelligent log;
+/// `scenarios/paper-as-run-*-two-inertia.toml`, nothing fitted here), run on flexlink's 16-element
+/// chain: the figures docs/paper-experiment.md reports, measured, not targets. On its own log it
+/// misses by 0.065 rad (ITAE -24%); on the adaptive log, a prediction, 0.012 rad (ITAE +1.0%).
+#[test]
+fn the_two_inertia_rig_as_found() {
+    for (name, rms, itae) in [("intelligent", 0.0654, 2.606), ("adaptive", 0.0122, 8.279)] {
+        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia.toml"));
+        assert!(
+            (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
+            "{name}: {got_rms} rad, ITAE {got_itae}"
+        );
+    }
+}
+
 /// The shipped `paper-as-run-<name>-two-inertia-fitted.toml` (the joint closed-loop fit on both logs,
 /// the seven values, the driver's offset and the restoring torque), run with `flexlink run`: the
 /// figures docs/rig-prediction.md reports, measured, not targets. 0.0134 / 0.0222 rad from the logs,
@@ -112,16 +143,7 @@ fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
 #[test]
 fn the_shipped_two_inertia_scenarios_against_their_logs() {
     for (name, rms, itae) in [("intelligent", 0.0134, 3.641), ("adaptive", 0.0222, 8.746)] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flexlink"))
-            .current_dir(common::root())
-            .args(["run", &format!("scenarios/paper-as-run-{name}-two-inertia-fitted.toml"), "--no-mcap", "--json"])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let got_rms = v["against_log"]["hub_angle_rms_diff_rad"].as_f64().unwrap();
-        let got_itae = v["against_log"]["itae_run"].as_f64().unwrap();
-        eprintln!("{name}: {got_rms:.4} rad, ITAE {got_itae:.3} (log {})", v["against_log"]["itae_log"]);
+        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia-fitted.toml"));
         assert!(
             (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
             "{name}: {got_rms} rad, ITAE {got_itae}"
