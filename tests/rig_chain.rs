@@ -234,7 +234,8 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
 
 /// In a controller: the estimates change only when a sensor step falls due (every 2 ms at the
 /// phase, whatever the control clock), equal those of the loop stepped by hand on the latest
-/// measurement, and a scenario names the loop as `hub = { kind = "sensor-loop", ... }`.
+/// measurement, and a scenario names the loop as `hub = { kind = "sensor-loop", ... }`; a phase
+/// outside the period and a filter rate whose step diverges are refused by name.
 #[test]
 fn a_controller_reads_the_latest_completed_sensor_step() {
     use flexlink_controller::estimators::HubDifferentiator;
@@ -288,5 +289,11 @@ hub = { kind = "sensor-loop", phase_secs = 0.001483, filter_step = "slipped-rk4"
     assert!(s.itae.is_finite() && s.samples > 200);
     let bad = text.replace("phase_secs = 0.001483", "phase_secs = 0.003");
     let e = flexlink::io::scenario_file::from_text(&bad, &root.join("s.toml"), &root).unwrap_err().to_string();
-    assert!(e.contains("phase_secs") && e.contains("below the period"), "{e}");
+    assert!(e.contains("controller.estimator.hub.phase_secs") && e.contains("below the period"), "{e}");
+    // A filter the rig's fixed step cannot run: at 1000 /s and 2 ms the slipped RK4's gain is 6.
+    let bad = text.replace("phase_secs = 0.001483,", "phase_secs = 0.001483, tip_filter_per_s = 1000.0,");
+    let e = flexlink::io::scenario_file::from_text(&bad, &root.join("s.toml"), &root).unwrap_err().to_string();
+    assert!(e.contains("controller.estimator.hub.tip_filter_per_s") && e.contains("diverge"), "{e}");
+    let fine = text.replace("phase_secs = 0.001483,", "phase_secs = 0.001483, tip_filter_per_s = 500.0,");
+    assert!(flexlink::io::scenario_file::from_text(&fine, &root.join("s.toml"), &root).is_ok());
 }

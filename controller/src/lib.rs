@@ -249,6 +249,8 @@ pub enum ParamError {
     EmptyBounds(&'static str),
     /// A phase outside `[0, period)`.
     PhaseOutsidePeriod(&'static str),
+    /// A filter rate whose fixed step diverges at the loop's period (the step's gain `>= 2`).
+    UnstableStep(&'static str),
     /// `neuron_count` differs from the controller's N.
     NeuronCount {
         /// `neuron_count` in the parameters.
@@ -277,10 +279,26 @@ impl ParamError {
             | ParamError::Negative(n)
             | ParamError::Zero(n)
             | ParamError::EmptyBounds(n)
-            | ParamError::PhaseOutsidePeriod(n) => Some(n),
+            | ParamError::PhaseOutsidePeriod(n)
+            | ParamError::UnstableStep(n) => Some(n),
             ParamError::NeuronCount { .. }
             | ParamError::PublishedLayoutNeedsSeven { .. }
             | ParamError::UnsupportedNeuronCount { .. } => Some("neuron_count"),
+        }
+    }
+
+    /// The same error with its parameter's name mapped by `rename` (a nested struct's error named
+    /// from its parent, e.g. `period_secs` as `estimator.hub.period_secs`).
+    pub fn renamed(self, rename: impl Fn(&'static str) -> &'static str) -> Self {
+        match self {
+            ParamError::NotFinite(n) => ParamError::NotFinite(rename(n)),
+            ParamError::NotPositive(n) => ParamError::NotPositive(rename(n)),
+            ParamError::Negative(n) => ParamError::Negative(rename(n)),
+            ParamError::Zero(n) => ParamError::Zero(rename(n)),
+            ParamError::EmptyBounds(n) => ParamError::EmptyBounds(rename(n)),
+            ParamError::PhaseOutsidePeriod(n) => ParamError::PhaseOutsidePeriod(rename(n)),
+            ParamError::UnstableStep(n) => ParamError::UnstableStep(rename(n)),
+            e => e,
         }
     }
 
@@ -293,6 +311,9 @@ impl ParamError {
             ParamError::Zero(_) => "must not be 0",
             ParamError::EmptyBounds(_) => "needs `lower < upper`, or one of them",
             ParamError::PhaseOutsidePeriod(_) => "must be >= 0 and below the period",
+            ParamError::UnstableStep(_) => {
+                "makes the filter's step diverge at the loop's period (its gain reaches 2; for the slipped RK4 above about 1.1 / period_secs)"
+            }
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
             ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
             ParamError::UnsupportedNeuronCount { .. } => "is not one of 1, 3, 5, 7, 9, 11, 15, 21",
@@ -309,6 +330,7 @@ impl core::fmt::Display for ParamError {
             ParamError::Zero(n) => write!(f, "`{n}` must not be 0"),
             ParamError::EmptyBounds(n) => write!(f, "`{n}` needs `lower < upper`, or one of them"),
             ParamError::PhaseOutsidePeriod(n) => write!(f, "`{n}` must be >= 0 and below the period"),
+            ParamError::UnstableStep(n) => write!(f, "`{n}` {}", self.reason()),
             ParamError::NeuronCount { expected, got } => {
                 write!(f, "`neuron_count` is {expected} but the controller has {got} neurons")
             }

@@ -271,22 +271,36 @@ impl EstimatorParams {
             }
         };
         match self.hub {
-            HubDifferentiator::Levant2 { lipschitz_radps3 } => pos("lipschitz_radps3", lipschitz_radps3)?,
+            HubDifferentiator::Levant2 { lipschitz_radps3 } => pos("estimator.hub.lipschitz_radps3", lipschitz_radps3)?,
             HubDifferentiator::Levant1Cascade { vel_lipschitz_radps2, acc_lipschitz_radps3 } => {
-                pos("vel_lipschitz_radps2", vel_lipschitz_radps2)?;
-                pos("acc_lipschitz_radps3", acc_lipschitz_radps3)?;
+                pos("estimator.hub.vel_lipschitz_radps2", vel_lipschitz_radps2)?;
+                pos("estimator.hub.acc_lipschitz_radps3", acc_lipschitz_radps3)?;
             }
             HubDifferentiator::Filtered { vel_bandwidth_radps, acc_bandwidth_radps } => {
-                pos("vel_bandwidth_radps", vel_bandwidth_radps)?;
-                pos("acc_bandwidth_radps", acc_bandwidth_radps)?;
+                pos("estimator.hub.vel_bandwidth_radps", vel_bandwidth_radps)?;
+                pos("estimator.hub.acc_bandwidth_radps", acc_bandwidth_radps)?;
             }
-            HubDifferentiator::SensorLoop(p) => p.validate()?,
+            HubDifferentiator::SensorLoop(p) => p.validate().map_err(|e| e.renamed(sensor_loop_key))?,
         }
-        pos("link_length_m", self.link_length_m)?;
-        pos("accel_dc_block_secs", self.accel_dc_block_secs)?;
-        pos("elastic_leak_secs", self.elastic_leak_secs)?;
-        nonneg("hub_filter_secs", self.hub_filter_secs)?;
-        nonneg("accel_filter_secs", self.accel_filter_secs)
+        pos("estimator.link_length_m", self.link_length_m)?;
+        pos("estimator.accel_dc_block_secs", self.accel_dc_block_secs)?;
+        pos("estimator.elastic_leak_secs", self.elastic_leak_secs)?;
+        nonneg("estimator.hub_filter_secs", self.hub_filter_secs)?;
+        nonneg("estimator.accel_filter_secs", self.accel_filter_secs)
+    }
+}
+
+/// A [`SensorLoopParams`] field's name as a key of the controller's parameters.
+fn sensor_loop_key(name: &'static str) -> &'static str {
+    match name {
+        "period_secs" => "estimator.hub.period_secs",
+        "phase_secs" => "estimator.hub.phase_secs",
+        "angle_filter_per_s" => "estimator.hub.angle_filter_per_s",
+        "observer_gain_per_s" => "estimator.hub.observer_gain_per_s",
+        "observer_slope_per_rad" => "estimator.hub.observer_slope_per_rad",
+        "acc_filter_per_s" => "estimator.hub.acc_filter_per_s",
+        "tip_filter_per_s" => "estimator.hub.tip_filter_per_s",
+        other => other,
     }
 }
 

@@ -197,6 +197,16 @@ impl SensorLoopParams {
         if !(self.phase_secs.is_finite() && self.phase_secs >= 0.0 && self.phase_secs < self.period_secs) {
             return Err(E::PhaseOutsidePeriod("phase_secs"));
         }
+        // `y += g (x - y)` is stable for 0 < g < 2; the slipped RK4's gain passes 2 at d h = 1.105.
+        for (name, d) in [
+            ("angle_filter_per_s", self.angle_filter_per_s),
+            ("acc_filter_per_s", self.acc_filter_per_s),
+            ("tip_filter_per_s", self.tip_filter_per_s),
+        ] {
+            if self.filter_step.gain(d * self.period_secs) >= 2.0 {
+                return Err(E::UnstableStep(name));
+            }
+        }
         Ok(())
     }
 }
