@@ -31,16 +31,33 @@ fn steps(t: &[f64], phase: f64) -> Vec<i64> {
     t.iter().map(|t| ((t - phase) / H).floor() as i64).collect()
 }
 
-/// Per sensor step from the first to the last a row read: the column-3 angle its last row shows,
-/// interpolated over the steps no row read.
+/// Per sensor step from the first to the last a row read: the column-3 angle its rows show,
+/// interpolated over the steps no row read. A torn read (a row whose angle is already the next
+/// step's, or still the previous one's) sits at a step's first or last row: a value a middle row
+/// shows is the step's own; where a step has no middle row and its rows disagree, a value that a
+/// neighbouring step's middle rows show is the torn one; otherwise the last row's.
 fn angles_per_step(log: &flexlink::closed_loop::runlog::RunLog, k: &[i64]) -> (i64, Vec<f64>) {
     let (k0, k1) = (k[0], *k.last().unwrap());
     let n = (k1 - k0 + 1) as usize;
-    let mut seen: Vec<Option<f64>> = vec![None; n];
+    let mut rows: Vec<Vec<f64>> = vec![Vec::new(); n];
     for (i, &kk) in k.iter().enumerate() {
-        let j = (kk - k0) as usize;
-        seen[j] = Some(log.theta[i]);
+        rows[(kk - k0) as usize].push(log.theta[i]);
     }
+    let middle: Vec<Option<f64>> = rows.iter().map(|r| (r.len() >= 3).then(|| r[1])).collect();
+    let seen: Vec<Option<f64>> = (0..n)
+        .map(|j| {
+            let last = *rows[j].last()?;
+            if rows[j].iter().all(|&v| v == last) {
+                return Some(last);
+            }
+            if let Some(v) = middle[j] {
+                return Some(v);
+            }
+            let neighbour = |v: f64| (j > 0 && middle[j - 1] == Some(v)) || (j + 1 < n && middle[j + 1] == Some(v));
+            let own: Vec<f64> = rows[j].iter().copied().filter(|&v| !neighbour(v)).collect();
+            Some(if own.len() == 1 { own[0] } else { last })
+        })
+        .collect();
     let known: Vec<(usize, f64)> = seen.iter().enumerate().filter_map(|(j, v)| v.map(|v| (j, v))).collect();
     let mut x = vec![0.0; n];
     for w in known.windows(2) {
@@ -196,16 +213,17 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
 /// The shipped as-run laws (the law the logs reveal) fed each log's angle and tip acceleration, on
 /// the log's own clock (column 2 is the reference there), give the logged command (column 10) with
 /// correlation >= 0.997 (intelligent) and >= 0.9998 (adaptive) fed the rig's own logged estimates
-/// (columns 6 and 8). Fed the chain's estimates instead: >= 0.997 (intelligent, measured 0.99724)
-/// and >= 0.999 (adaptive, measured 0.99943, short of 0.9998: the adaptive law integrates `s`, and
-/// the chain's velocity is furthest off next to the sensor steps no row read). Column 9 enters as
+/// (columns 6 and 8). Fed the chain's estimates instead: the same floors (measured 0.99724 /
+/// 0.99982; with a step's angle taken from its last row whatever its neighbours show, the adaptive
+/// law reached only 0.99943: it integrates `s`, and a torn last row put a neighbouring step's angle
+/// into the chain). Column 9 enters as
 /// the law's `a` (the paper's logs hold the tip acceleration over the arm, rad/s^2): read as m/s^2
 /// it would be divided by the arm once more, and the correlations fall to 0.905 / 0.935.
 #[test]
 fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
     for (name, scenario, chain_floor, rig_floor) in [
         ("results_int.txt", "paper-as-run-intelligent.toml", 0.997, 0.997),
-        ("results_ada.txt", "paper-as-run-adaptive.toml", 0.999, 0.9998),
+        ("results_ada.txt", "paper-as-run-adaptive.toml", 0.9998, 0.9998),
     ] {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
