@@ -372,7 +372,9 @@ impl State {
             // Earlier updates are taken, so the next one is at or after t0.
             let keep = if at(self.clock.next_sensor().0) < end { StepStart::Keep } else { StepStart::Forget };
             let omega = self.plant.hub_rate_radps();
-            self.last_act = self.actuator.step(self.u_applied, self.plant.hub_angle_rad(), omega, h);
+            // The hub angle only where a restoring torque reads it (an output row over every mode).
+            let theta = if sc.actuator.restoring_nm_per_rad != 0.0 { self.plant.hub_angle_rad() } else { 0.0 };
+            self.last_act = self.actuator.step(self.u_applied, theta, omega, h);
             self.plant.step(self.last_act.hub_torque_nm + self.plant_damping * omega, h, keep);
             if sc.physics.backend == Backend::Rapier {
                 self.check_divergence(sc, t0 as f64 * 1e-9 + k as f64 * h)?;
