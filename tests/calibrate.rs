@@ -250,9 +250,9 @@ fn flexlink_log_with(dir: &std::path::Path, scenario: &str, from: &str, to: &str
     Target::load(&truth, &log).unwrap()
 }
 
-/// With the rig's own estimator chain (`paper-as-run-intelligent-two-inertia.toml`, its values the
-/// truth, noise on, the real log's clock), the costs that read a log's filtered angle see it as the
-/// rig formed it. The plant alone, driven by the logged command in windows, is filtered by the
+/// With the rig's own estimator chain (`paper-as-run-intelligent-two-inertia-facts.toml`, its
+/// values the truth, noise on, the real log's clock), the costs that read a log's filtered angle
+/// see it as the rig formed it. The plant alone, driven by the logged command in windows, is filtered by the
 /// sensor loop's stepped filter on the loop's own clock, and its start states come from the logged
 /// angle on the loop's step times (on the rows' clock the 2-ms staircase puts its noise into the
 /// start rates: 0.0155 rad at the truth on the heavy hub below, against 0.0025). The law cost,
@@ -266,7 +266,7 @@ fn flexlink_log_with(dir: &std::path::Path, scenario: &str, from: &str, to: &str
 #[test]
 fn the_costs_see_a_log_through_the_sensor_loops_own_filters() {
     let (_scratch, dir) = common::scratch("cal-sensor-loop");
-    let scenario = "paper-as-run-intelligent-two-inertia.toml";
+    let scenario = "paper-as-run-intelligent-two-inertia-facts.toml";
     let heavy = flexlink_log_with(&dir, scenario, "hub_inertia_kgm2 = 1.6198e-4", "hub_inertia_kgm2 = 1.8e-2");
     let windows =
         |t: &Target| flexlink::studies::calibrate::assess(t, &[], Span::ALL, 0.5).unwrap().windows_hub_angle_rms_rad;

@@ -24,7 +24,7 @@ fn target(name: &str) -> Target {
     let root = common::root();
     let log = if name == "intelligent" { "results_int.txt" } else { "results_ada.txt" };
     Target::load(
-        &root.join(format!("scenarios/paper-as-run-{name}-two-inertia.toml")),
+        &root.join(format!("scenarios/paper-as-run-{name}-two-inertia-facts.toml")),
         &root.join("data/paper-logs").join(log),
     )
     .unwrap()
@@ -121,13 +121,13 @@ fn run_against_log(scenario: &str) -> (f64, f64) {
 }
 
 /// The two-inertia rig as an analysis outside flexlink found it (one fit on the intelligent log;
-/// `scenarios/paper-as-run-*-two-inertia.toml`, nothing fitted here), run on flexlink's 16-element
-/// chain: the figures docs/paper-experiment.md reports, measured, not targets. On its own log it
+/// `scenarios/paper-as-run-*-two-inertia-facts.toml`, nothing fitted here), run on flexlink's
+/// 16-element chain: the figures docs/paper-experiment.md reports, measured, not targets. On its own log it
 /// misses by 0.065 rad (ITAE -24%); on the adaptive log, a prediction, 0.012 rad (ITAE +1.0%).
 #[test]
 fn the_two_inertia_rig_as_found() {
     for (name, rms, itae) in [("intelligent", 0.0654, 2.606), ("adaptive", 0.0122, 8.279)] {
-        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia.toml"));
+        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia-facts.toml"));
         assert!(
             (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
             "{name}: {got_rms} rad, ITAE {got_itae}"
@@ -135,7 +135,7 @@ fn the_two_inertia_rig_as_found() {
     }
 }
 
-/// The shipped `paper-as-run-<name>-two-inertia-fitted.toml` (the joint closed-loop fit on both logs,
+/// The shipped `paper-as-run-<name>-two-inertia.toml` (the joint closed-loop fit on both logs,
 /// the seven values, the driver's offset and the restoring torque), run with `flexlink run`: the
 /// figures docs/rig-prediction.md reports, measured, not targets. 0.0134 / 0.0222 rad from the logs,
 /// ITAE +5.8% / +6.7%: the intelligent trace within 0.02 rad, the adaptive one and both ITAEs short
@@ -143,7 +143,7 @@ fn the_two_inertia_rig_as_found() {
 #[test]
 fn the_shipped_two_inertia_scenarios_against_their_logs() {
     for (name, rms, itae) in [("intelligent", 0.0134, 3.641), ("adaptive", 0.0222, 8.746)] {
-        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia-fitted.toml"));
+        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia.toml"));
         assert!(
             (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
             "{name}: {got_rms} rad, ITAE {got_itae}"
