@@ -3,13 +3,14 @@
 //!
 //! Column 3 of a log is the angle after the rig's filter, read by the ~1 kHz control rows from the
 //! latest completed sensor step (at `phase + k 2 ms` on the log's clock). Taking, for each sensor
-//! step, the column-3 value of the last row that read it, and stepping the observer and the
-//! acceleration filter once per step, gives columns 6 (velocity) and 8 (acceleration). The last
-//! row, not the first: now and then a row shows one column of the step before (a torn read, the
-//! control loop reading while the sensor loop writes), and that row is the step's first; taking the
-//! first row's angle puts 1.4% of the velocity's range of RMS error into the intelligent log instead
-//! of 0.17%. About 9% of the sensor steps were read by no row (the rows are irregular and stall up
-//! to 12 ms); their angle is interpolated.
+//! step, the column-3 value its rows show, and stepping the observer and the acceleration filter
+//! once per step, gives columns 6 (velocity) and 8 (acceleration). Now and then a row shows one
+//! column of a neighbouring step (a torn read, the control loop reading while the sensor loop
+//! writes): a step's first row still the step before, or its last row already the next one
+//! ([`angles_per_step`] tells them apart). Taking every step's first row's angle puts 1.4% of the
+//! velocity's range of RMS error into the intelligent log instead of 0.17%, its last row's 0.49%
+//! into the adaptive log instead of 0.15%. About 9% of the sensor steps were read by no row (the
+//! rows are irregular and stall up to 12 ms); their angle is interpolated.
 
 mod common;
 
@@ -214,11 +215,10 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
 /// the log's own clock (column 2 is the reference there), give the logged command (column 10) with
 /// correlation >= 0.997 (intelligent) and >= 0.9998 (adaptive) fed the rig's own logged estimates
 /// (columns 6 and 8). Fed the chain's estimates instead: the same floors (measured 0.99724 /
-/// 0.99982; with a step's angle taken from its last row whatever its neighbours show, the adaptive
-/// law reached only 0.99943: it integrates `s`, and a torn last row put a neighbouring step's angle
-/// into the chain). Column 9 enters as
-/// the law's `a` (the paper's logs hold the tip acceleration over the arm, rad/s^2): read as m/s^2
-/// it would be divided by the arm once more, and the correlations fall to 0.905 / 0.935.
+/// 0.99982; a chain fed every step's last row's angle, torn or not, gives the adaptive law 0.99943:
+/// it integrates `s`). Column 9 enters as the law's `a` (the paper's logs hold the tip acceleration
+/// over the arm, rad/s^2): read as m/s^2 it would be divided by the arm once more, and the
+/// correlations fall to 0.905 / 0.935.
 #[test]
 fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
     for (name, scenario, chain_floor, rig_floor) in [

@@ -122,12 +122,18 @@ fn run_against_log(scenario: &str) -> (f64, f64) {
 
 /// The two-inertia rig as an analysis outside flexlink found it (one fit on the intelligent log;
 /// `scenarios/paper-as-run-*-two-inertia-facts.toml`, nothing fitted here), run on flexlink's
-/// 16-element chain: the figures docs/paper-experiment.md reports, measured, not targets. On its own log it
-/// misses by 0.065 rad (ITAE -24%); on the adaptive log, a prediction, 0.012 rad (ITAE +1.0%).
+/// 16-element chain: the figures docs/paper-experiment.md reports, measured, not targets. On its
+/// own log it misses by 0.065 rad (ITAE -24%); on the adaptive log, a prediction, 0.012 rad (ITAE +1.0%).
 #[test]
 fn the_two_inertia_rig_as_found() {
-    for (name, rms, itae) in [("intelligent", 0.0654, 2.606), ("adaptive", 0.0122, 8.279)] {
-        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia-facts.toml"));
+    runs_as_measured("-two-inertia-facts", [("intelligent", 0.0654, 2.606), ("adaptive", 0.0122, 8.279)]);
+}
+
+/// `scenarios/paper-as-run-<name><suffix>.toml` for each `(name, RMS, ITAE)`: its hub-angle RMS
+/// from its log within 5e-4 rad and its ITAE within 5e-3 of the figures given.
+fn runs_as_measured(suffix: &str, figures: [(&str, f64, f64); 2]) {
+    for (name, rms, itae) in figures {
+        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}{suffix}.toml"));
         assert!(
             (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
             "{name}: {got_rms} rad, ITAE {got_itae}"
@@ -142,11 +148,5 @@ fn the_two_inertia_rig_as_found() {
 /// of the 0.02 rad and 5% asked of them. Saw: both logs.
 #[test]
 fn the_shipped_two_inertia_scenarios_against_their_logs() {
-    for (name, rms, itae) in [("intelligent", 0.0134, 3.641), ("adaptive", 0.0222, 8.746)] {
-        let (got_rms, got_itae) = run_against_log(&format!("scenarios/paper-as-run-{name}-two-inertia.toml"));
-        assert!(
-            (got_rms - rms).abs() < 5e-4 && (got_itae - itae).abs() < 5e-3,
-            "{name}: {got_rms} rad, ITAE {got_itae}"
-        );
-    }
+    runs_as_measured("-two-inertia", [("intelligent", 0.0134, 3.641), ("adaptive", 0.0222, 8.746)]);
 }

@@ -62,6 +62,7 @@ pub(super) fn combinations(t: &Target, fit: &[FitParam], best: &[f64], c: &Curva
             Some(std::array::from_fn(|k| (p[k].2 - m[k].2) / (2.0 * h)))
         })
         .collect();
+    let felt = c.spread.as_ref().map(|(felt, _)| felt.clone()).unwrap_or_default();
     (0..4)
         .filter_map(|k| {
             let (name, unit, value) = centre[k];
@@ -70,12 +71,11 @@ pub(super) fn combinations(t: &Target, fit: &[FitParam], best: &[f64], c: &Curva
             if g.iter().all(|d| d.abs() < 1e-12 * scale) {
                 return None;
             }
-            let felt = c.spread.as_ref().map(|(felt, _)| felt.clone()).unwrap_or_default();
             // A value the combination moves with (or whose step failed, NaN) that the cost does not feel.
             let moves = |d: f64| d.is_nan() || d.abs() >= 1e-12 * scale;
             let unbounded = g.iter().enumerate().any(|(i, &d)| moves(d) && !felt.contains(&i));
             let relative_uncertainty = match &c.spread {
-                Some((felt, cov)) if !unbounded => {
+                Some((_, cov)) if !unbounded => {
                     let var: f64 = (0..felt.len())
                         .flat_map(|a| (0..felt.len()).map(move |b| (a, b)))
                         .map(|(a, b)| g[felt[a]] * cov[(a, b)] * g[felt[b]])

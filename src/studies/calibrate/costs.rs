@@ -63,14 +63,12 @@ pub fn simulate(t: &Target, overrides: &[Override]) -> Result<(Vec<f64>, Vec<f64
 /// (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the law's command at each
 /// logged sample. Refused for a scenario whose estimator is the rig's sensor loop: its log holds
 /// only the latest completed step at each row, and a replay cannot run the steps no row shows
-/// (9% of them in the paper's logs; on flexlink's own log of the two-inertia rig the replayed
-/// command was 0.19 of its spread off).
+/// (9% of them in the paper's logs; on flexlink's own log of the two-inertia rig a replay with the
+/// loop's input filters taken out is 0.19 of the command's spread off).
 pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
     let loaded = t.loaded(overrides)?;
     let mut spec = loaded.scenario.controller;
     let estimator = spec.estimator_mut();
-    estimator.hub_filter_secs = 0.0;
-    estimator.accel_filter_secs = 0.0;
     if matches!(estimator.hub, HubDifferentiator::SensorLoop(_)) {
         anyhow::bail!(
             "{}: the law cost replays the law on the logged angle, and this scenario's estimator is the rig's sensor loop \
@@ -79,6 +77,8 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
             t.scenario.display()
         );
     }
+    estimator.hub_filter_secs = 0.0;
+    estimator.accel_filter_secs = 0.0;
     let link = estimator.link_length_m;
     let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
     let t0 = t.t0();
@@ -98,13 +98,13 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
 /// The rig's angle filter as the scenario's estimator has it: the continuous first-order filter of
 /// `hub_filter_secs`, or the sensor loop's stepped filter on its own clock.
 #[derive(Clone, Copy, Debug)]
-enum RigFilter {
+pub(super) enum RigFilter {
     Continuous(f64),
     Stepped(SensorLoopParams),
 }
 
 impl RigFilter {
-    fn of(est: &EstimatorParams) -> Self {
+    pub(super) fn of(est: &EstimatorParams) -> Self {
         match est.hub {
             HubDifferentiator::SensorLoop(p) => RigFilter::Stepped(p),
             _ => RigFilter::Continuous(est.hub_filter_secs),
@@ -118,6 +118,17 @@ impl RigFilter {
             RigFilter::Stepped(p) => {
                 StepFilter::<f64>::equivalent_tau_secs(p.angle_filter_per_s, p.period_secs, p.filter_step)
             }
+        }
+    }
+
+    /// When the angle a row logs at `t` was formed, on a log whose first sample is at `t0` (s):
+    /// then, or at the stepped filter's latest step at or before it.
+    pub(super) fn formed_at(self, t0: f64, t: f64) -> f64 {
+        match self {
+            RigFilter::Stepped(p) if t - t0 >= p.phase_secs => {
+                t0 + p.phase_secs + ((t - t0 - p.phase_secs) / p.period_secs).floor() * p.period_secs
+            }
+            _ => t,
         }
     }
 

@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use super::costs::RigFilter;
 use super::derivatives::{local_derivatives, local_slope_curvature};
 use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::scenario::Loaded;
 use crate::io::runlog::read_run;
 use crate::io::scenario_file::{from_text, from_text_without_replay};
-use flexlink_controller::estimators::HubDifferentiator;
 
 /// A parameter to fit: a dotted scenario key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -151,21 +151,9 @@ impl Target {
     /// a window's start rate would inherit.
     pub(super) fn angle_times(&self) -> &[f64] {
         self.angle_times.get_or_init(|| {
-            let stepped = self.loaded(&[]).ok().and_then(|l| match l.scenario.controller.estimator().hub {
-                HubDifferentiator::SensorLoop(p) => Some(p),
-                _ => None,
-            });
+            let filter = self.loaded(&[]).ok().map(|l| RigFilter::of(l.scenario.controller.estimator()));
             let t0 = self.t0();
-            self.log
-                .t
-                .iter()
-                .map(|&t| match stepped {
-                    Some(p) if t - t0 >= p.phase_secs => {
-                        t0 + p.phase_secs + ((t - t0 - p.phase_secs) / p.period_secs).floor() * p.period_secs
-                    }
-                    _ => t,
-                })
-                .collect()
+            self.log.t.iter().map(|&t| filter.map_or(t, |f| f.formed_at(t0, t))).collect()
         })
     }
 
