@@ -8,7 +8,6 @@
 //! | [`closed_loop`] | the scenario schema and its overrides, sensor and actuator models, the run loop and its clock, the metric definitions |
 //! | [`io`] | MCAP and CSV recorders, the reader of logged runs, figures, the temp-file-and-rename writes |
 //! | [`studies`] | sweeps and their tables, Monte Carlo, calibration, comparison of runs |
-//! | [`cli`] | the `flexlink` command line, one file per command |
 //!
 //! [`spectral`] (spectral peak fits and power spectra) serves the plant's mode measurement and the
 //! figures alike. The controller itself lives in the `flexlink-controller` crate, which knows nothing
@@ -22,14 +21,11 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod cli;
 pub mod closed_loop;
 pub mod io;
 pub mod plant;
 pub mod spectral;
 pub mod studies;
-
-pub use rapier3d_f64;
 
 /// The README's examples, run as doctests.
 #[cfg(doctest)]

@@ -6,8 +6,10 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use flexlink::cli::output::{is_closed_pipe, note};
-use flexlink::closed_loop::interrupt::Interrupt;
+use cli::output::{hint, is_closed_pipe, note};
+use flexlink::closed_loop::interrupt::{Interrupt, Stop};
+
+mod cli;
 
 /// Ctrl-C and termination requests stop the runs in flight (each removes its partial outputs and
 /// keeps what was there before); a second one ends the process at once.
@@ -19,7 +21,9 @@ fn watch_signals(interrupt: Interrupt) {
             if interrupt.is_requested() {
                 std::process::exit(128 + sig);
             }
-            interrupt.request(sig);
+            if let Some(stop) = Stop::of_signal(sig) {
+                interrupt.request(stop);
+            }
         }
     });
 }
@@ -29,12 +33,13 @@ fn watch_signals(interrupt: Interrupt) {
 const CLOSED_PIPE: u8 = 128 + 13;
 
 fn main() -> ExitCode {
-    let cli = flexlink::cli::Cli::parse();
+    let cli = cli::Cli::parse();
     let interrupt = Interrupt::new();
     watch_signals(interrupt.clone());
-    let result = flexlink::cli::run(&cli, &interrupt);
-    if let Some(sig) = interrupt.requested() {
-        let name = if sig == signal_hook::consts::SIGTERM { "a termination request" } else { "Ctrl-C" };
+    let result = cli::run(&cli, &interrupt);
+    if let Some(stop) = interrupt.requested() {
+        let name = if stop == Stop::Terminate { "a termination request" } else { "Ctrl-C" };
+        let sig = stop.signal().unwrap_or(signal_hook::consts::SIGINT);
         match result {
             Err(e) => note(format_args!(
                 "interrupted by {name}: {e:#}; no partial output was left, earlier files are as they were"
@@ -47,7 +52,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_closed_pipe(&e) => ExitCode::from(CLOSED_PIPE),
         Err(e) => {
-            note(format_args!("error: {e:#}"));
+            note(format_args!("error: {e:#}{}", hint(&e)));
             ExitCode::FAILURE
         }
     }

@@ -1,6 +1,7 @@
-//! The layout is the loop: each folder of `src/` imports only from the folders before it, and no two
-//! modules import each other. Read from the source itself, so a sideways or circular import fails
-//! here rather than in a newcomer's head.
+//! The layout is the loop: each folder of `src/` imports only from the folders before it, no two
+//! first-level modules import each other, and no files do, inside a folder too. Read from the source
+//! itself, so a sideways or circular import fails here rather than in a newcomer's head. (`src/cli/`
+//! is the binary's; it names the library as `flexlink::`.)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -55,9 +56,10 @@ fn code(text: &str) -> String {
     body.lines().map(|l| l.find("//").map_or(l, |i| &l[..i])).collect::<Vec<_>>().join("\n")
 }
 
-/// Every module the code names through `crate::a::b` or `super::b` (any number of `super::`),
-/// as units: `own` is the file's own module path.
-fn references(code: &str, own: &[String]) -> BTreeSet<(String, String)> {
+/// Every path the code names through `crate::a::b`, `flexlink::a::b` (the binary's modules name the
+/// library so) or `super::b` (any number of `super::`), as module paths from the crate root: `own`
+/// is the file's own module path. A path may run on into an item (`[plant, model, LinkModel]`).
+fn paths(code: &str, own: &[String]) -> BTreeSet<Vec<String>> {
     let mut out = BTreeSet::new();
     let idents = |s: &str| -> Vec<String> {
         s.split("::")
@@ -65,10 +67,17 @@ fn references(code: &str, own: &[String]) -> BTreeSet<(String, String)> {
             .take_while(|p| !p.is_empty())
             .collect()
     };
-    for (i, _) in code.match_indices("crate::") {
-        let path = idents(&code[i + "crate::".len()..]);
-        if !path.is_empty() {
-            out.insert(unit(&path));
+    for root in ["crate::", "flexlink::"] {
+        for (i, _) in code.match_indices(root) {
+            // `$crate::` and `flexlink_controller::` are not this crate's paths.
+            let before = code[..i].chars().next_back();
+            if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '$') {
+                continue;
+            }
+            let path = idents(&code[i + root.len()..]);
+            if !path.is_empty() {
+                out.insert(path);
+            }
         }
     }
     for (i, _) in code.match_indices("super::") {
@@ -83,10 +92,15 @@ fn references(code: &str, own: &[String]) -> BTreeSet<(String, String)> {
         }
         base.extend(idents(rest));
         if !base.is_empty() {
-            out.insert(unit(&base));
+            out.insert(base);
         }
     }
     out
+}
+
+/// Every module the code names, as units (see [`unit`]).
+fn references(code: &str, own: &[String]) -> BTreeSet<(String, String)> {
+    paths(code, own).iter().map(|p| unit(p)).collect()
 }
 
 /// Every source file as `(module path, code)`.
@@ -145,13 +159,20 @@ fn no_two_modules_import_each_other() {
             }
         }
     }
-    // Depth-first search for a back edge.
-    fn visit(
-        n: &(String, String),
-        edges: &BTreeMap<(String, String), BTreeSet<(String, String)>>,
-        state: &mut BTreeMap<(String, String), u8>,
-        stack: &mut Vec<(String, String)>,
-    ) -> Option<Vec<(String, String)>> {
+    if let Some(cycle) = find_cycle(&edges) {
+        let names: Vec<String> = cycle.iter().map(|(f, m)| format!("{f}/{m}")).collect();
+        panic!("import cycle: {}", names.join(" -> "));
+    }
+}
+
+/// A cycle of the directed graph `edges`, if it has one (depth-first search for a back edge).
+fn find_cycle<N: Ord + Clone>(edges: &BTreeMap<N, BTreeSet<N>>) -> Option<Vec<N>> {
+    fn visit<N: Ord + Clone>(
+        n: &N,
+        edges: &BTreeMap<N, BTreeSet<N>>,
+        state: &mut BTreeMap<N, u8>,
+        stack: &mut Vec<N>,
+    ) -> Option<Vec<N>> {
         match state.get(n) {
             Some(2) => return None,
             Some(1) => {
@@ -172,12 +193,61 @@ fn no_two_modules_import_each_other() {
         None
     }
     let mut state = BTreeMap::new();
-    for n in srcs.keys() {
-        if let Some(cycle) = visit(n, &edges, &mut state, &mut Vec::new()) {
-            let names: Vec<String> = cycle.iter().map(|(f, m)| format!("{f}/{m}")).collect();
-            panic!("import cycle: {}", names.join(" -> "));
+    edges.keys().find_map(|n| visit(n, edges, &mut state, &mut Vec::new()))
+}
+
+/// The file-level import graph: an edge from each file to every file whose module it names (a path
+/// into an item resolves to the file that holds the item's module). A file naming its own folder's
+/// `mod.rs` (or an ancestor's) is no edge: a folder's `mod.rs` is its facade, declaring and
+/// re-exporting the files below it.
+fn file_edges(files: &[(Vec<String>, String)]) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
+    let known: BTreeSet<&Vec<String>> = files.iter().map(|(p, _)| p).collect();
+    let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+    for (me, code) in files {
+        for path in paths(code, me) {
+            // The longest prefix of the path that is a file's module.
+            let Some(to) = (1..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| known.contains(p)) else {
+                continue;
+            };
+            if to != *me && !me.starts_with(&to) {
+                edges.entry(me.clone()).or_default().insert(to);
+            }
         }
     }
+    edges
+}
+
+#[test]
+fn no_two_files_import_each_other() {
+    // The same rule file by file, inside folders too: `plant/modal/form.rs` and
+    // `plant/modal/numerics.rs` may not name each other, whatever their folder's order allows.
+    if let Some(cycle) = find_cycle(&file_edges(&files())) {
+        let names: Vec<String> = cycle.iter().map(|p| p.join("/")).collect();
+        panic!("file import cycle: {}", names.join(" -> "));
+    }
+}
+
+#[test]
+fn the_file_check_catches_a_planted_circle() {
+    // Two files of one folder naming each other, as `form.rs` and `numerics.rs` once did through an
+    // error type: the folder-level rules see one unit and pass it; the file-level check must not.
+    let own = |p: &str| p.split('/').map(String::from).collect::<Vec<_>>();
+    let planted = vec![
+        (own("plant/modal/form"), "use super::numerics::eigen;".to_string()),
+        (own("plant/modal/numerics"), "use super::form::ModalError;".to_string()),
+        (own("plant/modal"), "pub mod form;\npub mod numerics;\npub use form::ModalError;".to_string()),
+    ];
+    let cycle = find_cycle(&file_edges(&planted)).expect("the planted circle is found");
+    assert_eq!(cycle.len(), 2, "{cycle:?}");
+    // The same two files with the error moved to the second: no cycle.
+    let mended = vec![
+        (own("plant/modal/form"), "use super::numerics::{eigen, ModalError};".to_string()),
+        (own("plant/modal/numerics"), "pub enum ModalError {}".to_string()),
+    ];
+    assert!(find_cycle(&file_edges(&mended)).is_none());
+    // And the tree as it stands has the planted files' counterparts without it.
+    let real = files();
+    assert!(real.iter().any(|(p, _)| *p == own("plant/modal/numerics")));
 }
 
 #[test]
@@ -202,4 +272,8 @@ fn the_checker_sees_a_sideways_import() {
     assert!(nested.contains(&("plant".into(), "modal".into())));
     assert!(nested.contains(&("plant".into(), "lumped".into())));
     assert!(code("a // crate::io\n#[cfg(test)]\nmod tests { crate::cli }").find("crate::").is_none());
+    // The binary's modules name the library as `flexlink::`; `flexlink_controller::` is another crate.
+    let cli = references("use flexlink::studies::sweep::Axis;\nuse flexlink_controller::Real;", &own("cli/sweep"));
+    assert!(cli.contains(&("studies".into(), "sweep".into())));
+    assert!(!cli.iter().any(|(f, _)| f == "controller" || f == "flexlink_controller"));
 }

@@ -3,7 +3,7 @@
 //! tests/rig_logs.rs).
 //!
 //! A log's ITAE is computed from the hub angle its controller used, which on the paper's rig passed
-//! a 65 ms filter (fact 2); `itae_measured` is that figure. Measured at seed 1 on the logs' clocks:
+//! a 65 ms filter (data/paper-logs/README.md); `itae_measured` is that figure. Measured at seed 1 on the logs' clocks:
 //! intelligent 3.26, adaptive 7.91 (hardware 3.44 and 8.20, ratio 0.42; here 0.41); from the true
 //! hub angle 4.63 and 5.86. This test claims the ordering, the ratio within 0.3-0.6, each within
 //! 30% of its log, and what the paper describes: the intelligent controller's error settles after
@@ -20,7 +20,7 @@ use flexlink::io::scenario_file::load;
 struct Errors(Vec<(f64, f64)>, f64, f64);
 
 impl Recorder for Errors {
-    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), flexlink::closed_loop::sample::RecordError> {
         self.0.push((s.t_secs, s.reference.pos_rad - s.truth.q[0]));
         self.1 = self.1.min(s.command.u);
         self.2 = self.2.max(s.command.u);

@@ -54,21 +54,17 @@ fn calibration_recovers_known_parameters_and_flags_the_rest() {
     ];
     let options = Options { cost: CostKind::ClosedLoop, draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
-    let (r, coulomb) = (c.params[0].1, c.params[1].1);
+    let (r, coulomb) = (c.params[0].value, c.params[1].value);
     assert!((r / 2.6 - 1.0).abs() < 0.05, "R = {r}");
     assert!((coulomb / 0.03 - 1.0).abs() < 0.05, "Coulomb = {coulomb}");
-    assert!(c.identifiable[0] && c.identifiable[1], "{:?}", c.identifiable);
-    assert!(
-        !c.identifiable[2],
-        "the offset should not be identifiable: {:?} {:?}",
-        c.identifiable, c.relative_uncertainty
-    );
+    assert!(c.params[0].identifiable && c.params[1].identifiable, "{:?}", c.params);
+    assert!(!c.params[2].identifiable, "the offset should not be identifiable: {:?}", c.params);
     assert!(c.targets[0].hub_angle_rms_rad < 2e-3, "{:?}", c.targets);
     // The least-determined combination is a unit vector over the parameters the cost feels; the
     // offset, which it does not feel (zero curvature), takes no part in it.
     let norm = c.weakest_combination.iter().map(|w| w * w).sum::<f64>().sqrt();
     assert!((norm - 1.0).abs() < 1e-9, "{:?}", c.weakest_combination);
-    if c.curvature[2] == 0.0 {
+    if c.params[2].curvature == 0.0 {
         assert_eq!(c.weakest_combination[2], 0.0);
     }
 }
@@ -186,7 +182,7 @@ fn the_windows_cost_recovers_the_rig_from_a_flexlink_log() {
     .collect();
     let options = Options { cost: CostKind::Windows(0.5), draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
-    let p: Vec<f64> = c.params.iter().map(|(_, v)| *v).collect();
+    let p: Vec<f64> = c.params.iter().map(|p| p.value).collect();
     let (g, d, fc, fs, db, sat) = (p[0], p[1], p[2], p[3], p[4], p[5]);
     let (g0, d0, fc0, fs0, db0, sat0) = (9.2405, 3.5845, 9.5177, 17.6078, 0.43, 3.6);
     for (name, got, want) in [
@@ -229,7 +225,8 @@ fn the_law_cost_recovers_the_laws_gains_from_a_flexlink_log() {
         .collect();
     let options = Options { cost: CostKind::Law, draws: 0, ..Options::default() };
     let c = calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap();
-    for ((name, got), want) in c.params.iter().zip([12.5, 109.0, 20.0]) {
+    for (p, want) in c.params.iter().zip([12.5, 109.0, 20.0]) {
+        let (name, got) = (&p.key, p.value);
         assert!((got / want - 1.0).abs() < 0.01, "{name}: {got} against the truth {want}");
     }
 }

@@ -34,7 +34,7 @@ fn summary(l: &Loaded) -> Summary {
 struct Samples(Vec<LoopSample>);
 
 impl Recorder for Samples {
-    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), flexlink::closed_loop::sample::RecordError> {
         self.0.push(s.clone());
         Ok(())
     }
@@ -393,8 +393,8 @@ kd = 0.0
 
 /// The ITAE a log gives (`itae_measured`) is taken from the hub angle the controller used. With
 /// ideal sensors, no input filter and an f64 controller that angle is the true one, so the two ITAEs
-/// are equal to rounding. Behind a 65 ms first-order filter (the paper's rig, fact 2 of the as-run
-/// issue) the used angle lags the true one by the filter's phase, and each logged sample's angle is
+/// are equal to rounding. Behind a 65 ms first-order filter (the paper's rig, data/paper-logs/README.md)
+/// the used angle lags the true one by the filter's phase, and each logged sample's angle is
 /// the filter's output: the filter's recurrence over the sensor readings, recomputed here.
 #[test]
 fn measured_itae_and_the_log_use_the_angle_the_controller_used() {
@@ -452,7 +452,7 @@ fn rapier_and_lumped_backends_agree_on_a_small_move() {
     assert!((sr.itae / sl.itae - 1.0).abs() < 5e-3, "ITAE {} vs {}", sr.itae, sl.itae);
 }
 
-/// Loop stalls (the paper's loop stalled for up to 12 ms, as-run issue fact 2): with a stall every
+/// Loop stalls (the paper's loop stalled for up to 12 ms, data/paper-logs/README.md): with a stall every
 /// 50 ms on average of up to 12 ms, a period stalls with probability (1/1200) / 0.05 = 1/60, its
 /// extra delay uniform on [0, 12 ms] (mean 6 ms, none beyond 12 ms); over 4 s that is about 70 of
 /// some 4200 periods (binomial, 1 sigma about 8), checked within 4 sigma. Without stalls nothing is drawn: the run is unchanged.

@@ -240,11 +240,18 @@ fn mutated_logs_read_or_fail_clearly() {
                 }
                 Ok(log) => {
                     bump(&valid);
-                    let n = log.t.len();
+                    let n = log.time_s.len();
                     prop_assert!(
-                        [&log.theta_d, &log.theta, &log.vel_d, &log.acc_d, &log.tip_accel, &log.u]
-                            .iter()
-                            .all(|c| c.len() == n),
+                        [
+                            &log.reference_rad,
+                            &log.hub_angle_rad,
+                            &log.reference_radps,
+                            &log.reference_radps2,
+                            &log.tip_accel.values().to_vec(),
+                            &log.command_u
+                        ]
+                        .iter()
+                        .all(|c| c.len() == n),
                         "ragged columns"
                     );
                 }
@@ -318,7 +325,10 @@ fn mutated_mcaps_read_or_fail_clearly() {
             match flexlink::io::runlog::read_mcap(&b) {
                 Ok(log) => {
                     bump(&valid);
-                    prop_assert!(log.theta.len() == log.t.len() && log.u.len() == log.t.len(), "ragged columns");
+                    prop_assert!(
+                        log.hub_angle_rad.len() == log.time_s.len() && log.command_u.len() == log.time_s.len(),
+                        "ragged columns"
+                    );
                 }
                 Err(_) => bump(&errors),
             }

@@ -148,7 +148,7 @@ fn a_lagged_drive_adds_its_torque_as_a_state() {
 /// A restoring torque `-k theta` at the hub: in the linear model the rigid mode's double zero
 /// becomes the pendulum `+- i sqrt(k / J)` with `J = M_00` the whole link's inertia about the hub
 /// (for `k` far below the joints' stiffness: 1.0e-3 low at 0.01 N m/rad, the link's own give); in
-/// the simulator, driven by a held command through the driver's offset, the hub settles where the
+/// the simulator, driven by a held command through the amplifier's offset, the hub settles where the
 /// spring balances the drive, `theta = g (u + offset) / k` (friction off, within 1e-6 rad after 30
 /// time constants).
 #[test]

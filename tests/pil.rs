@@ -19,21 +19,37 @@ fn flexlink() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flexlink"))
 }
 
-/// The firmware image, built once per test binary (its own workspace and target folder).
-fn image() -> PathBuf {
+/// The firmware image, built once per test binary (its own workspace and target folder); `None`
+/// when `tools/test-all` found the target or QEMU missing and could not install them
+/// (`FLEXLINK_PIL_SKIP` names what): the test then says it is skipped, and `tools/test-all` ends on
+/// a line saying so. Without that variable a missing part fails the test with its reason.
+fn image() -> Option<PathBuf> {
+    if let Ok(missing) = std::env::var("FLEXLINK_PIL_SKIP") {
+        eprintln!("skipped: the processor-in-the-loop test needs {missing}");
+        return None;
+    }
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT
-        .get_or_init(|| {
-            // From its folder: its .cargo/config.toml names the target.
-            let st = Command::new(env!("CARGO"))
-                .args(["build", "--release", "--quiet"])
-                .current_dir(root().join("controller/pil"))
-                .status()
-                .expect("cargo runs");
-            assert!(st.success(), "the firmware did not build");
-            root().join("target/pil/thumbv7em-none-eabihf/release/flexlink-pil")
-        })
-        .clone()
+    let image = BUILT.get_or_init(|| {
+        // From its folder: its .cargo/config.toml names the target.
+        let out = Command::new(env!("CARGO"))
+            .args(["build", "--release", "--quiet"])
+            .current_dir(root().join("controller/pil"))
+            .output()
+            .expect("cargo runs");
+        assert!(
+            out.status.success(),
+            "the firmware did not build (controller/pil; its target is added by \
+             `rustup target add thumbv7em-none-eabihf`):\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let qemu = Command::new("qemu-system-arm").arg("--version").output();
+        assert!(
+            qemu.is_ok_and(|o| o.status.success()),
+            "qemu-system-arm does not run (Debian: apt-get install --no-install-recommends qemu-system-arm)"
+        );
+        root().join("target/pil/thumbv7em-none-eabihf/release/flexlink-pil")
+    });
+    Some(image.clone())
 }
 
 fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
@@ -55,7 +71,7 @@ fn json(o: &Output) -> serde_json::Value {
 /// samples, counts differences: none), so the CSV logs are byte-identical and every metric equal.
 #[test]
 fn the_target_commands_what_the_host_build_does_bit_for_bit() {
-    let img = image();
+    let Some(img) = image() else { return };
     for sc in ["paper-as-run-intelligent", "paper-as-run-adaptive", "hub-pd"] {
         let (_g, d) = common::scratch(&format!("pil-{sc}"));
         let file = format!("scenarios/{sc}.toml");
@@ -120,7 +136,7 @@ fn assert_no_outputs(d: &Path) {
 /// that says so, a non-zero exit and no output written.
 #[test]
 fn a_malformed_reply_is_refused() {
-    let img = image();
+    let Some(img) = image() else { return };
     let fake = root().join("tests/pil/fake_target.py");
     for (mode, says) in [
         ("bad-checksum", "malformed reply from the target: the checksum does not match"),
@@ -146,7 +162,7 @@ fn a_malformed_reply_is_refused() {
 /// No emulator, no image, a double-precision controller: each a clear error naming what to do.
 #[test]
 fn what_is_missing_is_named() {
-    let img = image();
+    let Some(img) = image() else { return };
     let o = run(
         &scenario_args(img.to_str().unwrap(), &["--no-mcap"]),
         &[("FLEXLINK_QEMU", "/nonexistent/qemu-system-arm")],
@@ -206,7 +222,7 @@ fn start_long_pil_run(img: &Path, extra: &[&std::ffi::OsStr]) -> (std::process::
 /// emulator of a run that is interrupted is gone afterwards.
 #[test]
 fn killing_the_emulator_mid_run_leaves_nothing() {
-    let img = image();
+    let Some(img) = image() else { return };
     let (_g, d) = common::scratch("pil-kill");
     let (mcap, csv) = (d.join("run.mcap"), d.join("run.csv"));
     let (child, qemu) =

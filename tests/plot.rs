@@ -51,14 +51,14 @@ fn run_plot_is_written_and_spans_the_run() {
     assert!(svg.starts_with("<svg") && svg.len() > 10_000);
     assert_eq!(ranges.len(), 6);
     for r in &ranges[..5] {
-        assert_eq!(r.0, (0.0, *log.t.last().unwrap()));
+        assert_eq!(r.0, (0.0, *log.time_s.last().unwrap()));
     }
     // The spectrum runs from one bin to below Nyquist (1.2 kHz loop: under 600 Hz).
     assert!(ranges[5].0 .0 > 0.0 && ranges[5].0 .1 < 600.0);
-    let (umin, umax) = log.u.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| (a.min(u), b.max(u)));
+    let (umin, umax) = log.command_u.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| (a.min(u), b.max(u)));
     assert_eq!(ranges[4].1, (umin, umax));
     assert_eq!(umin.abs().max(umax.abs()), max_u);
-    let thd = log.theta_d.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    let thd = log.reference_rad.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     assert!(ranges[0].1 .1 >= thd);
     // Refuses to overwrite, and a format it does not write is refused with the ones it does.
     assert!(write(&fig, &out, Existing::Refuse).unwrap_err().to_string().contains("--force"));

@@ -42,7 +42,7 @@ fn angles_per_step(log: &flexlink::closed_loop::runlog::RunLog, k: &[i64]) -> (i
     let n = (k1 - k0 + 1) as usize;
     let mut rows: Vec<Vec<f64>> = vec![Vec::new(); n];
     for (i, &kk) in k.iter().enumerate() {
-        rows[(kk - k0) as usize].push(log.theta[i]);
+        rows[(kk - k0) as usize].push(log.hub_angle_rad[i]);
     }
     let middle: Vec<Option<f64>> = rows.iter().map(|r| (r.len() >= 3).then(|| r[1])).collect();
     let seen: Vec<Option<f64>> = (0..n)
@@ -89,14 +89,14 @@ fn median_share(e: &[f64], col: &[f64]) -> f64 {
 
 /// The chain's velocity and acceleration at each row (the step it read), from column 3.
 fn chain_on_log(log: &flexlink::closed_loop::runlog::RunLog, phase: f64) -> (Vec<f64>, Vec<f64>) {
-    let k = steps(&log.t, phase);
+    let k = steps(&log.time_s, phase);
     let (k0, x) = angles_per_step(log, &k);
     let mut chain = SensorLoop::<f64>::new(&SensorLoopParams::default());
     let out: Vec<_> = x.iter().map(|&xf| chain.step_filtered(xf, 0.0)).collect();
     let at = |i: usize| out[(k[i] - k0) as usize];
     (
-        (0..log.t.len()).map(|i| at(i).theta_dot_radps).collect(),
-        (0..log.t.len()).map(|i| at(i).theta_ddot_radps2).collect(),
+        (0..log.time_s.len()).map(|i| at(i).theta_dot_radps).collect(),
+        (0..log.time_s.len()).map(|i| at(i).theta_ddot_radps2).collect(),
     )
 }
 
@@ -126,13 +126,13 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
     for name in ["results_int.txt", "results_ada.txt"] {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
-        let ev: Vec<f64> = log.vel_est.iter().zip(&vel).map(|(a, b)| a - b).collect();
-        let ea: Vec<f64> = log.acc_est.iter().zip(&acc).map(|(a, b)| a - b).collect();
+        let ev: Vec<f64> = log.hub_rate_est_radps.iter().zip(&vel).map(|(a, b)| a - b).collect();
+        let ea: Vec<f64> = log.hub_accel_est_radps2.iter().zip(&acc).map(|(a, b)| a - b).collect();
         let shares = [
-            rms_share(&ev, &log.vel_est),
-            rms_share(&ea, &log.acc_est),
-            median_share(&ev, &log.vel_est),
-            median_share(&ea, &log.acc_est),
+            rms_share(&ev, &log.hub_rate_est_radps),
+            rms_share(&ea, &log.hub_accel_est_radps2),
+            median_share(&ev, &log.hub_rate_est_radps),
+            median_share(&ea, &log.hub_accel_est_radps2),
         ];
         eprintln!(
             "{name}: RMS error / range: velocity {:.3}%, acceleration {:.3}%; median |error| / range: {:.4}%, {:.4}%",
@@ -146,19 +146,19 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
         // The dirty derivatives on the rows' clock.
         use flexlink_controller::estimators::FilteredDerivative;
         let (mut d1, mut d2) = (FilteredDerivative::<f64>::new(100.0), FilteredDerivative::<f64>::new(4.7));
-        let mut last = log.t[0];
+        let mut last = log.time_s[0];
         let (mut dv, mut da) = (Vec::new(), Vec::new());
-        for (i, &t) in log.t.iter().enumerate() {
-            let v = d1.update(log.theta[i], t - last);
-            dv.push(log.vel_est[i] - v);
-            da.push(log.acc_est[i] - d2.update(v, t - last));
+        for (i, &t) in log.time_s.iter().enumerate() {
+            let v = d1.update(log.hub_angle_rad[i], t - last);
+            dv.push(log.hub_rate_est_radps[i] - v);
+            da.push(log.hub_accel_est_radps2[i] - d2.update(v, t - last));
             last = t;
         }
-        let (mv, ma) = (median_share(&dv, &log.vel_est), median_share(&da, &log.acc_est));
+        let (mv, ma) = (median_share(&dv, &log.hub_rate_est_radps), median_share(&da, &log.hub_accel_est_radps2));
         eprintln!(
             "{name}: dirty derivatives' RMS error / range: velocity {:.3}%, acceleration {:.3}%; median {:.3}%, {:.3}%",
-            100.0 * rms_share(&dv, &log.vel_est),
-            100.0 * rms_share(&da, &log.acc_est),
+            100.0 * rms_share(&dv, &log.hub_rate_est_radps),
+            100.0 * rms_share(&da, &log.hub_accel_est_radps2),
             100.0 * mv,
             100.0 * ma
         );
@@ -196,17 +196,17 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
         ControllerSpec::Pid(_) => unreachable!("the as-run scenarios run the paper's laws"),
     };
     let (lo, hi) = params.u_limit.map_or((f64::NEG_INFINITY, f64::INFINITY), |l| l.bounds());
-    (0..log.t.len())
+    (0..log.time_s.len())
         .map(|i| {
             let est = Estimates {
-                dt_secs: if i == 0 { 0.0 } else { log.t[i] - log.t[i - 1] },
-                theta_rad: log.theta[i],
+                dt_secs: if i == 0 { 0.0 } else { log.time_s[i] - log.time_s[i - 1] },
+                theta_rad: log.hub_angle_rad[i],
                 theta_dot_radps: vel[i],
                 theta_ddot_radps2: acc[i],
                 tip_accel_mps2: log.tip_accel_mps2(i, params.estimator.link_length_m),
                 ..Estimates::default()
             };
-            law(&est, &loaded.scenario.reference.sample::<f64>(log.t[i])).clamp(lo, hi)
+            law(&est, &loaded.scenario.reference.sample::<f64>(log.time_s[i])).clamp(lo, hi)
         })
         .collect()
 }
@@ -228,10 +228,10 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
         let through_chain = law_on_log(scenario, &log, &vel, &acc);
-        let through_rig = law_on_log(scenario, &log, &log.vel_est, &log.acc_est);
+        let through_rig = law_on_log(scenario, &log, &log.hub_rate_est_radps, &log.hub_accel_est_radps2);
         let (same, _) = correlation(&through_chain, &through_rig);
-        let (chain, slope) = correlation(&through_chain, &log.u);
-        let (rig, _) = correlation(&through_rig, &log.u);
+        let (chain, slope) = correlation(&through_chain, &log.command_u);
+        let (rig, _) = correlation(&through_rig, &log.command_u);
         eprintln!(
             "{name}: {scenario}'s law against column 10: through the chain correlation {chain:.5} (slope {slope:.3}), through the logged estimates {rig:.5}; the two commands {same:.6}"
         );
@@ -243,8 +243,8 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
             .unwrap()
             .scenario
             .reference;
-        let off = (0..log.t.len())
-            .map(|i| (reference.sample::<f64>(log.t[i]).pos_rad - log.theta_d[i]).abs())
+        let off = (0..log.time_s.len())
+            .map(|i| (reference.sample::<f64>(log.time_s[i]).pos_rad - log.reference_rad[i]).abs())
             .fold(0.0, f64::max);
         assert!(off < 2e-6, "{name}: column 2 is {off} rad from the reference at the log's time");
     }

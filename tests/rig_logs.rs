@@ -25,7 +25,7 @@ fn the_logs_are_the_published_ones() {
         let got: String = Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
         assert_eq!(got, sha, "{file} differs from the published log");
         let log = read_run(&path).unwrap();
-        assert_eq!(log.t.len(), rows);
+        assert_eq!(log.time_s.len(), rows);
         assert!((log.itae() - itae).abs() < 5e-4, "{file}: ITAE {}", log.itae());
     }
 }
@@ -41,11 +41,11 @@ fn a_scenario_replays_a_logs_clock() {
     let loaded = from_text(text, Path::new("replay.toml"), &dir).unwrap();
     let log = read_run(&root().join("data/paper-logs/results_int.txt")).unwrap();
     let times = loaded.sample_times_secs.as_ref().unwrap();
-    assert_eq!(times.len(), log.t.len());
+    assert_eq!(times.len(), log.time_s.len());
     assert_eq!(times[0], 0.0);
-    assert!((loaded.scenario.duration_secs - (log.t[log.t.len() - 1] - log.t[0])).abs() < 1e-12);
+    assert!((loaded.scenario.duration_secs - (log.time_s[log.time_s.len() - 1] - log.time_s[0])).abs() < 1e-12);
     let s = run(&loaded, &mut [], Hooks::default()).unwrap().summary;
-    assert_eq!(s.samples as usize, log.t.len());
+    assert_eq!(s.samples as usize, log.time_s.len());
     assert!((s.sim_secs - loaded.scenario.duration_secs).abs() < 1e-6, "{}", s.sim_secs);
     // A missing log is refused at load, naming the key.
     let bad = text.replace("results_int.txt", "nope.txt");
@@ -140,11 +140,11 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
         let mut c = build_controller::<f64>(&spec).unwrap();
         let r = read_run(&root().join("data/paper-logs").join(log)).unwrap();
         let (mut u, mut vel) = (vec![], vec![]);
-        for i in 0..r.t.len() {
-            let t = r.t[i] - r.t[0];
+        for i in 0..r.time_s.len() {
+            let t = r.time_s[i] - r.time_s[0];
             let m = Measurement {
                 timestamp_us: (t * 1e6).round() as u64,
-                hub_angle_rad: r.theta[i],
+                hub_angle_rad: r.hub_angle_rad[i],
                 tip_accel_mps2: r.tip_accel_mps2(i, spec.estimator().link_length_m),
             };
             let cmd = c.step(&m, &l.scenario.reference.sample::<f64>(t));
@@ -161,21 +161,23 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
         let best = |a: &[f64], b: &[f64]| {
             (-200i64..=200).map(|lag| (lag, diff(a, b, lag))).min_by(|x, y| x.1.total_cmp(&y.1)).unwrap()
         };
-        let (lag_u, e_u) = best(&u, &r.u);
-        let (lag_v, e_v) = best(&vel, &r.vel_est);
+        let (lag_u, e_u) = best(&u, &r.command_u);
+        let (lag_v, e_v) = best(&vel, &r.hub_rate_est_radps);
         // How much of the logged command the law gives: the logged command against the law's by least
         // squares over 1-9 s (slope, offset), and the mean difference over each second.
-        let range: Vec<usize> = (0..n).filter(|&i| r.t[i] - r.t[0] > 1.0 && r.t[i] - r.t[0] < 9.0).collect();
+        let range: Vec<usize> =
+            (0..n).filter(|&i| r.time_s[i] - r.time_s[0] > 1.0 && r.time_s[i] - r.time_s[0] < 9.0).collect();
         let k = range.len() as f64;
-        let (mx, my) = (range.iter().map(|&i| u[i]).sum::<f64>() / k, range.iter().map(|&i| r.u[i]).sum::<f64>() / k);
-        let sxy: f64 = range.iter().map(|&i| (u[i] - mx) * (r.u[i] - my)).sum();
+        let (mx, my) =
+            (range.iter().map(|&i| u[i]).sum::<f64>() / k, range.iter().map(|&i| r.command_u[i]).sum::<f64>() / k);
+        let sxy: f64 = range.iter().map(|&i| (u[i] - mx) * (r.command_u[i] - my)).sum();
         let sxx: f64 = range.iter().map(|&i| (u[i] - mx).powi(2)).sum();
-        let syy: f64 = range.iter().map(|&i| (r.u[i] - my).powi(2)).sum();
+        let syy: f64 = range.iter().map(|&i| (r.command_u[i] - my).powi(2)).sum();
         let slope = sxy / sxx;
         let per_second: Vec<String> = (0..10)
             .map(|sec| {
-                let idx: Vec<usize> = (0..n).filter(|&i| ((r.t[i] - r.t[0]) as usize) == sec).collect();
-                format!("{:+.2}", idx.iter().map(|&i| r.u[i] - u[i]).sum::<f64>() / idx.len().max(1) as f64)
+                let idx: Vec<usize> = (0..n).filter(|&i| ((r.time_s[i] - r.time_s[0]) as usize) == sec).collect();
+                format!("{:+.2}", idx.iter().map(|&i| r.command_u[i] - u[i]).sum::<f64>() / idx.len().max(1) as f64)
             })
             .collect();
         println!(

@@ -76,7 +76,7 @@ fn with_offset_restoring(values: &[f64; 9]) -> Vec<Override> {
     o
 }
 
-/// Across time: fitted closed loop on 0-6 s of both logs (the seven values, the driver's offset and
+/// Across time: fitted closed loop on 0-6 s of both logs (the seven values, the amplifier's offset and
 /// the restoring torque; `--fit-span ..6`), the unseen 6-10 s of both predicted within 0.02 rad:
 /// 0.0091 / 0.0142 rad, ITAE over the span -1.4% / +4.1% at these printed values (0.0096 / 0.0152
 /// rad, -0.7% / +4.2% at the fit's own digits). Saw: 0-6 s of each log.
@@ -142,7 +142,7 @@ fn runs_as_measured(suffix: &str, figures: [(&str, f64, f64); 2]) {
 }
 
 /// The shipped `paper-as-run-<name>-two-inertia.toml` (the joint closed-loop fit on both logs,
-/// the seven values, the driver's offset and the restoring torque), run with `flexlink run`: the
+/// the seven values, the amplifier's offset and the restoring torque), run with `flexlink run`: the
 /// figures docs/rig-prediction.md reports, measured, not targets. 0.0134 / 0.0222 rad from the logs,
 /// ITAE +5.8% / +6.7%: the intelligent trace within 0.02 rad, the adaptive one and both ITAEs short
 /// of the 0.02 rad and 5% asked of them. Saw: both logs.

@@ -25,14 +25,15 @@
 #[cfg(feature = "schemars")]
 extern crate alloc;
 
+pub mod cast;
 pub mod device;
 pub mod driver;
 pub mod estimators;
 pub mod frontend;
-pub mod link;
 pub mod network;
 pub mod pid;
 pub mod real;
+pub mod serial;
 pub mod smc;
 pub mod spec;
 pub mod trajectory;

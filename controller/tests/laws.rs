@@ -235,7 +235,7 @@ fn command_limits_clip_the_sides_they_name() {
     }
 }
 
-/// The as-run law of the paper's logs (issue "as it actually ran", fact 1), as parameters of the
+/// The as-run law of the paper's logs (data/paper-logs/README.md), as parameters of the
 /// same controller: `e = theta_d - theta`, `s = 3.67 e + 0.493 e' + 0.0160 e'' - 0.0051 a`,
 /// `s_r' = 3.54 e' + 0.524 e'' - 0.135 a` (a = tip acceleration / L), `u = -(d_hat + s_r')/12.5 -
 /// 1.6 sat(s/0.25)`; adaptive `d_hat += 109 s dt`; intelligent `w += 94 s psi(s) dt`,

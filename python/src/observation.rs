@@ -1,9 +1,8 @@
 //! What Python sees of a control sample: the `Observation`, the `Estimates` the crate's estimators
 //! make of it, the `Truth` apart, and the `Estimator` itself.
 
-use flexlink::closed_loop::controllers::cast_estimates;
 use flexlink::closed_loop::scenario::Precision;
-use flexlink::closed_loop::sim::Observation as SimObservation;
+use flexlink::closed_loop::sim::{Observation as SimObservation, TrueSample};
 use flexlink_controller::frontend::{Estimates as CrateEstimates, Frontend};
 use flexlink_controller::{Measurement, Real, Reference};
 use pyo3::prelude::*;
@@ -35,7 +34,7 @@ pub(crate) struct Estimates {
 
 impl<F: Real> From<CrateEstimates<F>> for Estimates {
     fn from(e: CrateEstimates<F>) -> Self {
-        let e = cast_estimates(&e);
+        let e = e.cast::<f64>();
         Self {
             dt_secs: e.dt_secs,
             theta_rad: e.theta_rad,
@@ -71,6 +70,13 @@ pub(crate) struct Truth {
     pub(crate) tip_deflection_m: f64,
     /// Tangential acceleration at the accelerometer (m/s^2).
     pub(crate) tip_accel_mps2: f64,
+}
+
+impl From<TrueSample> for Truth {
+    fn from(t: TrueSample) -> Self {
+        let TrueSample { hub_angle_rad, hub_rate_radps, tip_deflection_m, tip_accel_mps2 } = t;
+        Self { hub_angle_rad, hub_rate_radps, tip_deflection_m, tip_accel_mps2 }
+    }
 }
 
 /// One control sample: what the hardware gives the controller, the reference at its time, the
@@ -136,12 +142,7 @@ impl Observation {
             Some((o.sensors.encoder_count, o.sensors.accel_counts)),
             &o.reference,
             None,
-            Some(Truth {
-                hub_angle_rad: t.hub_angle_rad,
-                hub_rate_radps: t.hub_rate_radps,
-                tip_deflection_m: t.tip_deflection_m,
-                tip_accel_mps2: t.tip_accel_mps2,
-            }),
+            Some(t.into()),
         )
     }
 }

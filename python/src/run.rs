@@ -1,19 +1,18 @@
 //! Runs from Python: `run(scenario, controller=..., mcap=, csv=)`, a Python controller in the loop,
 //! the result as NumPy arrays, and long calls that Ctrl-C can stop.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use flexlink::closed_loop::interrupt::Interrupt;
+use flexlink::closed_loop::interrupt::{Interrupt, Stop};
 use flexlink::closed_loop::run::{run as run_scenario, run_with, Hooks};
-use flexlink::closed_loop::sample::Recorder;
 use flexlink::closed_loop::scenario::{Loaded, Precision};
 use flexlink::closed_loop::sim::RunError as SimError;
 use flexlink::io::columns::{ColumnData, Columns};
-use flexlink::io::csv::CsvRecorder;
-use flexlink::io::mcap::{McapRecorder, RunInfo};
+use flexlink::io::error::IoError;
+use flexlink::io::outputs::{OutputSpec, Outputs};
 use flexlink::io::staged::Existing;
 use flexlink_controller::frontend::Frontend;
-use flexlink_controller::{Command, Controller, Measurement, Real, Reference, Status, Terms};
+use flexlink_controller::{Command, Controller, Measurement, Real, Reference, Status};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
@@ -43,7 +42,7 @@ impl<'py, F: Real> PyController<'py, F> {
             e.set_cause(self.py, Some(c));
         }
         self.error = Some(e);
-        self.interrupt.request(0);
+        self.interrupt.request(Stop::Caller);
         self.last
     }
 
@@ -62,23 +61,12 @@ impl<F: Real> Controller<F> for PyController<'_, F> {
             Err(why) => return Command { status: Status::Rejected(why), ..self.last },
         };
         let t = m.timestamp_us as f64 * 1e-6;
-        let m64 = Measurement {
-            timestamp_us: m.timestamp_us,
-            hub_angle_rad: m.hub_angle_rad.to_f64(),
-            tip_accel_mps2: m.tip_accel_mps2.to_f64(),
-        };
-        let r64 = Reference {
-            pos_rad: r.pos_rad.to_f64(),
-            vel_radps: r.vel_radps.to_f64(),
-            acc_radps2: r.acc_radps2.to_f64(),
-            jerk_radps3: r.jerk_radps3.to_f64(),
-        };
-        let obs = Observation::of(t, &m64, None, &r64, Some(est.into()), None);
+        let obs = Observation::of(t, &m.cast(), None, &r.cast(), Some(est.into()), None);
         let value = match self.call(obs) {
             Ok(v) => v,
             Err(e) if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(self.py) => {
                 self.error = Some(e);
-                self.interrupt.request(2);
+                self.interrupt.request(Stop::Interrupt);
                 return self.last;
             }
             Err(e) => {
@@ -101,13 +89,7 @@ impl<F: Real> Controller<F> for PyController<'_, F> {
                 }
             }
         };
-        self.last = Command {
-            u: F::c(u),
-            u_unlimited: F::c(u),
-            saturated: false,
-            status: Status::Ok,
-            terms: Terms { estimates: est, ..Terms::default() },
-        };
+        self.last = Command::bare(F::c(u), est);
         self.last
     }
 
@@ -184,32 +166,17 @@ pub(crate) fn summary_dict<'py>(
     Ok(d)
 }
 
-/// The recorders a run asked for, staged until the run has succeeded.
-pub(crate) struct Files {
-    pub(crate) mcap: Option<McapRecorder>,
-    pub(crate) csv: Option<CsvRecorder>,
+/// The outputs a run asked for (`mcap`, `csv`), staged until the run has succeeded.
+fn open_outputs(loaded: &Loaded, mcap: Option<PathBuf>, csv: Option<PathBuf>, existing: Existing) -> PyResult<Outputs> {
+    let spec = OutputSpec { mcap, csv, existing, ..OutputSpec::default() };
+    Outputs::open(loaded, &spec).map_err(io_error)
 }
 
-impl Files {
-    fn open(loaded: &Loaded, mcap: Option<&Path>, csv: Option<&Path>, existing: Existing) -> PyResult<Self> {
-        let file = loaded.file.display().to_string();
-        let info = RunInfo::of(loaded, &file);
-        let mcap = mcap
-            .map(|p| McapRecorder::create(p, existing, &loaded.model, &info, loaded.scenario.output.scene_hz))
-            .transpose()
-            .map_err(|e| run_error(format!("{e:#}")))?;
-        let csv = csv.map(|p| CsvRecorder::create(p, existing)).transpose().map_err(|e| run_error(format!("{e:#}")))?;
-        Ok(Self { mcap, csv })
-    }
-
-    fn commit(self) -> PyResult<()> {
-        if let Some(m) = self.mcap {
-            m.finish().map_err(|e| run_error(format!("{e:#}")))?;
-        }
-        if let Some(c) = self.csv {
-            c.finish().map_err(|e| run_error(format!("{e:#}")))?;
-        }
-        Ok(())
+/// A file error as Python raises it: an existing output names the keyword that replaces it.
+pub(crate) fn io_error(e: IoError) -> PyErr {
+    match e {
+        IoError::Exists { .. } => run_error(format!("{e}; pass force=True to overwrite it")),
+        e => run_error(e),
     }
 }
 
@@ -232,20 +199,15 @@ pub(crate) fn run(
     columns: bool,
 ) -> PyResult<RunResult> {
     let loaded = scenario.loaded.clone();
-    let mut files = Files::open(&loaded, mcap.as_deref(), csv.as_deref(), Existing::replace_if(force))?;
+    let mut files = open_outputs(&loaded, mcap, csv, Existing::replace_if(force))?;
     let mut columns = Columns { keep: columns, ..Columns::default() };
     let interrupt = Interrupt::new();
     let (summary, failure) = match controller {
         None => {
             let hooks_interrupt = interrupt.clone();
             let result = interruptible(py, &interrupt, || {
-                let mut recs: Vec<&mut dyn Recorder> = vec![&mut columns];
-                if let Some(m) = files.mcap.as_mut() {
-                    recs.push(m);
-                }
-                if let Some(c) = files.csv.as_mut() {
-                    recs.push(c);
-                }
+                let mut recs = files.recorders();
+                recs.push(&mut columns);
                 run_scenario(&loaded, &mut recs, Hooks::interruptible(&hooks_interrupt))
             })?;
             (result.map(|o| o.summary), None)
@@ -263,7 +225,7 @@ pub(crate) fn run(
         Err(SimError::Interrupted { .. }) => return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")),
         Err(e) => return Err(run_error(format!("{}: {e}", loaded.file.display()))),
     };
-    files.commit()?;
+    files.commit().map_err(io_error)?;
     let (cols, cats) = columns_dict(py, columns)?;
     Ok(RunResult {
         samples: summary.samples as usize,
@@ -283,7 +245,7 @@ pub(crate) fn run_python<F: Real>(
     target: Bound<'_, PyAny>,
     interrupt: &Interrupt,
     columns: &mut Columns,
-    files: &mut Files,
+    files: &mut Outputs,
 ) -> Outcome {
     if let Ok(true) = target.hasattr("reset") {
         if let Err(e) = target.call_method0("reset") {
@@ -307,17 +269,12 @@ pub(crate) fn run_python<F: Real>(
     let mut progress = |_f: f64| {
         if let Err(e) = py.check_signals() {
             *signal.borrow_mut() = Some(e);
-            interrupt.request(2);
+            interrupt.request(Stop::Interrupt);
         }
     };
     let result = {
-        let mut recs: Vec<&mut dyn Recorder> = vec![columns];
-        if let Some(m) = files.mcap.as_mut() {
-            recs.push(m);
-        }
-        if let Some(csv) = files.csv.as_mut() {
-            recs.push(csv);
-        }
+        let mut recs = files.recorders();
+        recs.push(columns);
         run_with::<F>(loaded, &mut c, &mut recs, Hooks::interruptible(interrupt).with_progress(&mut progress))
     };
     let error = c.error.take().or_else(|| signal.borrow_mut().take());
@@ -357,7 +314,7 @@ pub(crate) fn interruptible<T: Send>(
             }
             if pending.is_none() {
                 if let Err(e) = py.check_signals() {
-                    interrupt.request(2);
+                    interrupt.request(Stop::Interrupt);
                     pending = Some(e);
                 }
             }

@@ -4,7 +4,10 @@ use std::path::PathBuf;
 
 use flexlink::closed_loop::interrupt::Interrupt;
 use flexlink::closed_loop::metrics::COLUMNS;
-use flexlink::studies::calibrate::{calibrate as fit_logs, CostKind, FitParam, Options, Span, Target};
+use flexlink::closed_loop::overrides::ELEMENTS_KEY;
+use flexlink::studies::calibrate::{
+    calibrate as fit_logs, CostKind, FitParam, Options, Span, Target, DEFAULT_WINDOW_SECS,
+};
 use flexlink::studies::monte_carlo::{monte_carlo, Jitter};
 use flexlink::studies::sweep::{check_points, grid, run_points, Axis};
 use numpy::PyArray1;
@@ -42,20 +45,21 @@ pub fn sweep<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut axes = Vec::new();
     if let Some(e) = elements {
-        axes.push(Axis { key: "model.elements".into(), values: e.iter().map(|n| n.to_string()).collect() });
+        let values = e.iter().map(|n| n.to_string()).collect();
+        axes.push(Axis::new(ELEMENTS_KEY, values).map_err(scenario_error)?);
     }
     if let Some(set) = set {
         for (k, vs) in set.iter() {
             let key: String = k.extract()?;
             let values = vs.try_iter()?.map(|v| literal(&v?)).collect::<PyResult<Vec<_>>>()?;
-            axes.push(Axis { key, values });
+            axes.push(Axis::new(&key, values).map_err(scenario_error)?);
         }
     }
     let mut jitters = Vec::new();
     if let Some(j) = jitter {
         for (k, pct) in j.iter() {
             let (key, pct): (String, f64) = (k.extract()?, pct.extract()?);
-            jitters.push(Jitter::parse(&format!("{key}={pct}")).map_err(|e| scenario_error(format!("{e:#}")))?);
+            jitters.push(Jitter::new(&key, pct).map_err(scenario_error)?);
         }
     }
     let base = std::fs::read_to_string(&scenario)
@@ -64,13 +68,13 @@ pub fn sweep<'py>(
     let points = if jitters.is_empty() {
         g
     } else {
-        monte_carlo(&base, g, &jitters, runs.max(2), seed).map_err(|e| scenario_error(format!("{e:#}")))?
+        monte_carlo(&base, g, &jitters, runs.max(2), seed).map_err(scenario_error)?
     };
-    check_points(&scenario, &points).map_err(|e| scenario_error(format!("{e:#}")))?;
+    check_points(&scenario, &points).map_err(scenario_error)?;
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let interrupt = Interrupt::new();
     let rows = interruptible(py, &interrupt, || run_points(&scenario, points, None, jobs, None, &interrupt, &|| {}))?
-        .map_err(|e| run_error(format!("{e:#}")))?;
+        .map_err(run_error)?;
     let d = PyDict::new(py);
     d.set_item("index", PyArray1::from_vec(py, rows.iter().map(|r| r.index as u64).collect()))?;
     if let Some(first) = rows.first() {
@@ -98,8 +102,9 @@ pub fn sweep<'py>(
 /// as a dict.
 #[pyfunction]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
-#[pyo3(signature = (targets, fit, cost = "windows", window_secs = 0.5, validate = Vec::new(), fit_span = None,
-    validate_span = None, starts = 8, max_evals = 1200, budget_secs = 600.0, draws = 32, set = None))]
+#[pyo3(signature = (targets, fit, cost = "windows", window_secs = DEFAULT_WINDOW_SECS, validate = Vec::new(),
+    fit_span = None, validate_span = None, starts = Options::default().starts, max_evals = Options::default().max_evals,
+    budget_secs = Options::default().budget_secs, draws = Options::default().draws, set = None))]
 pub fn calibrate<'py>(
     py: Python<'py>,
     targets: Vec<(PathBuf, PathBuf)>,
@@ -117,7 +122,7 @@ pub fn calibrate<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let fixed = overrides(set)?;
     let load = |(s, l): &(PathBuf, PathBuf)| -> PyResult<Target> {
-        let mut t = Target::load(s, l).map_err(|e| scenario_error(format!("{e:#}")))?;
+        let mut t = Target::load(s, l).map_err(scenario_error)?;
         t.fixed = fixed.clone();
         Ok(t)
     };
@@ -126,25 +131,18 @@ pub fn calibrate<'py>(
     let mut params = Vec::new();
     for (k, range) in fit.iter() {
         let (key, (lo, hi)): (String, (f64, f64)) = (k.extract()?, range.extract()?);
-        params
-            .push(format!("{key}={lo}..{hi}").parse::<FitParam>().map_err(|e| scenario_error(format!("fit: {e:#}")))?);
+        params.push(FitParam::new(&key, lo, hi).map_err(scenario_error)?);
     }
-    let cost = match cost {
-        "windows" => CostKind::Windows(window_secs),
-        "closed-loop" => CostKind::ClosedLoop,
-        "both" => CostKind::Both(window_secs),
-        "law" => CostKind::Law,
-        other => return Err(scenario_error(format!("cost {other:?}: expected windows, closed-loop, both or law"))),
-    };
+    let cost = CostKind::named(cost, window_secs).map_err(scenario_error)?;
     let span = |s: Option<(f64, f64)>| -> PyResult<Span> {
         match s {
             None => Ok(Span::ALL),
-            Some((a, b)) => format!("{a}..{b}").parse::<Span>().map_err(|e| scenario_error(format!("{e:#}"))),
+            Some((a, b)) => Span::new(a, b).map_err(scenario_error),
         }
     };
     let options = Options {
         cost,
-        starts: starts.max(1),
+        starts,
         max_evals,
         budget_secs,
         fit_span: span(fit_span)?,
@@ -153,7 +151,7 @@ pub fn calibrate<'py>(
     };
     let interrupt = Interrupt::new();
     let c = interruptible(py, &interrupt, || fit_logs(&targets, &params, &held_out, &options, &interrupt, &|_, _| {}))?
-        .map_err(|e| run_error(format!("{e:#}")))?;
+        .map_err(run_error)?;
     let text = serde_json::to_string(&c).map_err(run_error)?;
     py.import("json")?.call_method1("loads", (text,))
 }

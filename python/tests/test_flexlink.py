@@ -221,7 +221,7 @@ def test_sweeps_monte_carlo_and_calibration_return_arrays_and_dicts():
     log = ROOT / "target" / "py-test-pd.csv"
     flexlink.run(flexlink.load(HUB_PD, set={"physics.backend": "lumped", "duration_secs": 2.0}), csv=log, force=True)
     c = flexlink.calibrate([(HUB_PD, log)], {"controller.kp": (4.0, 8.0)}, cost="law", starts=2, max_evals=60, draws=0)
-    assert c["params"][0][0] == "controller.kp" and abs(c["params"][0][1] - 6.0) < 0.05, c["params"]
+    assert c["params"][0]["key"] == "controller.kp" and abs(c["params"][0]["value"] - 6.0) < 0.05, c["params"]
 
 
 def test_the_lqg_example_designs_on_the_linear_model_and_tracks(tmp_path):

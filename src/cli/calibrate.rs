@@ -1,6 +1,6 @@
 //! `flexlink calibrate`: fit plant parameters to logged experiments and predict held-out ones.
 
-use crate::io::staged::Existing;
+use flexlink::io::staged::Existing;
 use std::path::PathBuf;
 
 use super::output::outln;
@@ -8,10 +8,11 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 
 use super::progress::{Milestone, Progress};
-use crate::closed_loop::overrides::{apply, number_at, Override};
-use crate::io::staged::write_atomically;
-use crate::studies::calibrate::{
+use flexlink::closed_loop::overrides::{apply, number_at, Override};
+use flexlink::io::staged::write_atomically;
+use flexlink::studies::calibrate::{
     calibrate, window_residuals, Calibration, CostKind, FitParam, Options, Span, Target, TargetFit,
+    DEFAULT_WINDOW_SECS, IDENTIFIABLE_BELOW,
 };
 
 /// Arguments of `flexlink calibrate`.
@@ -34,7 +35,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = Cost::Windows)]
     pub cost: Cost,
     /// Window length of the `windows` cost (s).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DEFAULT_WINDOW_SECS)]
     pub window_secs: f64,
     /// The part of each fitted log the fit sees, FROM..TO in seconds from its start (e.g. ..6).
     #[arg(long, value_name = "FROM..TO")]
@@ -43,16 +44,16 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "FROM..TO")]
     pub validate_span: Option<Span>,
     /// Starts of the multi-start search (the centre of the box and Halton points over it).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = Options::default().starts)]
     pub starts: usize,
     /// Most cost evaluations for the search, all starts together.
-    #[arg(long, default_value_t = 1200)]
+    #[arg(long, default_value_t = Options::default().max_evals)]
     pub max_evals: usize,
     /// Wall-time budget of the search (s).
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = Options::default().budget_secs)]
     pub budget_secs: f64,
     /// Draws over the fitted uncertainty for each held-out experiment (0: none).
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = Options::default().draws)]
     pub draws: usize,
     /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.
     /// physics.backend=lumped (repeatable).
@@ -128,18 +129,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
     let targets: Vec<Target> = a.targets.iter().map(load).collect::<Result<_>>()?;
     let held_out: Vec<Target> = a.validate.iter().map(load).collect::<Result<_>>()?;
     let fit = &a.fits;
-    if !(a.budget_secs.is_finite() && a.budget_secs > 0.0) {
-        bail!("--budget-secs must be > 0");
-    }
-    if !(a.window_secs.is_finite() && a.window_secs > 0.0) {
-        bail!("--window-secs must be > 0");
-    }
-    let cost = match a.cost {
-        Cost::Windows => CostKind::Windows(a.window_secs),
-        Cost::ClosedLoop => CostKind::ClosedLoop,
-        Cost::Both => CostKind::Both(a.window_secs),
-        Cost::Law => CostKind::Law,
-    };
+    let cost = CostKind::named(&a.cost.to_string(), a.window_secs).context("--cost, --window-secs")?;
     if a.outs.len() > a.targets.len() {
         bail!("{} --out for {} --target: one scenario is written per target", a.outs.len(), a.targets.len());
     }
@@ -150,7 +140,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
     }
     let options = Options {
         cost,
-        starts: a.starts.max(1),
+        starts: a.starts,
         max_evals: a.max_evals,
         budget_secs: a.budget_secs,
         fit_span: a.fit_span.unwrap_or(Span::ALL),
@@ -162,6 +152,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
     let tick = |n: usize, c: f64| {
         progress.update(n as f64 / budget, Milestone::No, || format!("{n} evaluations, cost {c:.5}"));
     };
+    options.check().context("--budget-secs")?;
     let c = calibrate(&targets, fit, &held_out, &options, interrupt, &tick)?;
     progress.finish();
     if a.json {
@@ -171,7 +162,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
     }
     if let Some(dir) = &a.residuals {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let o: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
+        let o: Vec<Override> = c.params.iter().map(|p| Override::number(&p.key, p.value)).collect();
         for (i, t) in targets.iter().enumerate() {
             let csv = window_residuals(t, &o, a.window_secs)?;
             write_atomically(&dir.join(format!("residuals-{i}.csv")), csv.as_bytes(), Existing::Replace)?;
@@ -179,7 +170,7 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
         s.note(format!("wrote the residuals into {}", dir.display()));
     }
     for (out, t) in a.outs.iter().zip(&targets) {
-        let overrides: Vec<Override> = c.params.iter().map(|(k, v)| Override::number(k, *v)).collect();
+        let overrides: Vec<Override> = c.params.iter().map(|p| Override::number(&p.key, p.value)).collect();
         let text = apply(&t.text, &overrides)?;
         let note = calibration_note(&t.text, &c, fit, a);
         // An editor's `#:schema` line stays the first.
@@ -199,7 +190,8 @@ fn calibration_note(source: &str, c: &Calibration, fit: &[FitParam], a: &Calibra
     let doc: Option<toml::Table> = toml::from_str(source).ok();
     let targets: Vec<String> = a.targets.iter().map(|t| t.to_string()).collect();
     let mut note = format!("# flexlink calibrate ({} cost, {:.5}) on {}:\n", a.cost, c.cost, targets.join(" "));
-    for ((k, v), f) in c.params.iter().zip(fit) {
+    for (p, f) in c.params.iter().zip(fit) {
+        let (k, v) = (&p.key, p.value);
         let was = doc.as_ref().and_then(|d| number_at(d, k)).map_or("unset".to_string(), |w| format!("{w:?}"));
         note += &format!("#   {k} = {v:?} (was {was}; fitted within {:?}..{:?})\n", f.lo, f.hi);
     }
@@ -223,11 +215,14 @@ fn fit_line(name: &str, f: &TargetFit) -> String {
 
 fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
     outln!("calibrated in {:.1} s, {} evaluations, cost {:.5} ({})", c.wall_secs, c.evaluations, c.cost, a.cost)?;
-    for ((((k, v), ok), u), (lo, hi)) in
-        c.params.iter().zip(&c.identifiable).zip(&c.relative_uncertainty).zip(&c.basin_spread)
-    {
-        let note = if *ok { format!("+-{:.1}%", 100.0 * u) } else { "NOT identifiable from these logs".into() };
-        outln!("  {k} = {v:.6}   {note}   (good starts {:+.1}%..{:+.1}%)", 100.0 * lo, 100.0 * hi)?;
+    for p in &c.params {
+        let note = if p.identifiable {
+            format!("+-{:.1}%", 100.0 * p.relative_uncertainty)
+        } else {
+            "NOT identifiable from these logs".into()
+        };
+        let (lo, hi) = p.basin_spread;
+        outln!("  {} = {:.6}   {note}   (good starts {:+.1}%..{:+.1}%)", p.key, p.value, 100.0 * lo, 100.0 * hi)?;
     }
     outln!("  {} of {} starts ended in the best basin (within 2% of the best start's cost; the polish from there gave the values above)", c.starts_in_best_basin, c.starts.len())?;
     let parts: Vec<String> = c
@@ -235,7 +230,7 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
         .iter()
         .zip(&c.weakest_combination)
         .filter(|(_, w)| w.abs() >= 0.2)
-        .map(|((k, _), w)| format!("{w:+.2} {k}"))
+        .map(|(p, w)| format!("{w:+.2} {}", p.key))
         .collect();
     if parts.len() > 1 {
         let how = if c.weakest_uncertainty.is_finite() {
@@ -246,7 +241,7 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
         outln!("  least determined together (relative changes): {} ({how})", parts.join(", "))?;
     }
     for k in &c.combinations {
-        let how = if k.relative_uncertainty <= 0.1 {
+        let how = if k.relative_uncertainty <= IDENTIFIABLE_BELOW {
             format!("+-{:.1}%", 100.0 * k.relative_uncertainty)
         } else if k.relative_uncertainty.is_finite() {
             format!("+-{:.1}%, NOT determined by these logs", 100.0 * k.relative_uncertainty)

@@ -1,15 +1,15 @@
 //! `flexlink compare`: two runs side by side.
 
-use crate::io::staged::Existing;
+use flexlink::io::staged::Existing;
 use std::path::PathBuf;
 
 use super::output::outln;
 use anyhow::Result;
 use clap::Args;
 
-use crate::io::plot::write;
-use crate::io::runlog::read_run;
-use crate::studies::compare::compare;
+use flexlink::io::plot::write;
+use flexlink::io::runlog::read_run;
+use flexlink::studies::compare::compare;
 
 /// Arguments of `flexlink compare`.
 #[derive(Debug, Args)]

@@ -8,10 +8,10 @@ use clap::Args;
 
 use super::output::outln;
 use super::Session;
-use crate::closed_loop::linear::linearize;
-use crate::closed_loop::overrides::Override;
-use crate::io::scenario_file::load_with;
-use crate::io::staged::Existing;
+use flexlink::closed_loop::linear::linearize;
+use flexlink::closed_loop::overrides::Override;
+use flexlink::io::scenario_file::load_with;
+use flexlink::io::staged::Existing;
 
 /// Arguments of `flexlink linearize`.
 #[derive(Debug, Args)]
@@ -32,7 +32,7 @@ pub struct LinearizeArgs {
 pub(super) fn linearize_cmd(a: &LinearizeArgs, s: &Session) -> Result<()> {
     let loaded = load_with(&a.scenario, &a.sets)?;
     let m = linearize(&loaded).with_context(|| format!("linearising {}", a.scenario.display()))?;
-    crate::io::linear::write(&m, &a.out, Existing::replace_if(a.force))?;
+    flexlink::io::linear::write(&m, &a.out, Existing::replace_if(a.force))?;
     outln!(
         "{}: {} states, inputs {}, outputs {}, discretised at {} s",
         a.scenario.display(),

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-use crate::closed_loop::interrupt::Interrupt;
+use flexlink::closed_loop::interrupt::Interrupt;
 
 mod calibrate;
 mod compare;
@@ -23,7 +23,7 @@ pub use calibrate::CalibrateArgs;
 pub use compare::CompareArgs;
 pub use completions::CompletionsArgs;
 pub use linearize::LinearizeArgs;
-pub use model::{BeamArgs, ModelCommand};
+pub use model::ModelCommand;
 pub use modes::ModesArgs;
 pub use plot::PlotArgs;
 pub use pulse::PulseArgs;

@@ -1,15 +1,15 @@
 //! `flexlink model beam`: a URDF for a hub and a strip of N rigid segments.
 
-use crate::io::staged::Existing;
+use flexlink::io::staged::Existing;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use crate::io::staged::write_atomically;
-use crate::plant::beam::{BeamSpec, Damping, Layout};
-use crate::plant::model::BeamProperties;
-use crate::plant::urdf::write_urdf;
+use flexlink::io::staged::write_atomically;
+use flexlink::plant::beam::{BeamSpec, Damping, Layout};
+use flexlink::plant::model::BeamProperties;
+use flexlink::plant::urdf::write_urdf;
 
 /// `flexlink model ...`
 #[derive(Debug, Subcommand)]

@@ -6,9 +6,9 @@ use super::output::outln;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::plant::model::HubCondition;
-use crate::plant::modes::{report, MeasureParams};
-use crate::plant::urdf::load_urdf;
+use flexlink::plant::model::HubCondition;
+use flexlink::plant::modes::{report, MeasureParams};
+use flexlink::plant::urdf::load_urdf;
 
 /// Arguments of `flexlink modes`.
 #[derive(Debug, Args)]

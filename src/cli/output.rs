@@ -31,6 +31,22 @@ pub fn note(args: std::fmt::Arguments) {
     let _ = e.write_fmt(args).and_then(|_| e.write_all(b"\n"));
 }
 
+/// What the command line adds to a library error it reports: the flag that does what the error says
+/// was not asked for.
+pub fn hint(e: &anyhow::Error) -> &'static str {
+    use flexlink::io::error::IoError;
+    use flexlink::studies::error::StudyError;
+    let exists = e.chain().any(|c| {
+        matches!(c.downcast_ref::<IoError>(), Some(IoError::Exists { .. }))
+            || matches!(c.downcast_ref::<StudyError>(), Some(StudyError::File(IoError::Exists { .. })))
+    });
+    if exists {
+        "; pass --force to overwrite it"
+    } else {
+        ""
+    }
+}
+
 /// Whether an error is a closed standard output (the reader went away).
 pub fn is_closed_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))

@@ -6,9 +6,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::Session;
-use crate::io::plot::{histogram_figure, run_figure, sweep_figure, write, Mark};
-use crate::io::runlog::read_run;
-use crate::io::staged::Existing;
+use flexlink::io::plot::{histogram_figure, run_figure, sweep_figure, write, Mark};
+use flexlink::io::runlog::read_run;
+use flexlink::io::staged::Existing;
 
 /// Arguments of `flexlink plot`.
 #[derive(Debug, Args)]
@@ -40,7 +40,7 @@ fn mark(s: &str) -> Result<Mark> {
 
 pub(super) fn plot(a: &PlotArgs, s: &Session) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.input.with_extension("svg"));
-    crate::io::plot::Format::of(&out)?;
+    flexlink::io::plot::Format::of(&out)?;
     let head = std::fs::read(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
     let is_sweep = head.starts_with(b"index,");
     let fig = if let (true, Some(m)) = (is_sweep, &a.histogram) {

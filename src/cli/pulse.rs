@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 
-use crate::plant::chain::{ChainParams, RapierChain};
-use crate::plant::lumped::LumpedModel;
-use crate::plant::modal::ModalStepper;
-use crate::plant::urdf::load_urdf;
+use flexlink::plant::chain::{ChainParams, RapierChain};
+use flexlink::plant::lumped::LumpedModel;
+use flexlink::plant::modal::ModalStepper;
+use flexlink::plant::urdf::load_urdf;
 
 /// Arguments of `flexlink pulse`.
 #[derive(Debug, Args)]

@@ -12,19 +12,17 @@ use clap::Args;
 
 use super::progress::{Milestone, Progress};
 use super::Session;
-use crate::closed_loop::metrics::Summary;
-use crate::closed_loop::overrides::Override;
-use crate::closed_loop::pil::{run_pil, PilOptions, PilReport, FAR_RAD};
-use crate::closed_loop::run::{run, Hooks};
-use crate::closed_loop::runlog::RunLog;
-use crate::closed_loop::sample::Recorder;
-use crate::closed_loop::scenario::Loaded;
-use crate::io::csv::CsvRecorder;
-use crate::io::live::{LiveOptions, LiveView};
-use crate::io::mcap::{McapRecorder, Profile, RunInfo};
-use crate::io::scenario_file::load_with;
-use crate::io::staged::Existing;
-use crate::studies::compare::{compare, Comparison};
+use flexlink::closed_loop::metrics::Summary;
+use flexlink::closed_loop::overrides::Override;
+use flexlink::closed_loop::pil::{run_pil, PilOptions, PilReport, FAR_RAD};
+use flexlink::closed_loop::run::{run, Hooks};
+use flexlink::closed_loop::scenario::Loaded;
+use flexlink::io::live::LiveOptions;
+use flexlink::io::mcap::Profile;
+use flexlink::io::outputs::{OutputSpec, Outputs};
+use flexlink::io::scenario_file::load_with;
+use flexlink::io::staged::Existing;
+use flexlink::studies::compare::{compare, Comparison};
 
 /// Arguments of `flexlink run`.
 #[derive(Debug, Args)]
@@ -100,82 +98,19 @@ impl RunArgs {
     }
 }
 
-/// The recorders a run writes through, staged until [`Outputs::commit`].
-struct Outputs {
-    mcap: Option<(PathBuf, McapRecorder)>,
-    csv: Option<CsvRecorder>,
-    live: Option<LiveView>,
-    /// The run's record, when it is compared with a logged one.
-    record: Option<RunLog>,
-}
-
-impl Outputs {
-    fn open(a: &RunArgs, loaded: &Loaded, s: &Session) -> Result<Self> {
-        let sc = &loaded.scenario;
-        let existing = Existing::replace_if(a.force);
-        let file = a.scenario.display().to_string();
-        let info = RunInfo { profile: a.profile, ..RunInfo::of(loaded, &file) };
-        let mcap = match a.mcap_path() {
-            Some(p) => {
-                let rec = McapRecorder::create(&p, existing, &loaded.model, &info, sc.output.scene_hz)?;
-                Some((p, rec))
-            }
-            None => None,
-        };
-        let csv = a.csv.as_ref().map(|p| CsvRecorder::create(p, existing)).transpose()?;
-        let live = match &a.live {
+impl RunArgs {
+    /// The outputs the arguments ask for.
+    fn outputs(&self, s: &Session) -> Result<OutputSpec> {
+        let live = match &self.live {
             Some(addr) => {
                 let (host, port) = LiveOptions::parse_addr(addr)?;
-                let o = LiveOptions {
-                    host,
-                    port,
-                    speed: a.speed,
-                    wait_secs: a.live_wait,
-                    scene_hz: sc.output.scene_hz,
-                    interrupt: s.interrupt.clone(),
-                };
-                Some(LiveView::start(&loaded.model, &o)?)
+                let interrupt = s.interrupt.clone();
+                Some(LiveOptions { host, port, speed: self.speed, wait_secs: self.live_wait, scene_hz: 0.0, interrupt })
             }
             None => None,
         };
-        // A run on a logged clock is compared with that log (read once, by the loading).
-        let record = loaded.replayed_log.as_ref().map(|_| RunLog::default());
-        Ok(Self { mcap, csv, live, record })
-    }
-
-    fn recorders(&mut self) -> Vec<&mut dyn Recorder> {
-        let mut r: Vec<&mut dyn Recorder> = Vec::new();
-        if let Some(l) = self.live.as_mut() {
-            r.push(l);
-        }
-        if let Some((_, m)) = self.mcap.as_mut() {
-            r.push(m);
-        }
-        if let Some(c) = self.csv.as_mut() {
-            r.push(c);
-        }
-        if let Some(rec) = self.record.as_mut() {
-            r.push(rec);
-        }
-        r
-    }
-
-    /// Moves the files into place; returns the MCAP's path.
-    fn commit(self) -> Result<Option<PathBuf>> {
-        if let Some(l) = self.live {
-            l.finish();
-        }
-        let path = match self.mcap {
-            Some((p, m)) => {
-                m.finish()?;
-                Some(p)
-            }
-            None => None,
-        };
-        if let Some(c) = self.csv {
-            c.finish()?;
-        }
-        Ok(path)
+        let existing = Existing::replace_if(self.force);
+        Ok(OutputSpec { mcap: self.mcap_path(), profile: self.profile, csv: self.csv.clone(), live, existing })
     }
 }
 
@@ -183,7 +118,7 @@ pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
     let loaded = load_with(&a.scenario, &a.overrides())?;
     let sc = &loaded.scenario;
     let file = a.scenario.display().to_string();
-    let mut outputs = Outputs::open(a, &loaded, s)?;
+    let mut outputs = Outputs::open(&loaded, &a.outputs(s)?)?;
     let started = std::time::Instant::now();
     let bar = Progress::new(format!("run {file}"), s.verbosity);
     let mut progress =

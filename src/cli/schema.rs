@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::output::text;
 use super::Session;
-use crate::io::staged::{write_atomically, Existing};
+use flexlink::io::staged::{write_atomically, Existing};
 
 /// Arguments of `flexlink schema`.
 #[derive(Debug, Args)]
@@ -24,7 +24,7 @@ pub struct SchemaArgs {
 }
 
 pub(super) fn schema(a: &SchemaArgs, s: &Session) -> Result<()> {
-    let json = crate::closed_loop::scenario::json_schema();
+    let json = flexlink::closed_loop::scenario::json_schema();
     match &a.out {
         Some(out) => {
             write_atomically(out, json.as_bytes(), Existing::replace_if(a.force))?;

@@ -10,11 +10,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::progress::{Milestone, Progress};
 use super::Session;
-use crate::io::scenario_file::load;
-use crate::io::staged::{write_atomically, Existing};
-use crate::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
-use crate::studies::sweep::{check_points, grid, run_points, Axis, Point};
-use crate::studies::table::{
+use flexlink::closed_loop::overrides::ELEMENTS_KEY;
+use flexlink::io::scenario_file::load;
+use flexlink::io::staged::{write_atomically, Existing};
+use flexlink::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
+use flexlink::studies::sweep::{check_points, grid, run_points, Axis, Point};
+use flexlink::studies::table::{
     check_shards, failed_rows, fingerprint, merge, row_indices, to_csv, to_markdown, ShardManifest,
 };
 
@@ -102,7 +103,7 @@ impl Plan {
                 bail!("--elements: element counts must be at least 1");
             }
             let values = a.elements.iter().map(|n| n.to_string()).collect();
-            axes.push(Axis { key: "model.elements".into(), values });
+            axes.push(Axis::new(ELEMENTS_KEY, values)?);
         }
         for s in &a.sets {
             axes.push(Axis::parse(s).context("--set")?);
@@ -112,7 +113,8 @@ impl Plan {
             Some("slurm") => Some(slurm_shard(&|k| std::env::var(k).ok())?),
             Some(s) => Some(parse_shard(s)?),
         };
-        let jitters: Vec<Jitter> = a.jitters.iter().map(|j| Jitter::parse(j)).collect::<Result<_>>()?;
+        let jitters: Vec<Jitter> =
+            a.jitters.iter().map(|j| Jitter::parse(j).context("--jitter")).collect::<Result<_>>()?;
         if a.runs == 0 {
             bail!("--runs must be at least 1");
         }

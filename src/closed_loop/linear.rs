@@ -6,7 +6,7 @@
 //! drive's torque appended when the drive has a lag. The inputs are `w = [u, tau]`: the command and
 //! a torque applied at the hub (a disturbance, or a controller that commands torque). The outputs are
 //! the hub angle, the tip deflection and the tangential tip acceleration at the accelerometer. What
-//! is left out is what is not linear: the driver's saturation, dead band and DAC quantisation, and
+//! is left out is what is not linear: the amplifier's saturation, dead band and DAC quantisation, and
 //! Coulomb friction and stiction; viscous friction and the drive's damping are in. A lumped-backend
 //! run with those parts switched off gives the discrete model's response to rounding.
 

@@ -2,6 +2,10 @@
 //! Carlo, calibration): an [`Override`] is a dotted key and a typed TOML value; it goes into the TOML
 //! document, and the result is loaded and checked like any scenario file.
 
+/// The scenario key of the element count: a model given by URDF has its own, so an override of
+/// it is refused there; sweeps take it as their outermost axis.
+pub const ELEMENTS_KEY: &str = "model.elements";
+
 /// The number at a dotted key of a TOML document.
 pub fn number_at(doc: &toml::Table, key: &str) -> Option<f64> {
     let parts: Vec<&str> = key.split('.').collect();
@@ -173,7 +177,7 @@ fn set(doc: &mut toml_edit::DocumentMut, o: &Override) -> Result<(), OverrideErr
         _ => return Err(not_a_table(path.last().copied().unwrap_or(""))),
     }
     // A model given by URDF cannot take an element count: say so plainly.
-    if key == "model.elements" && doc.get("model").and_then(|m| m.get("urdf")).is_some() {
+    if key == ELEMENTS_KEY && doc.get("model").and_then(|m| m.get("urdf")).is_some() {
         return Err(OverrideError::ElementsOfUrdf);
     }
     Ok(())

@@ -8,7 +8,7 @@
 use flexlink_controller::device::{control_step, Device};
 use flexlink_controller::{Command, Controller, Measurement, Real, Trajectory};
 
-use super::controllers::{build_controller, cast_command};
+use super::controllers::build_controller;
 use super::interrupt::Interrupt;
 use super::metrics::Summary;
 use super::sample::Recorder;
@@ -136,7 +136,7 @@ pub fn run_from<F: Real>(
         let cmd = source.command(&obs, &loaded.scenario.reference)?;
         weights.clear();
         weights.extend(source.weights().iter().map(|w| w.to_f64()));
-        sim.apply(Applied { u: cmd.u.to_f64(), command: &cast_command(&cmd), weights: &weights }, recorders)?;
+        sim.apply(Applied { u: cmd.u.to_f64(), command: &cmd.cast::<f64>(), weights: &weights }, recorders)?;
         let frac = obs.t_secs / duration;
         if frac - last_progress >= 0.01 {
             last_progress = frac;

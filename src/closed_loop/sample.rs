@@ -55,10 +55,28 @@ pub struct LoopSample {
     pub actuator: ActuatorOutput,
 }
 
+/// Why a recorder could not take a sample: which recorder, and its reason (a file it could not
+/// write, a writer thread that stopped). The reason is said in the message, once.
+#[derive(Debug, thiserror::Error)]
+#[error("{recorder}: {reason}")]
+pub struct RecordError {
+    /// The recorder (`MCAP`, `CSV`, `live view`, or a name of the caller's).
+    pub recorder: &'static str,
+    /// Why.
+    pub reason: Box<dyn std::error::Error + Send + Sync>,
+}
+
+impl RecordError {
+    /// A failure of `recorder` for `reason`.
+    pub fn new(recorder: &'static str, reason: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self { recorder, reason: reason.into() }
+    }
+}
+
 /// Something that watches the run. Recorders only observe.
 pub trait Recorder {
     /// Called once per control sample, in time order.
-    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()>;
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError>;
 
     /// Whether this recorder reads [`LoopSample::truth`]: the full state is formed for it at every
     /// sample (O(N^2) on the lumped backend, three vectors allocated), so a recorder that reads

@@ -16,7 +16,7 @@
 use std::borrow::Borrow;
 use std::time::Instant;
 
-use flexlink_controller::{Command, Estimates, Measurement, ParamError, Real, Reference, Terms};
+use flexlink_controller::{Command, Estimates, Measurement, ParamError, Real, Reference};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -26,7 +26,7 @@ use super::metrics::{Metrics, Summary};
 use super::sample::{LoopSample, Recorder, SensorSample, Truth};
 use super::scenario::{Backend, Loaded, Scenario};
 use super::sensors::AccelAxis;
-use crate::plant::backend::{Axis, InStep, PlantError, Reads, StepStart, TipAxes};
+use crate::plant::backend::{Axis, InStep, PlantError, StepStart, TipAxes};
 use crate::plant::lumped::LumpedModel;
 use crate::plant::Plant;
 
@@ -49,8 +49,8 @@ pub enum RunError {
         reason: String,
     },
     /// A recorder failed.
-    #[error("recording: {0:#}")]
-    Record(anyhow::Error),
+    #[error("recording: {0}")]
+    Record(#[from] crate::closed_loop::sample::RecordError),
     /// The command given at a control sample was refused.
     #[error("at t = {time_secs:.6} s the command {value} was refused: {reason}")]
     Command {
@@ -79,30 +79,7 @@ pub enum RunError {
     Target(String),
 }
 
-/// The plant's true hub and tip at a control sample: for metrics and for the user, never for the
-/// controller.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TrueSample {
-    /// Hub angle (rad).
-    pub hub_angle_rad: f64,
-    /// Hub rate (rad/s).
-    pub hub_rate_radps: f64,
-    /// Tip deflection from the hub's line (m).
-    pub tip_deflection_m: f64,
-    /// Tangential acceleration at the accelerometer (m/s^2).
-    pub tip_accel_mps2: f64,
-}
-
-impl From<Reads> for TrueSample {
-    fn from(r: Reads) -> Self {
-        Self {
-            hub_angle_rad: r.hub_angle_rad,
-            hub_rate_radps: r.hub_rate_radps,
-            tip_deflection_m: r.deflection_m,
-            tip_accel_mps2: r.tangential_mps2,
-        }
-    }
-}
+pub use crate::plant::backend::TrueSample;
 
 /// One control sample, as the loop stops at it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -144,21 +121,13 @@ pub struct Applied<'a> {
 /// The record of a command from a controller that reports no terms: the command itself, and the
 /// sensor outputs as the angle and acceleration it used.
 pub fn bare_command(u: f64, obs: &Observation, dt_secs: f64) -> Command<f64> {
-    Command {
-        u,
-        u_unlimited: u,
-        saturated: false,
-        status: flexlink_controller::Status::Ok,
-        terms: Terms {
-            estimates: Estimates {
-                dt_secs,
-                theta_rad: obs.sensors.hub_angle_rad,
-                tip_accel_mps2: obs.sensors.tip_accel_mps2,
-                ..Estimates::default()
-            },
-            ..Terms::default()
-        },
-    }
+    let estimates = Estimates {
+        dt_secs,
+        theta_rad: obs.sensors.hub_angle_rad,
+        tip_accel_mps2: obs.sensors.tip_accel_mps2,
+        ..Estimates::default()
+    };
+    Command::bare(u, estimates)
 }
 
 /// Everything one run holds but the scenario: plant, actuator, sensors' held outputs, clock, random
@@ -415,10 +384,10 @@ impl State {
                     Some("non-finite state".to_string())
                 } else if r.hub_rate_radps.abs() > 1e4 {
                     Some(format!("hub rate {:.3e} rad/s", r.hub_rate_radps))
-                } else if r.deflection_m.is_nan() || r.deflection_m.abs() > self.reach_m {
+                } else if r.tip_deflection_m.is_nan() || r.tip_deflection_m.abs() > self.reach_m {
                     Some(format!(
                         "tip deflection {:.3e} m beyond the link's reach: the linear model left its range",
-                        r.deflection_m
+                        r.tip_deflection_m
                     ))
                 } else {
                     None
@@ -441,7 +410,7 @@ impl State {
         let reads = self.plant.reads();
         let sensors = self.read_sensors(sc, t_ns, reads.hub_angle_rad);
         let reference = sc.reference.sample::<f64>(sensors.timestamp_us as f64 * 1e-6);
-        Ok(Observation { t_secs: t, sensors, reference, truth: reads.into() })
+        Ok(Observation { t_secs: t, sensors, reference, truth: reads })
     }
 
     /// The command of a control sample to the actuator (now or after the latency), the truth to

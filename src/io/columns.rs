@@ -4,10 +4,10 @@
 //! are a column of rows; text (the command's status) is a column of category codes with the
 //! categories beside it.
 
-use anyhow::{bail, Result};
+use super::error::{IoError, Result};
 
 use super::topics::{ActuatorMsg, Cell, ControlMsg, ReferenceMsg, SensorsMsg, StateMsg};
-use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 
 /// One column's values.
 #[derive(Clone, Debug, PartialEq)]
@@ -65,7 +65,9 @@ impl Columns {
             };
             self.columns.push((name(), data));
         }
-        let Some((name, data)) = self.columns.get_mut(i) else { bail!("a sample with more fields than the first") };
+        let Some((name, data)) = self.columns.get_mut(i) else {
+            return Err(IoError::content("the run's columns", None, "a sample with more fields than the first"));
+        };
         match (data, cell) {
             (ColumnData::Numbers(v), Cell::Number(x)) => v.push(x),
             (ColumnData::Rows { width, values }, Cell::Numbers(x)) if x.len() == *width => values.extend_from_slice(x),
@@ -79,7 +81,10 @@ impl Columns {
                 };
                 codes.push(code as u32);
             }
-            _ => bail!("column {name}: a sample of another shape than the first"),
+            _ => {
+                let reason = format!("column {name}: a sample of another shape than the first");
+                return Err(IoError::content("the run's columns", None, reason));
+            }
         }
         Ok(())
     }
@@ -90,7 +95,14 @@ impl Recorder for Columns {
         self.keep
     }
 
-    fn record(&mut self, s: &LoopSample) -> Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
+        self.take(s).map_err(|e| RecordError::new("columns", e))
+    }
+}
+
+impl Columns {
+    /// Adds a sample's every field.
+    fn take(&mut self, s: &LoopSample) -> Result<()> {
         if !self.keep {
             return Ok(());
         }

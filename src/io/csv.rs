@@ -4,10 +4,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use anyhow::Result;
-
+use super::error::{IoError, Result};
 use super::staged::{Existing, Staged};
-use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 
 /// The paper's 10-column log: time, desired and actual hub angle, error (`desired - actual`),
 /// desired and estimated velocity, desired and estimated acceleration, tip acceleration, control.
@@ -18,6 +17,7 @@ use crate::closed_loop::sample::{LoopSample, Recorder};
 pub struct CsvRecorder {
     out: BufWriter<File>,
     staged: Option<Staged>,
+    path: std::path::PathBuf,
 }
 
 /// The CSV header.
@@ -27,14 +27,14 @@ impl CsvRecorder {
     /// Opens `path` through a temporary file.
     pub fn create(path: &Path, existing: Existing) -> Result<Self> {
         let staged = Staged::new(path, existing)?;
-        let mut out = BufWriter::new(File::create(staged.path())?);
-        writeln!(out, "{CSV_HEADER}")?;
-        Ok(Self { out, staged: Some(staged) })
+        let mut out = BufWriter::new(File::create(staged.path()).map_err(IoError::write(path))?);
+        writeln!(out, "{CSV_HEADER}").map_err(IoError::write(path))?;
+        Ok(Self { out, staged: Some(staged), path: path.to_path_buf() })
     }
 
     /// Flushes and moves the file into place.
     pub fn finish(mut self) -> Result<()> {
-        self.out.flush()?;
+        self.out.flush().map_err(IoError::write(&self.path))?;
         if let Some(s) = self.staged.take() {
             s.commit()?;
         }
@@ -43,7 +43,7 @@ impl CsvRecorder {
 }
 
 impl Recorder for CsvRecorder {
-    fn record(&mut self, s: &LoopSample) -> Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
         let r = &s.reference;
         let e = &s.command.terms.estimates;
         let th = e.theta_rad;
@@ -60,8 +60,8 @@ impl Recorder for CsvRecorder {
             e.theta_ddot_radps2,
             e.tip_accel_mps2,
             s.command.u
-        )?;
-        Ok(())
+        )
+        .map_err(|e| RecordError::new("CSV", IoError::Write { path: self.path.clone(), reason: e }))
     }
 
     fn reads_truth(&self) -> bool {

@@ -7,7 +7,7 @@
 use std::io::{Cursor, Write as _};
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use super::error::{IoError, Result};
 use nalgebra::DMatrix;
 
 use super::staged::{write_atomically, Existing};
@@ -76,10 +76,11 @@ pub fn to_npz(m: &LinearModel) -> Result<Vec<u8>> {
         ("outputs", npy_strings(&m.outputs)),
     ];
     for (name, bytes) in arrays {
-        zip.start_file(format!("{name}.npy"), options)?;
-        zip.write_all(&bytes)?;
+        let encode = |e: &dyn std::fmt::Display| IoError::Encode { what: "the .npz archive", reason: e.to_string() };
+        zip.start_file(format!("{name}.npy"), options).map_err(|e| encode(&e))?;
+        zip.write_all(&bytes).map_err(|e| encode(&e))?;
     }
-    Ok(zip.finish()?.into_inner())
+    Ok(zip.finish().map_err(|e| IoError::Encode { what: "the .npz archive", reason: e.to_string() })?.into_inner())
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -89,11 +90,12 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 /// The model as JSON: `{"A": [[..]], .., "Ad": .., "dt_secs", "states", "inputs", "outputs"}`.
 pub fn to_json(m: &LinearModel) -> Result<String> {
     let (c, d) = (&m.continuous, &m.discrete);
-    Ok(serde_json::to_string_pretty(&serde_json::json!({
+    serde_json::to_string_pretty(&serde_json::json!({
         "A": rows(&c.a), "B": rows(&c.b), "C": rows(&c.c), "D": rows(&c.d),
         "Ad": rows(&d.a), "Bd": rows(&d.b), "Cd": rows(&d.c), "Dd": rows(&d.d),
         "dt_secs": m.dt_secs, "states": m.states, "inputs": m.inputs, "outputs": m.outputs,
-    }))?)
+    }))
+    .map_err(|e| IoError::Encode { what: "the linear model as JSON", reason: e.to_string() })
 }
 
 /// Writes the model to `path`, `.npz` or `.json` by its extension.
@@ -101,7 +103,10 @@ pub fn write(m: &LinearModel, path: &Path, existing: Existing) -> Result<()> {
     let bytes = match path.extension().and_then(|e| e.to_str()) {
         Some("npz") => to_npz(m)?,
         Some("json") => to_json(m)?.into_bytes(),
-        _ => bail!("{}: the linear model is written as .npz or .json; name the file so", path.display()),
+        _ => {
+            let expected = "the linear model is written as .npz or .json; name the file so";
+            return Err(IoError::Name { path: path.to_path_buf(), expected });
+        }
     };
-    write_atomically(path, &bytes, existing).with_context(|| format!("writing {}", path.display()))
+    write_atomically(path, &bytes, existing)
 }

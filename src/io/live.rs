@@ -12,14 +12,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context as _, Result};
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::websocket::{Capability, ChannelView, Client, ServerListener};
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
 
+use super::error::{IoError, Result};
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
 use crate::closed_loop::interrupt::Interrupt;
-use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 use crate::plant::model::LinkModel;
 
 /// How a live view is served.
@@ -51,7 +51,11 @@ impl LiveOptions {
             Some((h, p)) => (if h.is_empty() { "127.0.0.1" } else { h }, p),
             None => ("127.0.0.1", addr),
         };
-        let port: u16 = port.parse().with_context(|| format!("--live {addr}: the port must be a number 0-65535"))?;
+        let port: u16 = port.parse().map_err(|_| IoError::Value {
+            what: "live view address",
+            value: addr.to_string(),
+            reason: "the port must be a number 0-65535",
+        })?;
         Ok((host.trim_matches(['[', ']']).to_string(), port))
     }
 }
@@ -86,10 +90,12 @@ impl LiveView {
     /// Starts the server with every channel advertised and, if asked, waits for a subscription.
     pub fn start(model: &LinkModel, o: &LiveOptions) -> Result<Self> {
         if !(o.speed.is_finite() && o.speed > 0.0) {
-            bail!("--speed {}: must be a positive number (1 is real time)", o.speed);
+            let reason = "must be a positive number (1 is real time)";
+            return Err(IoError::Value { what: "live view speed", value: o.speed.to_string(), reason });
         }
         if !(o.wait_secs.is_finite() && o.wait_secs >= 0.0) {
-            bail!("--live-wait {}: must be zero or more seconds", o.wait_secs);
+            let reason = "must be zero or more seconds";
+            return Err(IoError::Value { what: "live view wait", value: o.wait_secs.to_string(), reason });
         }
         // A context of its own: nothing else in the process publishes into this server.
         let ctx = Context::new();
@@ -102,7 +108,7 @@ impl LiveView {
                 .message_encoding("json")
                 .schema(Schema::new(name, "jsonschema", schema))
                 .build_raw()
-                .with_context(|| format!("advertising {topic}"))?;
+                .map_err(|e| IoError::Live { reason: format!("advertising {topic}: {e}") })?;
             json.insert(topic, ch);
         }
         let subs = Arc::new(Subscriptions::default());
@@ -113,7 +119,7 @@ impl LiveView {
             .listener(subs.clone())
             .context(&ctx)
             .start_blocking()
-            .with_context(|| format!("starting the live view on {}:{}", o.host, o.port))?;
+            .map_err(|e| IoError::Live { reason: format!("starting on {}:{}: {e}", o.host, o.port) })?;
         let port = server.port();
         let _ = writeln!(
             std::io::stderr(),
@@ -170,7 +176,7 @@ impl LiveView {
 }
 
 impl Recorder for LiveView {
-    fn record(&mut self, s: &LoopSample) -> Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
         self.pace(s.t_secs);
         let ns = sample_ns(s);
         let meta = PartialMetadata { log_time: Some(ns) };
@@ -178,7 +184,8 @@ impl Recorder for LiveView {
         json_messages(s, &mut self.buf, |topic, data| {
             json[topic].log_with_meta(data, meta);
             Ok(())
-        })?;
+        })
+        .map_err(|e| RecordError::new("live view", e))?;
         if self.grid.due(ns) {
             let (tf, scene) = scene_messages(&self.model, ns, &s.truth.q);
             self.tf.log_with_meta(&tf, meta);

@@ -9,16 +9,16 @@
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use super::error::{IoError, Result};
 use super::ros2;
 use super::staged::{Existing, Staged};
 use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
-use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 use crate::closed_loop::scenario::Loaded;
 use crate::plant::model::LinkModel;
 use crate::plant::urdf::write_urdf;
-use anyhow::{bail, Context, Result};
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::Encode;
 
@@ -49,7 +49,8 @@ impl McapRecorder {
                 }
             }
             Ok(writer)
-        })?;
+        });
+        let worker = worker.map_err(IoError::write(path))?;
         Ok(Self { tx: Some(tx), worker: Some(worker), batch: Vec::with_capacity(MCAP_BATCH) })
     }
 
@@ -60,10 +61,10 @@ impl McapRecorder {
     }
 
     /// The worker's error, once it has stopped.
-    fn stopped(&mut self) -> anyhow::Error {
+    fn stopped(&mut self) -> IoError {
         match self.join() {
             Err(e) => e,
-            Ok(_) => anyhow::anyhow!("the MCAP writer stopped"),
+            Ok(_) => IoError::Writer { writer: "MCAP", reason: "stopped" },
         }
     }
 
@@ -71,8 +72,8 @@ impl McapRecorder {
     fn join(&mut self) -> Result<McapWriter> {
         self.tx = None;
         match self.worker.take() {
-            Some(w) => w.join().map_err(|_| anyhow::anyhow!("the MCAP writer thread panicked"))?,
-            None => bail!("the MCAP writer has already stopped"),
+            Some(w) => w.join().map_err(|_| IoError::Writer { writer: "MCAP", reason: "thread panicked" })?,
+            None => Err(IoError::Writer { writer: "MCAP", reason: "has already stopped" }),
         }
     }
 
@@ -86,10 +87,10 @@ impl McapRecorder {
 }
 
 impl Recorder for McapRecorder {
-    fn record(&mut self, s: &LoopSample) -> Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
         self.batch.push(s.clone());
         if self.batch.len() >= MCAP_BATCH && !self.send_batch() {
-            return Err(self.stopped());
+            return Err(RecordError::new("MCAP", self.stopped()));
         }
         Ok(())
     }
@@ -106,6 +107,7 @@ impl Drop for McapRecorder {
 struct McapWriter {
     writer: mcap::Writer<BufWriter<File>>,
     staged: Option<Staged>,
+    path: PathBuf,
     channels: BTreeMap<&'static str, u16>,
     seq: u32,
     grid: SceneGrid,
@@ -172,7 +174,10 @@ fn register_channels(
                 ("/tf", FrameTransforms::get_schema(), FrameTransforms::get_message_encoding()),
                 ("/scene", SceneUpdate::get_schema(), SceneUpdate::get_message_encoding()),
             ] {
-                let schema = schema.context("the Foxglove SDK gives its messages a schema")?;
+                let schema = schema.ok_or(IoError::Encode {
+                    what: "the MCAP's schemas",
+                    reason: "the Foxglove SDK gave a message no schema".into(),
+                })?;
                 let sid = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
                 let cid = writer.add_channel(sid, topic, &encoding, &BTreeMap::new())?;
                 channels.insert(topic, cid);
@@ -194,7 +199,7 @@ impl McapWriter {
     /// and attachments.
     fn create(path: &Path, existing: Existing, model: &LinkModel, info: &RunInfo, scene_hz: f64) -> Result<Self> {
         let staged = Staged::new(path, existing)?;
-        let file = File::create(staged.path()).with_context(|| format!("creating {}", staged.path().display()))?;
+        let file = File::create(staged.path()).map_err(IoError::write(path))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
@@ -241,6 +246,7 @@ impl McapWriter {
         let mut this = Self {
             writer,
             staged: Some(staged),
+            path: path.to_path_buf(),
             channels,
             seq: 0,
             grid: SceneGrid::new(scene_hz),
@@ -272,10 +278,12 @@ impl McapWriter {
         let (tf, scene) = scene_messages(&self.model, ns, q);
         let mut buf = std::mem::take(&mut self.buf);
         buf.clear();
-        tf.encode(&mut buf)?;
+        let encode =
+            |e: &dyn std::fmt::Display| IoError::Encode { what: "the 3D view's messages", reason: e.to_string() };
+        tf.encode(&mut buf).map_err(|e| encode(&e))?;
         self.put("/tf", ns, &buf)?;
         buf.clear();
-        scene.encode(&mut buf)?;
+        scene.encode(&mut buf).map_err(|e| encode(&e))?;
         self.put("/scene", ns, &buf)?;
         self.buf = buf;
         Ok(())
@@ -283,10 +291,10 @@ impl McapWriter {
 
     /// Writes the summary section and moves the file into place.
     fn finish(self) -> Result<()> {
-        let McapWriter { mut writer, staged, .. } = self;
+        let McapWriter { mut writer, staged, path, .. } = self;
         writer.finish()?;
         let mut inner = writer.into_inner();
-        inner.flush()?;
+        inner.flush().map_err(IoError::write(&path))?;
         drop(inner);
         if let Some(s) = staged {
             s.commit()?;

@@ -4,18 +4,18 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use super::error::{IoError, Result};
 
 use super::topics::{ControlMsg, ReferenceMsg, StateMsg};
-use crate::closed_loop::runlog::{RunLog, TipAccelUnit, TruthColumns};
+use crate::closed_loop::runlog::{RunLog, TipAccel, TruthColumns};
 
 /// Reads a run: an MCAP written by `flexlink run`, or a 10-column log (CSV or whitespace
 /// separated: time, desired and actual angle, error, desired and estimated velocity, desired and
 /// estimated acceleration, tip acceleration, control).
 pub fn read_run(path: &Path) -> Result<RunLog> {
-    let data = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let data = std::fs::read(path).map_err(IoError::read(path))?;
     if data.starts_with(b"\x89MCAP") {
-        read_mcap(&data).with_context(|| format!("{}", path.display()))
+        read_mcap(&data).map_err(|e| IoError::content(path.display().to_string(), None, e.to_string()))
     } else {
         read_log(&String::from_utf8_lossy(&data), &path.display().to_string())
     }
@@ -52,8 +52,9 @@ fn mcap_messages(data: &[u8], mut each: impl FnMut(&str, &str, u64, &[u8]) -> Re
                     channels.insert(c.id, (c.topic, c.message_encoding));
                 }
                 Record::Message { header, data } => {
-                    let (topic, encoding) =
-                        channels.get(&header.channel_id).context("a message on a channel the file never announced")?;
+                    let (topic, encoding) = channels.get(&header.channel_id).ok_or_else(|| {
+                        IoError::content("the MCAP", None, "a message on a channel the file never announced")
+                    })?;
                     each(topic, encoding, header.log_time, &data)?;
                 }
                 _ => {}
@@ -72,14 +73,15 @@ pub fn read_mcap(data: &[u8]) -> Result<RunLog> {
         if encoding != "json" {
             return Ok(());
         }
-        let v: serde_json::Value = serde_json::from_slice(bytes)?;
+        let v: serde_json::Value = serde_json::from_slice(bytes)
+            .map_err(|e| IoError::content(format!("the message on {topic}"), None, e.to_string()))?;
         match topic {
             "/reference" => {
                 let m = ReferenceMsg::from_json(&v)?;
-                log.t.push(log_time as f64 * 1e-9);
-                log.theta_d.push(m.theta_d_rad);
-                log.vel_d.push(m.theta_d_dot_radps);
-                log.acc_d.push(m.theta_d_ddot_radps2);
+                log.time_s.push(log_time as f64 * 1e-9);
+                log.reference_rad.push(m.theta_d_rad);
+                log.reference_radps.push(m.theta_d_dot_radps);
+                log.reference_radps2.push(m.theta_d_ddot_radps2);
             }
             "/state" => {
                 let m = StateMsg::from_json(&v)?;
@@ -91,19 +93,23 @@ pub fn read_mcap(data: &[u8]) -> Result<RunLog> {
             "/control" => {
                 // The angle and acceleration the controller used, as the 10-column log has them.
                 let m = ControlMsg::from_json(&v)?;
-                log.theta.push(m.est_theta_rad);
+                log.hub_angle_rad.push(m.est_theta_rad);
                 log.tip_accel.push(m.est_tip_accel_mps2);
-                log.u.push(m.u);
-                log.vel_est.push(m.est_theta_dot_radps);
-                log.acc_est.push(m.est_theta_ddot_radps2);
+                log.command_u.push(m.u);
+                log.hub_rate_est_radps.push(m.est_theta_dot_radps);
+                log.hub_accel_est_radps2.push(m.est_theta_ddot_radps2);
             }
             _ => {}
         }
         Ok(())
     })?;
-    let n = log.t.len();
-    if n == 0 || [log.theta.len(), log.u.len(), truth.hub_angle_rad.len()].iter().any(|&l| l != n) {
-        bail!("not a complete flexlink run MCAP (topics /reference, /state, /control)");
+    let n = log.time_s.len();
+    if n == 0 || [log.hub_angle_rad.len(), log.command_u.len(), truth.hub_angle_rad.len()].iter().any(|&l| l != n) {
+        return Err(IoError::content(
+            "the MCAP",
+            None,
+            "not a complete flexlink run MCAP (topics /reference, /state, /control)",
+        ));
     }
     log.truth = Some(truth);
     Ok(log)
@@ -113,7 +119,7 @@ pub fn read_mcap(data: &[u8]) -> Result<RunLog> {
 pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
     // The paper's logs have no header and their tip acceleration is the law's `a`; flexlink's own
     // CSV names its ninth column `tip_accel_mps2`.
-    let mut log = RunLog { tip_accel_unit: TipAccelUnit::PerArm, ..RunLog::default() };
+    let mut log = RunLog { tip_accel: TipAccel::PerArmRadps2(Vec::new()), ..RunLog::default() };
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -124,38 +130,39 @@ pub fn read_log(text: &str, file: &str) -> Result<RunLog> {
         let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
         let nums = match nums {
             Ok(v) => v,
-            Err(_) if log.t.is_empty() => {
+            Err(_) if log.time_s.is_empty() => {
                 // A header line.
                 if cols.get(8) == Some(&"tip_accel_mps2") {
-                    log.tip_accel_unit = TipAccelUnit::MetresPerSecond2;
+                    log.tip_accel = TipAccel::Mps2(Vec::new());
                 }
                 continue;
             }
-            Err(_) => bail!("{file}:{}: not a number in {line:?}", n + 1),
+            Err(_) => return Err(IoError::content(file, Some(n + 1), format!("not a number in {line:?}"))),
         };
         if nums.len() != 10 {
-            bail!("{file}:{}: expected 10 columns, found {}", n + 1, nums.len());
+            return Err(IoError::content(file, Some(n + 1), format!("expected 10 columns, found {}", nums.len())));
         }
         if nums.iter().any(|v| !v.is_finite()) {
-            bail!("{file}:{}: a value is NaN or infinite", n + 1);
+            return Err(IoError::content(file, Some(n + 1), "a value is NaN or infinite"));
         }
-        if let Some(&last) = log.t.last() {
+        if let Some(&last) = log.time_s.last() {
             if nums[0] <= last {
-                bail!("{file}:{}: time {} does not increase (previous {last})", n + 1, nums[0]);
+                let reason = format!("time {} does not increase (previous {last})", nums[0]);
+                return Err(IoError::content(file, Some(n + 1), reason));
             }
         }
-        log.t.push(nums[0]);
-        log.theta_d.push(nums[1]);
-        log.theta.push(nums[2]);
-        log.vel_d.push(nums[4]);
-        log.vel_est.push(nums[5]);
-        log.acc_d.push(nums[6]);
-        log.acc_est.push(nums[7]);
+        log.time_s.push(nums[0]);
+        log.reference_rad.push(nums[1]);
+        log.hub_angle_rad.push(nums[2]);
+        log.reference_radps.push(nums[4]);
+        log.hub_rate_est_radps.push(nums[5]);
+        log.reference_radps2.push(nums[6]);
+        log.hub_accel_est_radps2.push(nums[7]);
         log.tip_accel.push(nums[8]);
-        log.u.push(nums[9]);
+        log.command_u.push(nums[9]);
     }
-    if log.t.len() < 2 {
-        bail!("{file}: fewer than two samples");
+    if log.time_s.len() < 2 {
+        return Err(IoError::content(file, None, "fewer than two samples"));
     }
     Ok(log)
 }

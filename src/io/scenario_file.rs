@@ -73,7 +73,7 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
         let log = dir.join(log);
         let run = super::runlog::read_run(&log)
             .map_err(|e| invalid(&path.display().to_string(), "timing.replay_log", format!("{e:#}")))?;
-        loaded.replay(&run.t);
+        loaded.replay(&run.time_s);
         loaded.replayed_log = Some((log, std::sync::Arc::new(run)));
     }
     Ok(loaded)

@@ -5,19 +5,20 @@
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use super::error::{IoError, Result};
 
 /// What to do with a file already at an output's path.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Existing {
     /// Refuse to write (the user's file is kept).
     Refuse,
-    /// Replace it when the new file is complete (`--force`).
+    /// Replace it when the new file is complete.
     Replace,
 }
 
 impl Existing {
-    /// `Replace` when the user passed `--force`: where a flag becomes this type.
+    /// `Replace` when the user asked to replace outputs (`--force`, `force=True`): where a flag becomes
+    /// this type.
     #[allow(clippy::fn_params_excessive_bools, reason = "the boundary from a command-line flag")]
     pub fn replace_if(force: bool) -> Self {
         if force {
@@ -40,13 +41,16 @@ impl Staged {
     /// Prepares to write `target`; an existing file is refused or replaced as `existing` says.
     pub fn new(target: &Path, existing: Existing) -> Result<Self> {
         if target.exists() && existing == Existing::Refuse {
-            bail!("{} exists; pass --force to overwrite it", target.display());
+            return Err(IoError::Exists { path: target.to_path_buf() });
         }
         let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         if !dir.is_dir() {
-            bail!("{}: the folder {} does not exist", target.display(), dir.display());
+            return Err(IoError::NoFolder { path: target.to_path_buf(), folder: dir.to_path_buf() });
         }
-        let name = target.file_name().context("output path has no file name")?.to_string_lossy();
+        let name = target
+            .file_name()
+            .ok_or(IoError::Name { path: target.to_path_buf(), expected: "an output needs a file name" })?
+            .to_string_lossy();
         clean_stale(dir, &name);
         let tmp = dir.join(format!(".{name}.partial-{}-{}", host(), std::process::id()));
         Ok(Self { tmp, target: target.to_path_buf(), done: false })
@@ -59,8 +63,7 @@ impl Staged {
 
     /// Moves the finished file into place.
     pub fn commit(mut self) -> Result<()> {
-        std::fs::rename(&self.tmp, &self.target)
-            .with_context(|| format!("renaming {} to {}", self.tmp.display(), self.target.display()))?;
+        std::fs::rename(&self.tmp, &self.target).map_err(IoError::write(&self.target))?;
         self.done = true;
         Ok(())
     }
@@ -126,6 +129,6 @@ fn clean_stale(dir: &Path, name: &str) {
 /// `force`.
 pub fn write_atomically(path: &Path, bytes: &[u8], existing: Existing) -> Result<()> {
     let staged = Staged::new(path, existing)?;
-    std::fs::write(staged.path(), bytes).with_context(|| format!("writing {}", staged.path().display()))?;
+    std::fs::write(staged.path(), bytes).map_err(IoError::write(path))?;
     staged.commit()
 }

@@ -5,7 +5,7 @@
 
 use std::borrow::Cow;
 
-use anyhow::{Context as _, Result};
+use super::error::{IoError, Result};
 use serde::Serialize;
 use serde_json::json;
 
@@ -143,8 +143,11 @@ macro_rules! message {
             /// Reads a message back; the error names the first field missing or of another type.
             pub fn from_json(v: &serde_json::Value) -> Result<Self> {
                 Ok(Self {
-                    $($field: <$ty as Field>::from_json(&v[stringify!($field)])
-                        .with_context(|| format!("{}: field `{}` missing or not {}", $title, stringify!($field), <$ty as Field>::JSON_TYPE))?,)*
+                    $($field: <$ty as Field>::from_json(&v[stringify!($field)]).ok_or(IoError::Message {
+                        topic: $title,
+                        field: stringify!($field),
+                        expected: <$ty as Field>::JSON_TYPE,
+                    })?,)*
                 })
             }
         }
@@ -261,7 +264,7 @@ message! {
 }
 
 message! {
-    /// `/actuator`: the driver, the drive and friction over the last physics step.
+    /// `/actuator`: the amplifier, the drive and friction over the last physics step.
     ActuatorMsg = "flexlink.Actuator" {
         /// Driver output (command units).
         voltage_v: f64,
@@ -457,7 +460,8 @@ fn emit<T: Serialize>(
     msg: &T,
 ) -> Result<()> {
     buf.clear();
-    serde_json::to_writer(&mut *buf, msg)?;
+    serde_json::to_writer(&mut *buf, msg)
+        .map_err(|e| IoError::Encode { what: "a message as JSON", reason: e.to_string() })?;
     put(topic, buf)
 }
 

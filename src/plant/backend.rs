@@ -77,17 +77,18 @@ pub struct InStep {
     pub accel_mps2: f64,
 }
 
-/// What a control sample reads of the plant, in one pass.
+/// The truth at a control sample, as the loop reads it of the plant in one pass (and as a `Sim`'s
+/// caller and Python see it): the one type of this concept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Reads {
+pub struct TrueSample {
     /// Hub angle (rad).
     pub hub_angle_rad: f64,
     /// Hub rate (rad/s).
     pub hub_rate_radps: f64,
-    /// Tip deflection (m).
-    pub deflection_m: f64,
-    /// Tangential acceleration at the sensor (m/s^2).
-    pub tangential_mps2: f64,
+    /// Tip deflection from the hub's line (m).
+    pub tip_deflection_m: f64,
+    /// Tangential acceleration at the accelerometer (m/s^2).
+    pub tip_accel_mps2: f64,
 }
 
 /// A simulation backend and the reads the loop makes of it.
@@ -246,23 +247,24 @@ impl Plant {
     }
 
     /// The hub angle and rate and the tip's deflection and tangential acceleration now.
-    pub fn reads(&mut self) -> Reads {
+    pub fn reads(&mut self) -> TrueSample {
         match (&mut self.engine, &self.lumped_rows) {
             (Engine::Rapier(c), _) => {
                 let s = c.state();
                 let tip = self.planar.tip_inset(&s.q, &s.qd, &s.qdd, self.inset_m);
-                Reads {
+                TrueSample {
                     hub_angle_rad: s.q[0] + self.hub_offset_rad,
                     hub_rate_radps: s.qd[0],
-                    deflection_m: tip.deflection_m,
-                    tangential_mps2: tip.tangential_mps2,
+                    tip_deflection_m: tip.deflection_m,
+                    tip_accel_mps2: tip.tangential_mps2,
                 }
             }
             (Engine::Lumped(l), Some(rows)) => {
                 let (a, r) = l.hub_rows();
                 let [hub_angle_rad, hub_rate_radps, d, tangential_mps2] =
                     l.outputs([a, r, &rows.deflection, &rows.tangential]);
-                Reads { hub_angle_rad, hub_rate_radps, deflection_m: rows.tip.deflection_rest_m + d, tangential_mps2 }
+                let tip_deflection_m = rows.tip.deflection_rest_m + d;
+                TrueSample { hub_angle_rad, hub_rate_radps, tip_deflection_m, tip_accel_mps2: tangential_mps2 }
             }
             (Engine::Lumped(_), None) => unreachable!("a lumped plant has its rows"),
         }

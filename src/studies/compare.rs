@@ -1,7 +1,7 @@
 //! Two runs side by side: the ITAE of each (from the hub angle the controller used, as a log has it)
 //! and the RMS difference of their hub angles over their common time.
 
-use anyhow::{bail, Result};
+use super::error::{Result, StudyError};
 
 use crate::closed_loop::runlog::RunLog;
 use crate::io::plot::{comparison_figure, Figure};
@@ -37,14 +37,14 @@ fn interp(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
 pub fn compare(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str) -> Result<Comparison> {
     let mut diff_t = Vec::new();
     let mut diff = Vec::new();
-    for (i, &t) in a.t.iter().enumerate() {
-        if let Some(tb) = interp(&b.t, &b.theta, t) {
+    for (i, &t) in a.time_s.iter().enumerate() {
+        if let Some(tb) = interp(&b.time_s, &b.hub_angle_rad, t) {
             diff_t.push(t);
-            diff.push(a.theta[i] - tb);
+            diff.push(a.hub_angle_rad[i] - tb);
         }
     }
     if diff.is_empty() {
-        bail!("{name_a} and {name_b} do not overlap in time");
+        return Err(StudyError::Nothing { what: "compare", reason: "the two runs do not overlap in time" });
     }
     let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
     let figure = comparison_figure(a, b, name_a, name_b, &diff_t, &diff);

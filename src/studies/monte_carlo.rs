@@ -2,7 +2,7 @@
 //! the distribution of each metric over them (a bistable result shows as two clusters, not one
 //! number).
 
-use anyhow::{bail, Context, Result};
+use super::error::{Result, StudyError};
 use rand::{RngExt as _, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -24,10 +24,16 @@ pub struct Jitter {
 impl Jitter {
     /// Parses `key=PCT`.
     pub fn parse(s: &str) -> Result<Jitter> {
-        let (key, pct) = s.split_once('=').with_context(|| format!("--jitter {s:?}: expected key=PCT"))?;
-        let pct: f64 = pct.trim().parse().with_context(|| format!("--jitter {s:?}: PCT must be a number"))?;
+        let (key, pct) = s.split_once('=').ok_or_else(|| StudyError::syntax(s, "key=PCT (a jitter)"))?;
+        let pct: f64 = pct.trim().parse().map_err(|_| StudyError::syntax(s, "key=PCT with PCT a number (a jitter)"))?;
+        Jitter::new(key.trim(), pct)
+    }
+
+    /// A jitter of `pct` percent on `key`; `pct` must be finite and at least 0.
+    pub fn new(key: &str, pct: f64) -> Result<Jitter> {
         if !(pct.is_finite() && pct >= 0.0) {
-            bail!("--jitter {s:?}: PCT must be finite and >= 0");
+            let reason = "the percentage must be finite and >= 0".into();
+            return Err(StudyError::Value { option: "jitter", value: format!("{key}={pct}"), reason });
         }
         Ok(Jitter { key: key.trim().to_string(), pct })
     }
@@ -42,11 +48,16 @@ pub fn monte_carlo(
     runs: usize,
     seed: u64,
 ) -> Result<Vec<Point>> {
-    let doc: toml::Table = toml::from_str(base).context("the base scenario is not valid TOML")?;
+    let doc: toml::Table = toml::from_str(base).map_err(|e| StudyError::Refused {
+        file: "the base scenario".into(),
+        reason: format!("not valid TOML: {e}"),
+    })?;
     let mut bases = Vec::with_capacity(jitters.len());
     for j in jitters {
-        let b = number_at(&doc, &j.key).with_context(|| {
-            format!("--jitter {}: the scenario sets no number at this key (write it in the file to jitter it)", j.key)
+        let b = number_at(&doc, &j.key).ok_or_else(|| StudyError::Value {
+            option: "jitter",
+            value: j.key.clone(),
+            reason: "the scenario sets no number at this key (write it in the file to jitter it)".into(),
         })?;
         bases.push(b);
     }

@@ -10,7 +10,7 @@
 use crate::io::staged::Existing;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use super::error::{Result, StudyError};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -18,7 +18,7 @@ use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::metrics::Summary;
 use crate::closed_loop::overrides::{apply, Override, OverrideError};
 use crate::closed_loop::run::{run, Hooks};
-use crate::closed_loop::scenario::Loaded;
+use crate::closed_loop::scenario::{Loaded, ScenarioError};
 use crate::io::mcap::{McapRecorder, RunInfo};
 use crate::io::scenario_file::{from_text, from_text_without_replay};
 use crate::plant::continuum::{EulerBernoulli, HubCondition};
@@ -36,14 +36,21 @@ pub struct Axis {
 impl Axis {
     /// Parses `key=v1,v2,...`.
     pub fn parse(s: &str) -> Result<Axis> {
-        let (key, vals) = s.split_once('=').with_context(|| format!("{s:?}: expected key=v1,v2,..."))?;
+        let (key, vals) = s.split_once('=').ok_or_else(|| StudyError::syntax(s, "key=v1,v2,..."))?;
+        Axis::new(key, vals.split(',').map(str::to_string).collect())
+    }
+
+    /// An axis over `key` (a dotted scenario key) taking `values` (TOML literals; blank ones are
+    /// dropped, at least one must remain).
+    pub fn new(key: &str, values: Vec<String>) -> Result<Axis> {
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
-            bail!("{s:?}: the key must be a dotted scenario key such as controller.varphi");
+            let reason = "the key must be a dotted scenario key such as controller.varphi".into();
+            return Err(StudyError::Value { option: "sweep axis", value: format!("{key:?}"), reason });
         }
-        let values: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
+        let values: Vec<String> = values.into_iter().map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
         if values.is_empty() {
-            bail!("{s:?}: no values");
+            return Err(StudyError::Value { option: "sweep axis", value: key.to_string(), reason: "no values".into() });
         }
         Ok(Axis { key: key.to_string(), values })
     }
@@ -138,7 +145,7 @@ pub fn run_point(
             row.elements = Some(loaded.model.elements());
             (row.modes_hz, row.beam_hz) = modes(&loaded);
         }
-        Err(e) => row.error = Some(format!("{e:#}")),
+        Err(e) => row.error = Some(e.to_string()),
     }
     row
 }
@@ -168,21 +175,28 @@ fn simulate_point(
     Ok((loaded, s))
 }
 
+/// The text of a scenario file.
+pub(crate) fn read_scenario(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path)
+        .map_err(|reason| StudyError::Scenario(ScenarioError::Io { file: path.display().to_string(), reason }))
+}
+
 /// Checks every point before any runs: its overrides apply to the base scenario (keys that are
 /// tables, `--elements` against a URDF model) and the result is a valid scenario (unknown keys,
 /// wrong types, ranges), with the same error a scenario file would get, prefixed by the point.
 /// Nothing is run and nothing is written.
 pub fn check_points(scenario: &Path, points: &[Point]) -> Result<()> {
-    let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+    let base = read_scenario(scenario)?;
     let dir = scenario.parent().unwrap_or(Path::new("."));
     let describe = |p: &Point| {
         p.overrides.iter().map(|o| format!("{}={}", o.key, o.value_display())).collect::<Vec<_>>().join(" ")
     };
     for p in points {
+        let at_point = |e: StudyError| StudyError::Point { index: p.index, point: describe(p), source: Box::new(e) };
         let text = apply(&base, &p.overrides)
-            .with_context(|| format!("{}: point {} ({})", scenario.display(), p.index, describe(p)))?;
-        from_text_without_replay(&text, scenario, dir)
-            .with_context(|| format!("point {} ({})", p.index, describe(p)))?;
+            .map_err(|e| ScenarioError::Override { file: scenario.display().to_string(), source: e })
+            .map_err(|e| at_point(e.into()))?;
+        from_text_without_replay(&text, scenario, dir).map_err(|e| at_point(e.into()))?;
     }
     Ok(())
 }
@@ -211,10 +225,13 @@ pub fn run_points(
     interrupt: &Interrupt,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>> {
-    let base = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+    let base = read_scenario(scenario)?;
     let dir = scenario.parent().unwrap_or(Path::new("."));
     let points: Vec<Point> = points.into_iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).collect();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| StudyError::Search { reason: format!("starting {jobs} threads: {e}") })?;
     let mut rows: Vec<Row> = pool.install(|| {
         points
             .par_iter()
@@ -229,11 +246,8 @@ pub fn run_points(
     // An interrupted sweep writes no table: the points it finished keep their MCAPs, the others
     // left nothing.
     if interrupt.is_requested() {
-        bail!(
-            "the sweep was interrupted after {} of {} points",
-            rows.iter().filter(|r| r.error.is_none()).count(),
-            points.len()
-        );
+        let when = format!("after {} of {} points", rows.iter().filter(|r| r.error.is_none()).count(), points.len());
+        return Err(StudyError::Interrupted { study: "sweep", when });
     }
     rows.sort_by_key(|r| r.index);
     Ok(rows)

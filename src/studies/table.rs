@@ -1,7 +1,7 @@
 //! Sweep tables: CSV at full precision (a merged table equals the unsharded one), Markdown for
 //! reading, and the merge of shard tables, each with the manifest that says which shard it is.
 
-use anyhow::{bail, Context, Result};
+use super::error::{Result, StudyError};
 use serde::{Deserialize, Serialize};
 
 use super::sweep::Row;
@@ -131,54 +131,50 @@ pub fn fingerprint(bytes: &[u8]) -> String {
 /// the same sweep and shard count in every manifest, each shard exactly once, each table holding
 /// exactly the points its manifest names, and together every point of the sweep.
 pub fn check_shards(shards: &[(String, ShardManifest, Vec<usize>)]) -> Result<()> {
-    let Some((first_name, first, _)) = shards.first() else { bail!("no shard tables") };
+    let Some((first_name, first, _)) = shards.first() else { return Err(StudyError::shards("no shard tables".into())) };
     let mut seen: Vec<Option<&str>> = vec![None; first.shards];
     for (name, m, rows) in shards {
         if m.sweep != first.sweep || m.shards != first.shards || m.points != first.points {
-            bail!(
+            return Err(StudyError::shards(format!(
                 "{name} is from another sweep than {first_name} ({} of {} shards, {} points, sweep {}; \
                  against {} of {}, {} points, sweep {})",
-                m.shard,
-                m.shards,
-                m.points,
-                m.sweep,
-                first.shard,
-                first.shards,
-                first.points,
-                first.sweep
-            );
+                m.shard, m.shards, m.points, m.sweep, first.shard, first.shards, first.points, first.sweep
+            )));
         }
         if m.shard >= m.shards {
-            bail!("{name}: shard {} of {} is out of range", m.shard, m.shards);
+            return Err(StudyError::shards(format!("{name}: shard {} of {} is out of range", m.shard, m.shards)));
         }
         if let Some(other) = seen[m.shard] {
-            bail!("shard {} of {} is given twice: {other} and {name}", m.shard, m.shards);
+            return Err(StudyError::shards(format!(
+                "shard {} of {} is given twice: {other} and {name}",
+                m.shard, m.shards
+            )));
         }
         seen[m.shard] = Some(name);
         let want: Vec<usize> = (m.shard..m.points).step_by(m.shards).collect();
         if m.indices != want {
-            bail!(
+            return Err(StudyError::shards(format!(
                 "{name}: its manifest lists points {:?}, shard {} of {} has {:?}",
-                m.indices,
-                m.shard,
-                m.shards,
-                want
-            );
+                m.indices, m.shard, m.shards, want
+            )));
         }
         if *rows != m.indices {
-            bail!("{name}: the table holds points {rows:?}, its manifest {:?}", m.indices);
+            return Err(StudyError::shards(format!(
+                "{name}: the table holds points {rows:?}, its manifest {:?}",
+                m.indices
+            )));
         }
     }
     let missing: Vec<String> =
         seen.iter().enumerate().filter(|(_, s)| s.is_none()).map(|(i, _)| i.to_string()).collect();
     if !missing.is_empty() {
-        bail!(
+        return Err(StudyError::shards(format!(
             "shard{} {} of {} missing (sweep.shard-I-of-{}.csv with its .json); the merge needs every shard",
             if missing.len() > 1 { "s" } else { "" },
             missing.join(", "),
             first.shards,
             first.shards
-        );
+        )));
     }
     Ok(())
 }
@@ -189,7 +185,7 @@ pub fn row_indices(name: &str, text: &str) -> Result<Vec<usize>> {
         .enumerate()
         .skip(1)
         .filter(|(_, l)| !l.is_empty())
-        .map(|(n, l)| split_csv_line(l)[0].parse().with_context(|| format!("{name}:{}: no point index", n + 1)))
+        .map(|(n, l)| split_csv_line(l)[0].parse().map_err(|_| StudyError::table(name, Some(n + 1), "no point index")))
         .collect()
 }
 
@@ -209,10 +205,12 @@ pub fn merge(tables: &[(String, String)]) -> Result<String> {
     let mut rows: Vec<(usize, String)> = Vec::new();
     for (name, text) in tables {
         let mut lines = text.lines();
-        let h = lines.next().with_context(|| format!("{name}: empty table"))?.to_string();
+        let h = lines.next().ok_or_else(|| StudyError::table(name, None, "empty table"))?.to_string();
         match &header {
             None => header = Some(h),
-            Some(prev) if *prev != h => bail!("{name}: its columns differ from the first table's"),
+            Some(prev) if *prev != h => {
+                return Err(StudyError::shards(format!("{name}: its columns differ from the first table's")))
+            }
             _ => {}
         }
         for (n, line) in lines.enumerate() {
@@ -220,15 +218,15 @@ pub fn merge(tables: &[(String, String)]) -> Result<String> {
                 continue;
             }
             let idx: usize =
-                split_csv_line(line)[0].parse().with_context(|| format!("{name}:{}: no point index", n + 2))?;
+                split_csv_line(line)[0].parse().map_err(|_| StudyError::table(name, Some(n + 2), "no point index"))?;
             if rows.iter().any(|(i, _)| *i == idx) {
-                bail!("{name}:{}: point {idx} appears in two tables", n + 2);
+                return Err(StudyError::shards(format!("{name}:{}: point {idx} appears in two tables", n + 2)));
             }
             rows.push((idx, line.to_string()));
         }
     }
     rows.sort_by_key(|r| r.0);
-    let mut out = header.context("no tables")? + "\n";
+    let mut out = header.ok_or_else(|| StudyError::shards("no tables".into()))? + "\n";
     for (_, l) in rows {
         out += &l;
         out.push('\n');

@@ -22,9 +22,9 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{DWT, SYST};
 use cortex_m_rt::entry;
 use flexlink_controller::device::{control_step, Device};
-use flexlink_controller::link::{
-    self, Configure, Facts, FrameReader, LinkError, Reader, Ready, Reply, StepCost, Writer, MAX_PAYLOAD, MAX_WEIGHTS,
-    OVERHEAD,
+use flexlink_controller::serial::{
+    self, Configure, Facts, FrameReader, Kind, Reader, Ready, Reply, SerialError, StepCost, Writer, MAX_PAYLOAD,
+    MAX_WEIGHTS, OVERHEAD,
 };
 use flexlink_controller::{AnyController, Controller, Measurement, Trajectory};
 
@@ -117,9 +117,9 @@ impl Uart {
     }
 
     /// Sends one frame.
-    fn send(&mut self, kind: u8, payload: &[u8]) {
+    fn send(&mut self, kind: Kind, payload: &[u8]) {
         let mut out = [0u8; MAX_PAYLOAD + OVERHEAD];
-        if let Ok(n) = link::frame(kind, payload, &mut out) {
+        if let Ok(n) = serial::frame(kind, payload, &mut out) {
             self.write(&out[..n]);
         }
     }
@@ -128,11 +128,15 @@ impl Uart {
     fn refuse(&mut self, why: core::fmt::Arguments) {
         let mut text = Text::default();
         let _ = text.write_fmt(why);
-        self.send(link::REFUSED, text.as_bytes());
+        self.send(Kind::Refused, text.as_bytes());
     }
 
     /// The next whole frame: its kind, its payload copied into `payload`, its length.
-    fn next_frame(&mut self, rd: &mut FrameReader, payload: &mut [u8; MAX_PAYLOAD]) -> Result<(u8, usize), LinkError> {
+    fn next_frame(
+        &mut self,
+        rd: &mut FrameReader,
+        payload: &mut [u8; MAX_PAYLOAD],
+    ) -> Result<(Kind, usize), SerialError> {
         loop {
             if let Some(kind) = rd.push(self.read())? {
                 let p = rd.payload();
@@ -295,7 +299,7 @@ fn main() -> ! {
         let mut r = Reader::new(&payload[..n]);
         let mut w = Writer::new(&mut out);
         match kind {
-            link::CONFIGURE => match Configure::read(&mut r) {
+            Kind::Configure => match Configure::read(&mut r) {
                 Err(e) => uart.refuse(format_args!("bad configuration: {e}")),
                 Ok(c) => match c.spec.validate().and_then(|()| c.spec.build::<f32>()) {
                     Err(e) => uart.refuse(format_args!("controller: {e}")),
@@ -303,16 +307,16 @@ fn main() -> ! {
                         state = Some(Configured { controller, reference: c.reference, start_us: c.start_us });
                         max_ticks = 0;
                         let _ = calibrate().write(&mut w);
-                        uart.send(link::READY, w.written());
+                        uart.send(Kind::Ready, w.written());
                     }
                 },
             },
-            link::SAMPLE => {
+            Kind::Sample => {
                 let Some(s) = state.as_mut() else {
                     uart.refuse(format_args!("a sample before the configuration"));
                     continue;
                 };
-                match link::read_sample(&mut r) {
+                match serial::read_sample(&mut r) {
                     Err(e) => uart.refuse(format_args!("bad sample: {e}")),
                     Ok(m) => {
                         device.sample = m;
@@ -332,11 +336,11 @@ fn main() -> ! {
                         weights[..k].copy_from_slice(&learned[..k]);
                         let reply = Reply { command, reference, weights, weight_count: k, cost: device.cost };
                         let _ = reply.write(&mut w);
-                        uart.send(link::REPLY, w.written());
+                        uart.send(Kind::Reply, w.written());
                     }
                 }
             }
-            link::REPORT => {
+            Kind::Report => {
                 let (stack_used_bytes, stack_size_bytes) = stack_used();
                 let facts = Facts {
                     stack_used_bytes,
@@ -349,9 +353,9 @@ fn main() -> ! {
                     max_step_ticks: max_ticks,
                 };
                 let _ = facts.write(&mut w);
-                uart.send(link::FACTS, w.written());
+                uart.send(Kind::Facts, w.written());
             }
-            other => uart.refuse(format_args!("unexpected frame kind 0x{other:02x}")),
+            other => uart.refuse(format_args!("unexpected frame kind 0x{:02x}", other.byte())),
         }
     }
 }

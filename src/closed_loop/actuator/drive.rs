@@ -1,11 +1,11 @@
-//! The drive: what turns the driver's output into hub torque (the paper's first-order lag, a linear
+//! The drive: what turns the amplifier's output into hub torque (the paper's first-order lag, a linear
 //! drive identified from a rig, or a geared DC motor with back-EMF), with its state.
 
 use serde::{Deserialize, Serialize};
 
 use crate::plant::range::{finite, nonneg, positive, OutOfRange};
 
-/// The drive that turns the driver output into torque.
+/// The drive that turns the amplifier's output into torque.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum DriveParams {
@@ -160,7 +160,7 @@ impl Drive {
         Self { p, lag_torque_nm: 0.0, lag_dt: f64::NAN, lag_gain: 0.0 }
     }
 
-    /// Starts the drive as if it had been running on driver output `v` at hub rate `omega`: its lag
+    /// Starts the drive as if it had been running on amplifier output `v` at hub rate `omega`: its lag
     /// settled.
     pub fn prime(&mut self, v: f64, omega: f64) {
         self.lag_torque_nm = match self.p {
@@ -172,7 +172,7 @@ impl Drive {
         };
     }
 
-    /// Torque on the hub over the next physics step of `dt` seconds for driver output `v` and hub
+    /// Torque on the hub over the next physics step of `dt` seconds for amplifier output `v` and hub
     /// rate `omega` (N m).
     pub fn torque_nm(&mut self, v: f64, omega: f64, dt: f64) -> f64 {
         match self.p {

@@ -1,4 +1,4 @@
-//! Between the command and the hub torque: the driver ([`driver`]: saturation, dead band, DAC
+//! Between the command and the hub torque: the amplifier ([`amplifier`]: saturation, dead band, DAC
 //! quantisation), the drive ([`drive`]: the paper's first-order lag, a linear drive, or a geared DC
 //! motor with back-EMF), and the hub's friction ([`friction`]: viscous, Coulomb, and stiction that
 //! holds the hub until the torque breaks it free).
@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::plant::range::{nonneg, positive, OutOfRange};
 
+pub mod amplifier;
 pub mod drive;
-pub mod driver;
 pub mod friction;
 
 use drive::Drive;
@@ -16,7 +16,7 @@ pub use drive::DriveParams;
 use friction::Friction;
 pub use friction::FrictionParams;
 
-/// The whole actuator: driver, drive and friction.
+/// The whole actuator: amplifier, drive and friction.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActuatorParams {
@@ -33,7 +33,7 @@ pub struct ActuatorParams {
     pub dac_bits: u32,
     /// Motor polarity: a positive command turns the hub negative. (default: `false`)
     pub invert: bool,
-    /// A zero error of the driver (command units): added to the command at its input, before the
+    /// A zero error of the amplifier (command units): added to the command at its input, before the
     /// polarity, saturation and dead band. (default: `0`)
     pub offset_u: f64,
     /// A restoring torque on the hub, `-restoring_nm_per_rad theta` (N m/rad): cables or a spring
@@ -119,19 +119,19 @@ impl Actuator {
     /// Starts the actuator as if it had been running under command `u` at hub rate `omega`: the
     /// drive's lag settled, the hub sliding unless slower than the stick velocity.
     pub fn prime(&mut self, u: f64, omega: f64) {
-        self.drive.prime(self.driver_output(u), omega);
+        self.drive.prime(self.amplifier_output(u), omega);
         self.friction.prime(omega);
     }
 
-    /// The driver: saturation, dead band, quantisation.
-    pub fn driver_output(&self, u: f64) -> f64 {
-        driver::driver_output(&self.p, u)
+    /// The amplifier: saturation, dead band, quantisation.
+    pub fn amplifier_output(&self, u: f64) -> f64 {
+        amplifier::amplifier_output(&self.p, u)
     }
 
     /// Torque on the hub over the next physics step of `dt` seconds, for command `u`, hub angle
     /// `theta` and hub rate `omega`.
     pub fn step(&mut self, u: f64, theta: f64, omega: f64, dt: f64) -> ActuatorOutput {
-        let v = self.driver_output(u);
+        let v = self.amplifier_output(u);
         let drive = self.drive.torque_nm(v, omega, dt);
         let applied = drive - self.p.restoring_nm_per_rad * theta;
         let friction = self.friction.torque_nm(applied, omega, dt);
@@ -150,14 +150,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn driver_clips_subtracts_the_dead_band_and_quantises() {
+    fn the_amplifier_clips_subtracts_the_dead_band_and_quantises() {
         let a = Actuator::new(ActuatorParams { dac_bits: 0, ..ActuatorParams::default() }, 500.0);
-        assert_eq!(a.driver_output(0.05), 0.0);
-        assert!((a.driver_output(1.0) - 0.9).abs() < 1e-15);
-        assert!((a.driver_output(-7.0) + 2.9).abs() < 1e-15);
+        assert_eq!(a.amplifier_output(0.05), 0.0);
+        assert!((a.amplifier_output(1.0) - 0.9).abs() < 1e-15);
+        assert!((a.amplifier_output(-7.0) + 2.9).abs() < 1e-15);
         let q = Actuator::new(ActuatorParams { dac_bits: 4, dead_band_u: 0.0, ..ActuatorParams::default() }, 500.0);
         // 4 bits over +-3 V: lsb = 6/15 = 0.4 V.
-        assert!((q.driver_output(1.0) - 1.2).abs() < 1e-12);
+        assert!((q.amplifier_output(1.0) - 1.2).abs() < 1e-12);
     }
 
     #[test]
@@ -188,8 +188,8 @@ mod tests {
         let p = ActuatorParams { dac_bits: 0, offset_u: 0.15, ..ActuatorParams::default() };
         let a = Actuator::new(p, 500.0);
         // 0.05 + 0.15 = 0.2, less the 0.1 dead band.
-        assert!((a.driver_output(0.05) - 0.1).abs() < 1e-15);
-        assert_eq!(a.driver_output(-0.15), 0.0);
+        assert!((a.amplifier_output(0.05) - 0.1).abs() < 1e-15);
+        assert_eq!(a.amplifier_output(-0.15), 0.0);
         let friction = FrictionParams {
             coulomb_nm: 0.03,
             stiction_nm: 0.05,

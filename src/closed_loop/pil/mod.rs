@@ -21,7 +21,9 @@ use std::time::Duration;
 
 use emulator::{spawn, Emulator};
 
-use flexlink_controller::link::{self, Configure, Facts, FrameReader, LinkError, Reader, Ready, Reply, Writer};
+use flexlink_controller::serial::{
+    self, Configure, Facts, FrameReader, Kind, Reader, Ready, Reply, SerialError, Writer,
+};
 use flexlink_controller::{AnyController, Command, Controller, ControllerSpec, Trajectory};
 
 use super::run::{run_from, CommandSource, Hooks, RunOutcome};
@@ -80,7 +82,7 @@ pub enum PilError {
     Timeout,
     /// A frame from the target was malformed.
     #[error("malformed reply from the target: {0}")]
-    Malformed(LinkError),
+    Malformed(SerialError),
     /// The target refused a frame.
     #[error("the target refused: {0}")]
     Refused(String),
@@ -232,7 +234,7 @@ impl Target {
             reply: Reply {
                 command: Command::default(),
                 reference: Default::default(),
-                weights: [0.0; link::MAX_WEIGHTS],
+                weights: [0.0; serial::MAX_WEIGHTS],
                 weight_count: 0,
                 cost: Default::default(),
             },
@@ -241,20 +243,20 @@ impl Target {
             costs: Default::default(),
             report: PilReport { period_secs, ..PilReport::default() },
         };
-        let mut buf = [0u8; link::MAX_PAYLOAD];
+        let mut buf = [0u8; serial::MAX_PAYLOAD];
         let mut w = Writer::new(&mut buf);
         Configure { spec: *spec, reference: *reference, start_us: 0 }.write(&mut w).map_err(PilError::Malformed)?;
-        let payload = t.exchange(link::CONFIGURE, w.written(), link::READY)?;
+        let payload = t.exchange(Kind::Configure, w.written(), Kind::Ready)?;
         t.ready = Ready::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
         if t.ready.ticks_per_1000_nops == 0 {
-            return Err(PilError::Malformed(LinkError::BadValue("ticks_per_1000_nops")));
+            return Err(PilError::Malformed(SerialError::BadValue("ticks_per_1000_nops")));
         }
         Ok(t)
     }
 
     /// Asks the target for its facts, ends the emulator, and gives the report.
     pub fn finish(mut self) -> Result<PilReport, PilError> {
-        let payload = self.exchange(link::REPORT, &[], link::FACTS)?;
+        let payload = self.exchange(Kind::Report, &[], Kind::Facts)?;
         let f = Facts::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
         let mut r = std::mem::take(&mut self.report);
         r.ticks_per_1000_nops = self.ready.ticks_per_1000_nops;
@@ -268,9 +270,9 @@ impl Target {
 
     /// Sends one frame and waits for the answer of kind `expect`; a refusal, another kind, a bad
     /// frame, silence or the emulator's end is an error.
-    fn exchange(&mut self, kind: u8, payload: &[u8], expect: u8) -> Result<Vec<u8>, PilError> {
-        let mut out = vec![0u8; payload.len() + link::OVERHEAD];
-        let n = link::frame(kind, payload, &mut out).map_err(PilError::Malformed)?;
+    fn exchange(&mut self, kind: Kind, payload: &[u8], expect: Kind) -> Result<Vec<u8>, PilError> {
+        let mut out = vec![0u8; payload.len() + serial::OVERHEAD];
+        let n = serial::frame(kind, payload, &mut out).map_err(PilError::Malformed)?;
         if self.emulator.stdin.write_all(&out[..n]).and_then(|()| self.emulator.stdin.flush()).is_err() {
             return Err(self.exited());
         }
@@ -279,10 +281,10 @@ impl Target {
                 match self.frames.push(b).map_err(PilError::Malformed)? {
                     None => {}
                     Some(k) if k == expect => return Ok(self.frames.payload().to_vec()),
-                    Some(link::REFUSED) => {
+                    Some(Kind::Refused) => {
                         return Err(PilError::Refused(String::from_utf8_lossy(self.frames.payload()).into_owned()))
                     }
-                    Some(k) => return Err(PilError::Malformed(LinkError::UnexpectedKind(k))),
+                    Some(k) => return Err(PilError::Malformed(SerialError::UnexpectedKind(k.byte()))),
                 }
             }
             // Read in this thread, whatever has arrived: the UART sends a byte at a time.
@@ -312,11 +314,11 @@ impl Target {
 
 /// Whether two commands agree in every term, bit for bit: their encodings as the link carries them.
 fn same_bits(a: &Command<f32>, b: &Command<f32>) -> bool {
-    let encode = |c: &Command<f32>, buf: &mut [u8; link::MAX_PAYLOAD]| {
+    let encode = |c: &Command<f32>, buf: &mut [u8; serial::MAX_PAYLOAD]| {
         let r = Reply {
             command: *c,
             reference: Default::default(),
-            weights: [0.0; link::MAX_WEIGHTS],
+            weights: [0.0; serial::MAX_WEIGHTS],
             weight_count: 0,
             cost: Default::default(),
         };
@@ -324,7 +326,7 @@ fn same_bits(a: &Command<f32>, b: &Command<f32>) -> bool {
         let _ = r.write(&mut w);
         w.len()
     };
-    let (mut x, mut y) = ([0u8; link::MAX_PAYLOAD], [0u8; link::MAX_PAYLOAD]);
+    let (mut x, mut y) = ([0u8; serial::MAX_PAYLOAD], [0u8; serial::MAX_PAYLOAD]);
     let (n, m) = (encode(a, &mut x), encode(b, &mut y));
     x[..n] == y[..m]
 }
@@ -334,8 +336,8 @@ impl CommandSource<f32> for Target {
         let m = obs.measurement::<f32>();
         let mut buf = [0u8; 32];
         let mut w = Writer::new(&mut buf);
-        link::write_sample(&m, &mut w).map_err(PilError::Malformed)?;
-        let payload = self.exchange(link::SAMPLE, w.written(), link::REPLY)?;
+        serial::write_sample(&m, &mut w).map_err(PilError::Malformed)?;
+        let payload = self.exchange(Kind::Sample, w.written(), Kind::Reply)?;
         self.reply = Reply::read(&mut Reader::new(&payload)).map_err(PilError::Malformed)?;
         // The host's own f32 build, fed the same sample.
         let r = reference.sample::<f32>(m.timestamp_us as f64 * 1e-6);

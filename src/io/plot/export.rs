@@ -4,7 +4,7 @@
 
 use std::sync::{Arc, OnceLock};
 
-use anyhow::{Context, Result};
+use crate::io::error::{IoError, Result};
 use resvg::usvg;
 
 /// Resolution of a PNG (dots per inch).
@@ -24,7 +24,8 @@ fn fonts() -> Arc<usvg::fontdb::Database> {
 
 fn tree(svg: &str) -> Result<usvg::Tree> {
     let options = usvg::Options { fontdb: fonts(), font_family: "DejaVu Sans".into(), ..usvg::Options::default() };
-    usvg::Tree::from_str(svg, &options).context("the figure's SVG did not parse (a bug in flexlink)")
+    usvg::Tree::from_str(svg, &options)
+        .map_err(|e| IoError::Encode { what: "the figure's SVG (a bug in flexlink)", reason: e.to_string() })
 }
 
 /// The SVG rendered as PNG bytes at [`PNG_DPI`].
@@ -34,7 +35,8 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
     let scale = PNG_DPI / 96.0;
     let size = tree.size();
     let (w, h) = ((size.width() * scale).ceil() as u32, (size.height() * scale).ceil() as u32);
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h).context("a figure too large for a PNG")?;
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h)
+        .ok_or(IoError::Encode { what: "the PNG", reason: format!("a figure too large ({w} x {h} pixels)") })?;
     pixmap.fill(resvg::tiny_skia::Color::WHITE);
     resvg::render(&tree, resvg::tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
     // The page is opaque white, so the premultiplied pixels are the straight ones; drop alpha.
@@ -47,9 +49,9 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
     let per_metre = (PNG_DPI / 0.0254).round() as u32;
     encoder.set_pixel_dims(Some(png::PixelDimensions { xppu: per_metre, yppu: per_metre, unit: png::Unit::Meter }));
     encoder.set_compression(png::Compression::Best);
-    let mut writer = encoder.write_header().context("encoding the PNG")?;
-    writer.write_image_data(&rgb).context("encoding the PNG")?;
-    writer.finish().context("encoding the PNG")?;
+    let mut writer = encoder.write_header().map_err(png_error)?;
+    writer.write_image_data(&rgb).map_err(png_error)?;
+    writer.finish().map_err(png_error)?;
     Ok(bytes)
 }
 
@@ -58,5 +60,9 @@ pub fn pdf(svg: &str) -> Result<Vec<u8>> {
     let tree = tree(svg)?;
     // usvg sizes the tree in CSS pixels (96 per inch); so must the page be, to come out 17 cm wide.
     svg2pdf::to_pdf(&tree, svg2pdf::ConversionOptions::default(), svg2pdf::PageOptions { dpi: 96.0 })
-        .map_err(|e| anyhow::anyhow!("converting the figure to PDF: {e}"))
+        .map_err(|e| IoError::Encode { what: "the figure as PDF", reason: e.to_string() })
+}
+
+fn png_error(e: png::EncodingError) -> IoError {
+    IoError::Encode { what: "the PNG", reason: e.to_string() }
 }

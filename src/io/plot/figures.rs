@@ -2,11 +2,12 @@
 //! sweep's (each metric against N, the modes' error against the beam), a Monte Carlo histogram and
 //! two runs compared. Every axis says its quantity and unit.
 
-use anyhow::{bail, Context, Result};
+use crate::closed_loop::overrides::ELEMENTS_KEY;
+use crate::io::error::{IoError, Result};
 
 use super::{Axis, Figure, Mark, Panel, Scale, Style, Trace, Width};
 use crate::closed_loop::metrics::{metric, COLUMNS};
-use crate::closed_loop::runlog::RunLog;
+use crate::closed_loop::runlog::{RunLog, TipAccel};
 
 fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
     Trace { name: name.into(), x: x.to_vec(), y: y.to_vec(), colour: None, style: Style::Line, emphasis: false }
@@ -25,16 +26,22 @@ fn time_panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
 /// estimated against true (when known); tip acceleration, measured and true; the command; and the
 /// measured tip acceleration's spectrum. Two columns, 17 cm wide.
 pub fn run_figure(log: &RunLog) -> Figure {
-    let t = &log.t;
-    let err: Vec<f64> = log.theta_d.iter().zip(&log.theta).map(|(a, b)| a - b).collect();
+    let t = &log.time_s;
+    let err: Vec<f64> = log.reference_rad.iter().zip(&log.hub_angle_rad).map(|(a, b)| a - b).collect();
     let (c_ref, c_meas, c_true, c_err) = (6, 0, 1, 2);
     let mut p1 = vec![
-        coloured("reference", t, &log.theta_d, c_ref),
-        coloured("measured", t, &log.theta, c_meas),
+        coloured("reference", t, &log.reference_rad, c_ref),
+        coloured("measured", t, &log.hub_angle_rad, c_meas),
         coloured("error", t, &err, c_err),
     ];
-    let mut p2 = vec![coloured("reference", t, &log.vel_d, c_ref), coloured("estimated", t, &log.vel_est, c_meas)];
-    let mut p3 = vec![coloured("reference", t, &log.acc_d, c_ref), coloured("estimated", t, &log.acc_est, c_meas)];
+    let mut p2 = vec![
+        coloured("reference", t, &log.reference_radps, c_ref),
+        coloured("estimated", t, &log.hub_rate_est_radps, c_meas),
+    ];
+    let mut p3 = vec![
+        coloured("reference", t, &log.reference_radps2, c_ref),
+        coloured("estimated", t, &log.hub_accel_est_radps2, c_meas),
+    ];
     let mut p4 = Vec::new();
     if let Some(truth) = &log.truth {
         p1.insert(2, coloured("true", t, &truth.hub_angle_rad, c_true));
@@ -43,14 +50,18 @@ pub fn run_figure(log: &RunLog) -> Figure {
         // The true signal under the measured one, which is noisier: the measured is drawn on top.
         p4.push(coloured("true", t, &truth.tip_accel_mps2, c_true));
     }
-    p4.push(Trace { emphasis: true, ..coloured("measured", t, &log.tip_accel, c_meas) });
+    p4.push(Trace { emphasis: true, ..coloured("measured", t, log.tip_accel.values(), c_meas) });
+    let tip_label = match log.tip_accel {
+        TipAccel::Mps2(_) => "acceleration (m/s²)".to_string(),
+        TipAccel::PerArmRadps2(_) => "over the arm a/L (rad/s²)".to_string(),
+    };
     Figure {
         panels: vec![
             time_panel("hub angle", "angle (rad)", p1),
             time_panel("hub rate", "rate (rad/s)", p2),
             time_panel("hub acceleration", "acceleration (rad/s²)", p3),
-            time_panel("tip acceleration", "acceleration (m/s²)", p4),
-            time_panel("command", "command (u)", vec![coloured("u", t, &log.u, c_meas)]),
+            time_panel("tip acceleration", &tip_label, p4),
+            time_panel("command", "command (u)", vec![coloured("u", t, &log.command_u, c_meas)]),
             tip_spectrum(log),
         ],
         columns: 2,
@@ -60,13 +71,13 @@ pub fn run_figure(log: &RunLog) -> Figure {
 
 /// Power spectral density of the measured tip acceleration (log-log), at the mean sample time.
 fn tip_spectrum(log: &RunLog) -> Panel {
-    let n = log.t.len();
-    let dt = if n > 1 { (log.t[n - 1] - log.t[0]) / (n - 1) as f64 } else { 1.0 };
-    let (f, p) = crate::spectral::power_spectral_density(&log.tip_accel, dt);
+    let n = log.time_s.len();
+    let dt = if n > 1 { (log.time_s[n - 1] - log.time_s[0]) / (n - 1) as f64 } else { 1.0 };
+    let (f, p) = crate::spectral::power_spectral_density(log.tip_accel.values(), dt);
     Panel {
         title: "tip acceleration spectrum".into(),
         x: Axis { label: "frequency (Hz)".into(), scale: Scale::Log10 },
-        y: Axis { label: "PSD ((m/s²)²/Hz)".into(), scale: Scale::Log10 },
+        y: Axis { label: format!("PSD (({})²/Hz)", log.tip_accel.unit()), scale: Scale::Log10 },
         traces: vec![Trace { name: String::new(), ..trace("", &f, &p) }],
         marks: vec![],
     }
@@ -81,9 +92,9 @@ struct Table<'a> {
 impl<'a> Table<'a> {
     fn parse(csv: &'a str) -> Result<Self> {
         let mut lines = csv.lines();
-        let header: Vec<&str> = lines.next().context("empty table")?.split(',').collect();
+        let header: Vec<&str> = lines.next().ok_or_else(|| table_error("empty table"))?.split(',').collect();
         if !header.contains(&"itae") {
-            bail!("not a flexlink sweep table (no `itae` column)");
+            return Err(table_error("not a flexlink sweep table (no `itae` column)"));
         }
         let error = header.iter().position(|h| *h == "error");
         let rows = lines
@@ -105,7 +116,7 @@ impl<'a> Table<'a> {
     fn metric_col(&self, name: &str) -> Result<(usize, &'static str)> {
         match (self.col(name), metric(name)) {
             (Some(c), Some(m)) => Ok((c, m.label)),
-            _ => bail!("no metric column `{name}`; the table has: {}", self.metric_names()),
+            _ => Err(table_error(format!("no metric column `{name}`; the table has: {}", self.metric_names()))),
         }
     }
 }
@@ -119,9 +130,9 @@ fn num(s: &str) -> f64 {
 /// relative error against the beam (log-log). One column, 8.5 cm wide.
 pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
     let table = Table::parse(csv)?;
-    let n_col = table.col("elements").context("the table has no `elements` column")?;
+    let n_col = table.col("elements").ok_or_else(|| table_error("the table has no `elements` column"))?;
     let group_cols: Vec<usize> =
-        (1..n_col).filter(|&c| table.header[c] != "model.elements" && table.header[c] != "elements").collect();
+        (1..n_col).filter(|&c| table.header[c] != ELEMENTS_KEY && table.header[c] != "elements").collect();
     let mut groups: std::collections::BTreeMap<String, Vec<&Vec<&str>>> = Default::default();
     for r in &table.rows {
         // Legends name the value, the key once if there is one axis.
@@ -136,7 +147,7 @@ pub fn sweep_figure(csv: &str, metrics: &[&str]) -> Result<Figure> {
         groups.entry(key).or_default().push(r);
     }
     if groups.is_empty() {
-        bail!("the table has no successful points");
+        return Err(table_error("the table has no successful points"));
     }
     let elements_axis = Axis { label: "elements N".into(), scale: Scale::Log2 };
     let mut panels = Vec::new();
@@ -187,7 +198,7 @@ pub fn histogram_figure(csv: &str, name: &str, bins: usize, marks: &[Mark]) -> R
     let (c, label) = table.metric_col(name)?;
     let v: Vec<f64> = table.rows.iter().filter_map(|r| r.get(c).map(|x| num(x))).filter(|x| x.is_finite()).collect();
     if v.is_empty() {
-        bail!("no values of `{name}`");
+        return Err(table_error(format!("no values of `{name}`")));
     }
     let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
@@ -224,19 +235,24 @@ pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, dif
                 "hub angle",
                 "angle (rad)",
                 vec![
-                    coloured("reference", &a.t, &a.theta_d, cref),
-                    coloured(name_a, &a.t, &a.theta, ca),
-                    coloured(name_b, &b.t, &b.theta, cb),
+                    coloured("reference", &a.time_s, &a.reference_rad, cref),
+                    coloured(name_a, &a.time_s, &a.hub_angle_rad, ca),
+                    coloured(name_b, &b.time_s, &b.hub_angle_rad, cb),
                 ],
             ),
             time_panel("difference", "A − B (rad)", vec![coloured("", diff_t, diff, cdiff)]),
             time_panel(
                 "command",
                 "command (u)",
-                vec![coloured(name_a, &a.t, &a.u, ca), coloured(name_b, &b.t, &b.u, cb)],
+                vec![coloured(name_a, &a.time_s, &a.command_u, ca), coloured(name_b, &b.time_s, &b.command_u, cb)],
             ),
         ],
         columns: 1,
         width: Width::Double,
     }
+}
+
+/// A sweep table (or a column of one) refused: the caller knows its file.
+fn table_error(reason: impl Into<String>) -> IoError {
+    IoError::content("the table", None, reason)
 }

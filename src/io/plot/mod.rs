@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Result};
+use super::error::{IoError, Result};
 
 use super::staged::{write_atomically, Existing};
 
@@ -153,7 +153,10 @@ impl Format {
             Some("svg") => Ok(Format::Svg),
             Some("png") => Ok(Format::Png),
             Some("pdf") => Ok(Format::Pdf),
-            _ => bail!("{}: a figure is written as .svg, .png or .pdf; name the file so", path.display()),
+            _ => {
+                let expected = "a figure is written as .svg, .png or .pdf; name the file so";
+                Err(IoError::Name { path: path.to_path_buf(), expected })
+            }
         }
     }
 }
@@ -162,12 +165,13 @@ impl Format {
 pub fn write(fig: &Figure, path: &Path, existing: Existing) -> Result<Drawn> {
     let format = Format::of(path)?;
     if fig.panels.is_empty() {
-        bail!("nothing to plot");
+        return Err(IoError::content(path.display().to_string(), None, "nothing to plot"));
     }
     for p in &fig.panels {
         let r = p.ranges();
         if !(r.0 .0.is_finite() && r.1 .0.is_finite()) {
-            bail!("panel {:?} has no finite data to plot", p.title);
+            let reason = format!("panel {:?} has no finite data to plot", p.title);
+            return Err(IoError::content(path.display().to_string(), None, reason));
         }
     }
     let (svg, drawn) = render::svg(fig);

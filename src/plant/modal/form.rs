@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::numerics::{eigen, C64};
+use super::numerics::{eigen, ModalError, C64};
 use crate::plant::lumped::LumpedModel;
 
 /// A linear output of the state, as a dense row over the modal coordinates: its value is
@@ -268,13 +268,4 @@ impl ModalForm {
         };
         (0..nf).map(|i| [unit(i), unit(nf + 1 + i)]).collect()
     }
-}
-
-/// Why a lumped model has no modal form.
-#[derive(Debug, thiserror::Error, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum ModalError {
-    /// Its state matrix is defective or too close to it (repeated, critically damped modes).
-    #[error("the lumped model's state matrix is not diagonalisable to working accuracy")]
-    NotDiagonalisable,
 }

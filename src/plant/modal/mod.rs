@@ -30,5 +30,6 @@ pub mod form;
 pub mod numerics;
 pub mod stepper;
 
-pub use form::{ModalError, Order, OutputRow};
+pub use form::{Order, OutputRow};
+pub use numerics::ModalError;
 pub use stepper::{ModalStepper, StepStart};

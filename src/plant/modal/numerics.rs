@@ -3,7 +3,14 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::form::ModalError;
+/// Why a lumped model has no modal form.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ModalError {
+    /// Its state matrix is defective or too close to it (repeated, critically damped modes).
+    #[error("the lumped model's state matrix is not diagonalisable to working accuracy")]
+    NotDiagonalisable,
+}
 
 /// Complex double.
 pub(super) type C64 = Complex<f64>;

@@ -3,8 +3,8 @@
 
 use nalgebra::DVector;
 
-use super::form::{EnergyRows, ModalError, ModalForm, Order, OutputRow};
-use super::numerics::{exp_and_expm1, phi12, C64};
+use super::form::{EnergyRows, ModalForm, Order, OutputRow};
+use super::numerics::{exp_and_expm1, phi12, ModalError, C64};
 use crate::plant::lumped::LumpedModel;
 
 /// Whether a step keeps the state at its start, so that a read inside it can be made afterwards.

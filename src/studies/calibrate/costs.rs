@@ -2,17 +2,18 @@
 //! the logged command in windows, the whole closed loop on the logged clock, and the law alone fed
 //! the log's own inputs.
 
-use anyhow::Result;
-use flexlink_controller::estimators::{EstimatorParams, HubDifferentiator, LowPass, SensorLoopParams, StepFilter};
-use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference, Status, Terms};
+use flexlink_controller::estimators::LowPass;
+use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference};
 
+use super::law::law_commands;
+use super::rig_filter::{AngleFilter, RigFilter};
 use super::target::{in_span, windows, Span, Target};
-use crate::closed_loop::controllers::build_controller;
 use crate::closed_loop::overrides::Override;
 use crate::closed_loop::run::{run, run_with, Hooks};
-use crate::closed_loop::sample::{LoopSample, Recorder};
+use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 use crate::closed_loop::scenario::Start;
 use crate::plant::lumped::LumpedModel;
+use crate::studies::error::{Result, StudyError};
 
 /// Which comparison the fit minimises.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +29,31 @@ pub enum CostKind {
     Law,
 }
 
+impl CostKind {
+    /// The costs' names, as the command line and Python take them.
+    pub const NAMES: [&'static str; 4] = ["windows", "closed-loop", "both", "law"];
+
+    /// The cost of that name (one of [`CostKind::NAMES`]), the windows of `window_secs` where it
+    /// has them (positive, finite).
+    pub fn named(name: &str, window_secs: f64) -> Result<CostKind> {
+        let cost = match name {
+            "windows" => CostKind::Windows(window_secs),
+            "closed-loop" => CostKind::ClosedLoop,
+            "both" => CostKind::Both(window_secs),
+            "law" => CostKind::Law,
+            other => {
+                let reason = format!("expected one of {}", CostKind::NAMES.join(", "));
+                return Err(StudyError::Value { option: "cost", value: format!("{other:?}"), reason });
+            }
+        };
+        if matches!(cost, CostKind::Windows(_) | CostKind::Both(_)) && !(window_secs.is_finite() && window_secs > 0.0) {
+            let reason = "must be a positive number".into();
+            return Err(StudyError::Value { option: "window_secs", value: window_secs.to_string(), reason });
+        }
+        Ok(cost)
+    }
+}
+
 /// The angle the controller used and its command, at every sample.
 pub(super) struct Traces {
     pub(super) angle: Vec<f64>,
@@ -35,7 +61,7 @@ pub(super) struct Traces {
 }
 
 impl Recorder for Traces {
-    fn record(&mut self, s: &LoopSample) -> anyhow::Result<()> {
+    fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
         self.angle.push(s.command.terms.estimates.theta_rad);
         self.u.push(s.command.u);
         Ok(())
@@ -51,124 +77,10 @@ impl Recorder for Traces {
 pub fn simulate(t: &Target, overrides: &[Override]) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut loaded = t.loaded(overrides)?;
     loaded.scenario.duration_secs = f64::INFINITY;
-    loaded.replay(&t.log.t);
-    let mut rec = Traces { angle: Vec::with_capacity(t.log.t.len()), u: Vec::with_capacity(t.log.t.len()) };
+    loaded.replay(&t.log.time_s);
+    let mut rec = Traces { angle: Vec::with_capacity(t.log.time_s.len()), u: Vec::with_capacity(t.log.time_s.len()) };
     run(&loaded, &mut [&mut rec], Hooks::default())?;
     Ok((rec.angle, rec.u))
-}
-
-/// The law alone on a log: the scenario's controller (with the overrides, in f64) fed the log's own
-/// angle and tip acceleration (in m/s^2, [`crate::closed_loop::runlog::RunLog::tip_accel_mps2`]) at
-/// its sample times. Those are the inputs after the rig's filters, so the scenario's input filters
-/// (`hub_filter_secs`, `accel_filter_secs`) are taken out. Returns the law's command at each
-/// logged sample. Refused for a scenario whose estimator is the rig's sensor loop: its log holds
-/// only the latest completed step at each row, and a replay cannot run the steps no row shows
-/// (9% of them in the paper's logs; on flexlink's own log of the two-inertia rig a replay with the
-/// loop's input filters taken out is 0.19 of the command's spread off).
-pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
-    let loaded = t.loaded(overrides)?;
-    let mut spec = loaded.scenario.controller;
-    let estimator = spec.estimator_mut();
-    if matches!(estimator.hub, HubDifferentiator::SensorLoop(_)) {
-        anyhow::bail!(
-            "{}: the law cost replays the law on the logged angle, and this scenario's estimator is the rig's sensor loop \
-             (`controller.estimator.hub`), whose steps a log shows only where a row read them; fit the law with an \
-             estimator that runs on every sample, or fit the plant with --cost windows or closed-loop",
-            t.scenario.display()
-        );
-    }
-    estimator.hub_filter_secs = 0.0;
-    estimator.accel_filter_secs = 0.0;
-    let link = estimator.link_length_m;
-    let mut c = build_controller::<f64>(&spec).map_err(|e| anyhow::anyhow!("{}: {e}", t.scenario.display()))?;
-    let t0 = t.t0();
-    Ok((0..t.log.t.len())
-        .map(|i| {
-            let time = t.log.t[i] - t0;
-            let m = Measurement {
-                timestamp_us: (time * 1e6).round() as u64,
-                hub_angle_rad: t.log.theta[i],
-                tip_accel_mps2: t.log.tip_accel_mps2(i, link),
-            };
-            c.step(&m, &loaded.scenario.reference.sample::<f64>(time)).u
-        })
-        .collect())
-}
-
-/// The rig's angle filter as the scenario's estimator has it: the continuous first-order filter of
-/// `hub_filter_secs`, or the sensor loop's stepped filter on its own clock.
-#[derive(Clone, Copy, Debug)]
-pub(super) enum RigFilter {
-    Continuous(f64),
-    Stepped(SensorLoopParams),
-}
-
-impl RigFilter {
-    pub(super) fn of(est: &EstimatorParams) -> Self {
-        match est.hub {
-            HubDifferentiator::SensorLoop(p) => RigFilter::Stepped(p),
-            _ => RigFilter::Continuous(est.hub_filter_secs),
-        }
-    }
-
-    /// The time constant of the continuous filter it amounts to (s).
-    fn tau_secs(self) -> f64 {
-        match self {
-            RigFilter::Continuous(tau) => tau,
-            RigFilter::Stepped(p) => {
-                StepFilter::<f64>::equivalent_tau_secs(p.angle_filter_per_s, p.period_secs, p.filter_step)
-            }
-        }
-    }
-
-    /// When the angle a row logs at `t` was formed, on a log whose first sample is at `t0` (s):
-    /// then, or at the stepped filter's latest step at or before it.
-    pub(super) fn formed_at(self, t0: f64, t: f64) -> f64 {
-        match self {
-            RigFilter::Stepped(p) if t - t0 >= p.phase_secs => {
-                t0 + p.phase_secs + ((t - t0 - p.phase_secs) / p.period_secs).floor() * p.period_secs
-            }
-            _ => t,
-        }
-    }
-
-    /// The filter at `y` for a run whose clock starts `from_secs` after the log's first sample.
-    fn settled(self, y: f64, from_secs: f64) -> AngleFilter {
-        match self {
-            RigFilter::Continuous(tau) => AngleFilter::Continuous(LowPass::settled(tau, y)),
-            RigFilter::Stepped(p) => {
-                let period_us = (p.period_secs * 1e6).round().max(1.0) as u64;
-                let shift = ((from_secs * 1e6).round() as u64) % period_us;
-                let phase_us = (p.phase_secs * 1e6).round() as u64;
-                AngleFilter::Stepped {
-                    filter: StepFilter::settled(p.angle_filter_per_s, p.period_secs, p.filter_step, y),
-                    period_us,
-                    next_us: (phase_us + period_us - shift) % period_us,
-                }
-            }
-        }
-    }
-}
-
-/// A [`RigFilter`] with its state.
-enum AngleFilter {
-    Continuous(LowPass<f64>),
-    Stepped { filter: StepFilter<f64>, period_us: u64, next_us: u64 },
-}
-
-impl AngleFilter {
-    fn update(&mut self, x: f64, now_us: u64, dt: f64) -> f64 {
-        match self {
-            AngleFilter::Continuous(f) => f.update(x, dt),
-            AngleFilter::Stepped { filter, period_us, next_us } => {
-                while *next_us <= now_us {
-                    filter.update(x);
-                    *next_us += *period_us;
-                }
-                filter.y
-            }
-        }
-    }
 }
 
 /// The rig's own filter on the simulated encoder, and the logged command in place of the law: the
@@ -190,13 +102,7 @@ impl Controller<f64> for LoggedCommand {
         let u = self.u.get(self.k).copied().unwrap_or(0.0);
         self.k += 1;
         let estimates = Estimates { dt_secs: dt, theta_rad: theta, tip_accel_mps2: accel, ..Estimates::default() };
-        Command {
-            u,
-            u_unlimited: u,
-            saturated: false,
-            status: Status::Ok,
-            terms: Terms { estimates, ..Terms::default() },
-        }
+        Command::bare(u, estimates)
     }
 
     fn reset(&mut self) {
@@ -229,36 +135,36 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
     // The link's state at each window's start, from its response to the logged hub motion since the
     // log began (at rest): a smoother of sorts that needs no friction or drive parameter.
     let theta_ddot: Vec<f64> = t.angle_derivatives().iter().map(|(d2, d3)| d2 + tau * d3).collect();
-    let elastic = LumpedModel::from_model(&base.model).elastic_response(&t.log.t, &theta_ddot, ELASTIC_MAX_HZ);
+    let elastic = LumpedModel::from_model(&base.model).elastic_response(&t.log.time_s, &theta_ddot, ELASTIC_MAX_HZ);
     let mut out = Vec::new();
     for (i0, i1) in windows(t, span, secs) {
         let mut l = base.clone();
         l.scenario.duration_secs = f64::INFINITY;
-        l.replay(&t.log.t[i0..i1]);
+        l.replay(&t.log.time_s[i0..i1]);
         let (d1, d2) = t.angle_slope_curvature(i0);
         // The commands logged before the window that act in it, the loop's latency after they
         // were sampled; the one in effect at its start.
         let latency = l.scenario.timing.latency_secs;
-        let t_start = t.log.t[i0];
-        let acting_at = |j: usize| t.log.t[j] + latency - t_start;
+        let t_start = t.log.time_s[i0];
+        let acting_at = |j: usize| t.log.time_s[j] + latency - t_start;
         let first_pending = (0..i0).rev().take_while(|&j| acting_at(j) > 0.0).last().unwrap_or(i0);
-        let held = if first_pending > 0 { t.log.u[first_pending - 1] } else { 0.0 };
-        let pending = (first_pending..i0).map(|j| (acting_at(j), t.log.u[j])).collect();
+        let held = if first_pending > 0 { t.log.command_u[first_pending - 1] } else { 0.0 };
+        let pending = (first_pending..i0).map(|j| (acting_at(j), t.log.command_u[j])).collect();
         // A hub the log shows at rest starts stuck: the slope of a settling filter output and its
         // curvature cancel only to within the log's resolution.
         let rate = d1 + tau * d2;
         let rate = if rate.abs() < STILL_RADPS { 0.0 } else { rate };
         l.start = Some(Start {
-            hub_angle_rad: t.log.theta[i0] + tau * d1,
+            hub_angle_rad: t.log.hub_angle_rad[i0] + tau * d1,
             hub_rate_radps: rate,
             u: held,
             pending,
             elastic: Some(elastic[i0].clone()),
         });
         let mut c = LoggedCommand {
-            u: t.log.u[i0..i1].to_vec(),
+            u: t.log.command_u[i0..i1].to_vec(),
             k: 0,
-            hub: filter.settled(t.log.theta[i0], t.log.t[i0] - t.log.t[0]),
+            hub: filter.settled(t.log.hub_angle_rad[i0], t.log.time_s[i0] - t.log.time_s[0]),
             accel: LowPass::settled(tau_a, t.log.tip_accel_mps2(i0, link)),
             last_us: None,
         };
@@ -283,10 +189,10 @@ pub(super) fn simulate_windows(
     let WindowRuns { tau, runs } = window_runs(t, overrides, span, secs)?;
     let (mut sim, mut log) = (Vec::new(), Vec::new());
     for (i0, a) in runs {
-        let l = &t.log.theta[i0..i0 + a.len()];
+        let l = &t.log.hub_angle_rad[i0..i0 + a.len()];
         let g: Vec<f64> = (0..a.len())
             .map(|j| {
-                let dt = t.log.t[i0 + j] - t.log.t[i0];
+                let dt = t.log.time_s[i0 + j] - t.log.time_s[i0];
                 if tau > 0.0 {
                     1.0 - (-dt / tau).exp()
                 } else {
@@ -310,7 +216,7 @@ pub fn window_residuals(t: &Target, overrides: &[Override], secs: f64) -> Result
     for (w, (i0, sim)) in window_runs(t, overrides, Span::ALL, secs)?.runs.into_iter().enumerate() {
         for (j, s) in sim.iter().enumerate() {
             let i = i0 + j;
-            out += &format!("{},{w},{},{s},{}\n", t.log.t[i], t.log.theta[i], t.log.u[i]);
+            out += &format!("{},{w},{},{s},{}\n", t.log.time_s[i], t.log.hub_angle_rad[i], t.log.command_u[i]);
         }
     }
     Ok(out)
@@ -336,7 +242,7 @@ pub(super) fn spread(v: &[f64]) -> f64 {
 pub(super) fn closed_loop_error(t: &Target, angle: &[f64], u: &[f64], span: Span) -> f64 {
     let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < angle.len()).collect();
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let (a, la, s, ls) = (pick(angle), pick(&t.log.theta), pick(u), pick(&t.log.u));
+    let (a, la, s, ls) = (pick(angle), pick(&t.log.hub_angle_rad), pick(u), pick(&t.log.command_u));
     rms_diff(&a, &la) / spread(&la) + rms_diff(&s, &ls) / spread(&ls)
 }
 
@@ -360,7 +266,7 @@ pub(super) fn target_cost(t: &Target, o: &[Override], cost: CostKind, span: Span
             let u = law_commands(t, o)?;
             let idx = in_span(t, span);
             let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-            let (s, l) = (pick(&u), pick(&t.log.u));
+            let (s, l) = (pick(&u), pick(&t.log.command_u));
             rms_diff(&s, &l) / spread(&l)
         }
     })

@@ -62,7 +62,7 @@ pub(super) fn hessian(problem: &Problem, best: &[f64]) -> Curvature {
     // final value: delta_i = sqrt(2 dJ (H^-1)_ii) in normalised units, then relative to the value.
     // Parameters the cost does not feel at all (zero curvature) are unbounded; the others use the
     // inverse of their sub-Hessian.
-    let dj = 0.1 * c0.max(1e-12);
+    let dj = super::COST_RISE * c0.max(1e-12);
     let dmax = (0..n).map(|i| hess[(i, i)].abs()).fold(0.0f64, f64::max);
     let felt: Vec<usize> = (0..n).filter(|&i| hess[(i, i)] > 1e-9 * dmax.max(f64::MIN_POSITIVE)).collect();
     let sub = nalgebra::DMatrix::from_fn(felt.len(), felt.len(), |a, b| hess[(felt[a], felt[b])]);

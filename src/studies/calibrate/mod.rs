@@ -36,35 +36,48 @@
 //! bistable experiment shows how often its logged branch comes out instead of one trace.
 
 //!
-//! The folder: [`target`] (experiments, parameters, spans), [`costs`] (the three costs and their
-//! simulations), [`search`] (the multi-start simplex), [`identifiability`] (the Hessian and what it
+//! The folder: [`target`] (experiments, parameters, spans), [`rig_filter`] (the rig's angle filter
+//! on the log's clock), [`costs`] (the costs and the plant's simulations), [`law`] (the law alone on
+//! a log), [`search`] (the multi-start simplex), [`identifiability`] (the Hessian and what it
 //! says), [`combinations`] (the rig's determined combinations), [`validation`] (scoring fits and
 //! held-out draws), [`derivatives`] (a log's local derivatives).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::{bail, Result};
 use rayon::prelude::*;
 
 pub mod combinations;
 pub mod costs;
 pub mod derivatives;
 pub mod identifiability;
+pub mod law;
+pub mod rig_filter;
 pub mod search;
 pub mod target;
 pub mod validation;
 
 pub use combinations::Combination;
-pub use costs::{law_commands, simulate, window_residuals, CostKind};
+pub use costs::{simulate, window_residuals, CostKind};
+pub use law::law_commands;
 pub use search::Options;
 pub use target::{FitParam, Span, Target};
 pub use validation::{assess, Spread, TargetFit};
 
 use crate::closed_loop::interrupt::Interrupt;
+use crate::studies::error::{Result, StudyError};
 use identifiability::hessian;
 use search::{multi_start, Descent, Problem};
 use validation::uncertainty_spread;
+
+/// The windows cost's window length unless one is given (s).
+pub const DEFAULT_WINDOW_SECS: f64 = 0.5;
+
+/// The rise of the cost, relative to its final value, that the uncertainties are measured to (`dJ`).
+pub const COST_RISE: f64 = 0.1;
+
+/// A parameter whose relative uncertainty (to [`COST_RISE`]) is above this is not identifiable.
+pub const IDENTIFIABLE_BELOW: f64 = 0.1;
 
 /// One start of the multi-start search.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -77,18 +90,30 @@ pub struct StartResult {
     pub cost: f64,
 }
 
+/// One fitted parameter and what the logs say of it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FittedParam {
+    /// Its dotted scenario key.
+    pub key: String,
+    /// The fitted value.
+    pub value: f64,
+    /// Identifiable from these logs: `relative_uncertainty` at most [`IDENTIFIABLE_BELOW`].
+    pub identifiable: bool,
+    /// Curvature of the cost along its normalised coordinate (the Hessian's diagonal entry).
+    pub curvature: f64,
+    /// How far it can move (relative to its value), the others re-fitted, before the cost rises by
+    /// [`COST_RISE`] of its final value: `sqrt(2 dJ (H^-1)_ii)`.
+    pub relative_uncertainty: f64,
+    /// The range of its fitted values over the starts that ended in the best basin, relative to the
+    /// best: `(low, high)`.
+    pub basin_spread: (f64, f64),
+}
+
 /// The result of a calibration.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Calibration {
-    /// Fitted values, in the order given.
-    pub params: Vec<(String, f64)>,
-    /// Per parameter: identifiable from these logs.
-    pub identifiable: Vec<bool>,
-    /// Curvature of the cost along each normalised parameter (diagonal of the Hessian).
-    pub curvature: Vec<f64>,
-    /// How far each parameter can move (relative to its value), the others re-fitted, before the
-    /// cost rises by 10%: `sqrt(2 dJ (H^-1)_ii)`. Above 0.1 the parameter is not identifiable.
-    pub relative_uncertainty: Vec<f64>,
+    /// The fitted parameters, in the order given.
+    pub params: Vec<FittedParam>,
     /// The combination of the felt parameters the logs determine least: a unit vector over the
     /// parameters in relative changes (0 for those not felt), from the Hessian's smallest
     /// eigenvalue. Parameters that trade off against each other show up here together.
@@ -106,8 +131,6 @@ pub struct Calibration {
     pub starts: Vec<StartResult>,
     /// Starts that ended within 2% of the best start's cost.
     pub starts_in_best_basin: usize,
-    /// Per parameter, the range of the fitted values over those starts, relative to the best.
-    pub basin_spread: Vec<(f64, f64)>,
     /// The fitted targets, over the part of their logs the fit saw.
     pub targets: Vec<TargetFit>,
     /// The held-out experiments, with the fitted values.
@@ -131,8 +154,9 @@ pub fn calibrate(
     tick: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<Calibration> {
     if fit.is_empty() || targets.is_empty() {
-        bail!("nothing to fit: give at least one --fit and one log");
+        return Err(StudyError::Nothing { what: "fit", reason: "give at least one parameter and one logged target" });
     }
+    options.check()?;
     let started = Instant::now();
     let problem = |budget_secs: f64| Problem {
         targets,
@@ -147,7 +171,7 @@ pub fn calibrate(
     let n = fit.len();
     let searched = multi_start(&problem, options, n)?;
     if interrupt.is_requested() {
-        bail!("the calibration was interrupted during its search");
+        return Err(StudyError::Interrupted { study: "calibration", when: "during its search".into() });
     }
     let best = searched.best;
     // The Hessian and the reports are not cut by the budget.
@@ -158,7 +182,7 @@ pub fn calibrate(
     // deeper from the best one).
     let best_start_cost = searched.descents[searched.best_start].cost;
     let within: Vec<&Descent> = searched.descents.iter().filter(|d| d.cost <= best_start_cost * 1.02 + 1e-12).collect();
-    let basin_spread = (0..n)
+    let basin_spread: Vec<(f64, f64)> = (0..n)
         .map(|i| {
             let v = fit[i].value(best[i]).abs().max(1e-12);
             let rel: Vec<f64> = within.iter().map(|d| fit[i].value(d.to[i]) / v - 1.0).collect();
@@ -168,17 +192,23 @@ pub fn calibrate(
     let o = report.overrides(&best);
     let window = match options.cost {
         CostKind::Windows(s) | CostKind::Both(s) => s,
-        CostKind::ClosedLoop | CostKind::Law => 0.5,
+        CostKind::ClosedLoop | CostKind::Law => DEFAULT_WINDOW_SECS,
     };
     let fits = targets.par_iter().map(|t| assess(t, &o, options.fit_span, window)).collect::<Result<Vec<_>>>()?;
     let validations =
         held_out.par_iter().map(|t| assess(t, &o, options.validate_span, window)).collect::<Result<Vec<_>>>()?;
     let spreads = held_out.iter().map(|t| uncertainty_spread(t, fit, &best, &curvature, options.draws)).collect();
     Ok(Calibration {
-        params: fit.iter().zip(&best).map(|(p, &x)| (p.key.clone(), p.value(x))).collect(),
-        identifiable: curvature.relative_uncertainty.iter().map(|u| *u <= 0.1).collect(),
-        curvature: (0..n).map(|i| curvature.h[(i, i)]).collect(),
-        relative_uncertainty: curvature.relative_uncertainty.clone(),
+        params: (0..n)
+            .map(|i| FittedParam {
+                key: fit[i].key.clone(),
+                value: fit[i].value(best[i]),
+                identifiable: curvature.relative_uncertainty[i] <= IDENTIFIABLE_BELOW,
+                curvature: curvature.h[(i, i)],
+                relative_uncertainty: curvature.relative_uncertainty[i],
+                basin_spread: basin_spread[i],
+            })
+            .collect(),
         weakest_combination: curvature.weakest_combination.clone(),
         weakest_uncertainty: curvature.weakest_uncertainty,
         combinations: combinations::combinations(&targets[0], fit, &best, &curvature),
@@ -193,7 +223,6 @@ pub fn calibrate(
             })
             .collect(),
         starts_in_best_basin: within.len(),
-        basin_spread,
         targets: fits,
         validations,
         spreads,

@@ -4,7 +4,6 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use anyhow::Result;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
@@ -13,6 +12,7 @@ use super::costs::{target_cost, CostKind};
 use super::target::{FitParam, Span, Target};
 use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::overrides::Override;
+use crate::studies::error::{Result, StudyError};
 
 /// How to fit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,7 +36,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
-            cost: CostKind::Windows(0.5),
+            cost: CostKind::Windows(super::DEFAULT_WINDOW_SECS),
             starts: 8,
             max_evals: 1200,
             budget_secs: 600.0,
@@ -44,6 +44,25 @@ impl Default for Options {
             validate_span: Span::ALL,
             draws: 32,
         }
+    }
+}
+
+impl Options {
+    /// Checks the options a caller assembled: a positive finite budget, a windows cost's window
+    /// positive and finite (no start is taken as one).
+    pub fn check(&self) -> Result<()> {
+        let positive = |option: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(StudyError::Value { option, value: v.to_string(), reason: "must be a positive number".into() })
+            }
+        };
+        positive("budget_secs", self.budget_secs)?;
+        if let CostKind::Windows(w) | CostKind::Both(w) = self.cost {
+            positive("window_secs", w)?;
+        }
+        Ok(())
     }
 }
 
@@ -132,9 +151,9 @@ pub(super) fn simplex_search(problem: Problem, start: &[f64], size: f64, iters: 
         p[i] = if p[i] + size <= 1.0 { p[i] + size } else { p[i] - size };
         simplex.push(p);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-10)?;
-    let res =
-        Executor::new(problem, solver).configure(|s| s.max_iters(iters)).run().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let search_error = |e: argmin::core::Error| StudyError::Search { reason: e.to_string() };
+    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-10).map_err(search_error)?;
+    let res = Executor::new(problem, solver).configure(|s| s.max_iters(iters)).run().map_err(search_error)?;
     let best: Vec<f64> = res
         .state()
         .get_best_param()

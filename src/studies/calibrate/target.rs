@@ -3,15 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
-
-use super::costs::RigFilter;
 use super::derivatives::{local_derivatives, local_slope_curvature};
+use super::rig_filter::RigFilter;
 use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::scenario::Loaded;
 use crate::io::runlog::read_run;
 use crate::io::scenario_file::{from_text, from_text_without_replay};
+use crate::studies::error::{Result, StudyError};
+use crate::studies::sweep::read_scenario;
 
 /// A parameter to fit: a dotted scenario key and its bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,24 +25,34 @@ pub struct FitParam {
 }
 
 impl std::str::FromStr for FitParam {
-    type Err = anyhow::Error;
+    type Err = StudyError;
 
-    /// Parses `key=lo..hi`.
+    /// Parses `key=lo..hi`; the values are checked by [`FitParam::new`].
     fn from_str(s: &str) -> Result<FitParam> {
-        let (key, range) = s.split_once('=').with_context(|| format!("{s:?}: expected key=lo..hi"))?;
-        let (lo, hi) = range.split_once("..").with_context(|| format!("{s:?}: expected key=lo..hi"))?;
-        let (lo, hi): (f64, f64) = (
-            lo.trim().parse().with_context(|| format!("{s:?}: lo is not a number"))?,
-            hi.trim().parse().with_context(|| format!("{s:?}: hi is not a number"))?,
-        );
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            bail!("{s:?}: need finite lo < hi");
-        }
-        Ok(FitParam { key: key.trim().to_string(), lo, hi })
+        let form = "key=lo..hi (a parameter to fit)";
+        let (key, range) = s.split_once('=').ok_or_else(|| StudyError::syntax(s, form))?;
+        let (lo, hi) = range.split_once("..").ok_or_else(|| StudyError::syntax(s, form))?;
+        let number =
+            |x: &str| x.trim().parse::<f64>().map_err(|_| StudyError::syntax(s, "key=lo..hi with lo and hi numbers"));
+        FitParam::new(key, number(lo)?, number(hi)?)
     }
 }
 
 impl FitParam {
+    /// A parameter to fit: the dotted scenario key `key` searched over `[lo, hi]` (finite, lo < hi).
+    pub fn new(key: &str, lo: f64, hi: f64) -> Result<FitParam> {
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+            let reason = "the key must be a dotted scenario key such as actuator.friction.coulomb_nm".into();
+            return Err(StudyError::Value { option: "fit parameter", value: format!("{key:?}"), reason });
+        }
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            let reason = "its bounds must be finite, the lower below the upper".into();
+            return Err(StudyError::Value { option: "fit parameter", value: format!("{key}={lo}..{hi}"), reason });
+        }
+        Ok(FitParam { key: key.to_string(), lo, hi })
+    }
+
     /// The value at normalised coordinate `x` (clamped to `[0, 1]`).
     pub fn value(&self, x: f64) -> f64 {
         self.lo + x.clamp(0.0, 1.0) * (self.hi - self.lo)
@@ -64,27 +74,33 @@ pub struct Span {
 }
 
 impl std::str::FromStr for Span {
-    type Err = anyhow::Error;
+    type Err = StudyError;
 
-    /// Parses `from..to` (either side may be left out: `..6`, `6..`).
+    /// Parses `from..to` (either side may be left out: `..6`, `6..`); checked by [`Span::new`].
     fn from_str(s: &str) -> Result<Span> {
-        let (a, b) = s.split_once("..").with_context(|| format!("{s:?}: expected FROM..TO (s)"))?;
+        let (a, b) = s.split_once("..").ok_or_else(|| StudyError::syntax(s, "FROM..TO (s, a span)"))?;
         let num = |x: &str, d: f64| -> Result<f64> {
             if x.trim().is_empty() {
                 Ok(d)
             } else {
-                x.trim().parse().with_context(|| format!("{s:?}: {x:?} is not a number"))
+                x.trim().parse().map_err(|_| StudyError::syntax(s, "FROM..TO with FROM and TO numbers (s)"))
             }
         };
-        let span = Span { from_secs: num(a, 0.0)?, to_secs: num(b, f64::INFINITY)? };
-        if !(span.from_secs >= 0.0 && span.from_secs < span.to_secs) {
-            bail!("{s:?}: need 0 <= FROM < TO");
-        }
-        Ok(span)
+        Span::new(num(a, 0.0)?, num(b, f64::INFINITY)?)
     }
 }
 
 impl Span {
+    /// The span from `from_secs` to `to_secs` after a log's first sample: `0 <= from < to`
+    /// (`to` may be infinite: to the log's end).
+    pub fn new(from_secs: f64, to_secs: f64) -> Result<Span> {
+        if !(from_secs >= 0.0 && from_secs < to_secs) {
+            let reason = "need 0 <= FROM < TO".into();
+            return Err(StudyError::Value { option: "span", value: format!("{from_secs}..{to_secs}"), reason });
+        }
+        Ok(Span { from_secs, to_secs })
+    }
+
     /// The whole log.
     pub const ALL: Span = Span { from_secs: 0.0, to_secs: f64::INFINITY };
 
@@ -118,7 +134,7 @@ impl Target {
     /// Reads a scenario and a log; the scenario is checked whole here, once (its own
     /// `timing.replay_log` included, though every run of the fit replays the target's log).
     pub fn load(scenario: &Path, log: &Path) -> Result<Target> {
-        let text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+        let text = read_scenario(scenario)?;
         from_text(&text, scenario, scenario.parent().unwrap_or(Path::new(".")))?;
         Ok(Target {
             scenario: scenario.to_path_buf(),
@@ -141,7 +157,7 @@ impl Target {
 
     /// The log's first sample time (s).
     pub(super) fn t0(&self) -> f64 {
-        self.log.t[0]
+        self.log.time_s[0]
     }
 
     /// When each logged angle was formed (s, on the log's clock): the row's own time, or, when the
@@ -153,14 +169,14 @@ impl Target {
         self.angle_times.get_or_init(|| {
             let filter = self.loaded(&[]).ok().map(|l| RigFilter::of(l.scenario.controller.estimator()));
             let t0 = self.t0();
-            self.log.t.iter().map(|&t| filter.map_or(t, |f| f.formed_at(t0, t))).collect()
+            self.log.time_s.iter().map(|&t| filter.map_or(t, |f| f.formed_at(t0, t))).collect()
         })
     }
 
     /// Slope and curvature of the logged angle at sample `i`'s time, fitted on the times the angles
     /// were formed.
     pub(super) fn angle_slope_curvature(&self, i: usize) -> (f64, f64) {
-        local_slope_curvature(self.angle_times(), &self.log.theta, self.log.t[i])
+        local_slope_curvature(self.angle_times(), &self.log.hub_angle_rad, self.log.time_s[i])
     }
 
     /// Second and third derivatives of the logged angle at each sample (a cubic over 15 ms either
@@ -168,9 +184,10 @@ impl Target {
     pub(super) fn angle_derivatives(&self) -> &[(f64, f64)] {
         self.angle_derivatives.get_or_init(|| {
             let times = self.angle_times();
-            (0..self.log.t.len())
+            (0..self.log.time_s.len())
                 .map(|i| {
-                    let [_, _, d2, d3] = local_derivatives::<4>(times, &self.log.theta, self.log.t[i], 0.015, 6);
+                    let [_, _, d2, d3] =
+                        local_derivatives::<4>(times, &self.log.hub_angle_rad, self.log.time_s[i], 0.015, 6);
                     (d2, d3)
                 })
                 .collect()
@@ -181,7 +198,7 @@ impl Target {
 /// The windows of a log within `span`: `[i0, i1)` sample ranges of about `secs` each.
 pub(super) fn windows(t: &Target, span: Span, secs: f64) -> Vec<(usize, usize)> {
     let t0 = t.t0();
-    let idx: Vec<usize> = (0..t.log.t.len()).filter(|&i| span.contains(t.log.t[i] - t0)).collect();
+    let idx: Vec<usize> = (0..t.log.time_s.len()).filter(|&i| span.contains(t.log.time_s[i] - t0)).collect();
     let mut out = Vec::new();
     let mut start = match idx.first() {
         Some(&i) => i,
@@ -189,7 +206,7 @@ pub(super) fn windows(t: &Target, span: Span, secs: f64) -> Vec<(usize, usize)> 
     };
     for w in idx.windows(2) {
         let (i, next) = (w[0], w[1]);
-        if t.log.t[next] - t.log.t[start] >= secs || next != i + 1 {
+        if t.log.time_s[next] - t.log.time_s[start] >= secs || next != i + 1 {
             out.push((start, i + 1));
             start = next;
         }
@@ -205,5 +222,5 @@ pub(super) fn windows(t: &Target, span: Span, secs: f64) -> Vec<(usize, usize)> 
 /// Indices of the log within `span`.
 pub(super) fn in_span(t: &Target, span: Span) -> Vec<usize> {
     let t0 = t.t0();
-    (0..t.log.t.len()).filter(|&i| span.contains(t.log.t[i] - t0)).collect()
+    (0..t.log.time_s.len()).filter(|&i| span.contains(t.log.time_s[i] - t0)).collect()
 }

@@ -1,7 +1,7 @@
 //! Scoring a fit: a target's trace and ITAE against its log (closed loop and the plant alone), and a
 //! held-out experiment run over draws from the fitted parameters' uncertainty.
 
-use anyhow::Result;
+use crate::studies::error::Result;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -63,22 +63,22 @@ pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) 
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let (ws, wl) = simulate_windows(t, overrides, span, window_secs)?;
     let sub = |theta: &[f64]| RunLog {
-        t: pick(&t.log.t),
-        theta_d: pick(&t.log.theta_d),
-        theta: theta.to_vec(),
-        u: pick(&t.log.u),
+        time_s: pick(&t.log.time_s),
+        reference_rad: pick(&t.log.reference_rad),
+        hub_angle_rad: theta.to_vec(),
+        command_u: pick(&t.log.command_u),
         ..RunLog::default()
     };
     let t0 = t.t0();
-    let last = idx.last().map_or(0.0, |&i| t.log.t[i] - t0);
+    let last = idx.last().map_or(0.0, |&i| t.log.time_s[i] - t0);
     Ok(TargetFit {
         log: t.log_file.display().to_string(),
-        hub_angle_rms_rad: rms_diff(&pick(&a), &pick(&t.log.theta)),
-        u_rms: rms_diff(&pick(&u), &pick(&t.log.u)),
+        hub_angle_rms_rad: rms_diff(&pick(&a), &pick(&t.log.hub_angle_rad)),
+        u_rms: rms_diff(&pick(&u), &pick(&t.log.command_u)),
         windows_hub_angle_rms_rad: rms_diff(&ws, &wl),
         itae_sim: sub(&pick(&a)).itae(),
-        itae_log: sub(&pick(&t.log.theta)).itae(),
-        from_secs: idx.first().map_or(0.0, |&i| t.log.t[i] - t0),
+        itae_log: sub(&pick(&t.log.hub_angle_rad)).itae(),
+        from_secs: idx.first().map_or(0.0, |&i| t.log.time_s[i] - t0),
         to_secs: last,
     })
 }
@@ -143,6 +143,6 @@ pub(super) fn uncertainty_spread(
 /// `(ITAE as logged, hub-angle RMS against the log)` of a closed-loop replay.
 fn assess_closed_loop(t: &Target, o: &[Override]) -> Result<(f64, f64)> {
     let (a, u) = simulate(t, o)?;
-    let sim = RunLog { theta: a.clone(), u, ..t.log.clone() };
-    Ok((sim.itae(), rms_diff(&a, &t.log.theta)))
+    let sim = RunLog { hub_angle_rad: a.clone(), command_u: u, ..t.log.clone() };
+    Ok((sim.itae(), rms_diff(&a, &t.log.hub_angle_rad)))
 }

@@ -1,6 +1,6 @@
 //! The configuration message: every parameter of the controller and the reference.
 
-use super::{LinkError, Reader, Writer};
+use super::{Reader, SerialError, Writer};
 use crate::estimators::{EstimatorParams, FilterStep, HubDifferentiator, SensorLoopParams};
 use crate::network::NeuronLayout;
 use crate::pid::PidParams;
@@ -20,7 +20,7 @@ pub struct Configure {
 
 impl Configure {
     /// Encodes the payload.
-    pub fn write(&self, w: &mut Writer) -> Result<(), LinkError> {
+    pub fn write(&self, w: &mut Writer) -> Result<(), SerialError> {
         match &self.spec {
             ControllerSpec::Intelligent(p) => {
                 w.u8(0)?;
@@ -40,12 +40,12 @@ impl Configure {
     }
 
     /// Decodes a payload (all of it).
-    pub fn read(r: &mut Reader) -> Result<Self, LinkError> {
+    pub fn read(r: &mut Reader) -> Result<Self, SerialError> {
         let spec = match r.u8()? {
             0 => ControllerSpec::Intelligent(read_smc(r)?),
             1 => ControllerSpec::Adaptive(read_smc(r)?),
             2 => ControllerSpec::Pid(read_pid(r)?),
-            _ => return Err(LinkError::BadTag("controller.kind")),
+            _ => return Err(SerialError::BadTag("controller.kind")),
         };
         let reference = read_trajectory(r)?;
         let start_us = r.u64()?;
@@ -56,7 +56,7 @@ impl Configure {
 
 // Every parameter struct is destructured whole, so a new field fails to compile here until the
 // link carries it.
-fn write_smc(p: &SmcParams, w: &mut Writer) -> Result<(), LinkError> {
+fn write_smc(p: &SmcParams, w: &mut Writer) -> Result<(), SerialError> {
     let SmcParams {
         ms_hat,
         fs_hat,
@@ -87,7 +87,7 @@ fn write_smc(p: &SmcParams, w: &mut Writer) -> Result<(), LinkError> {
             w.f64(width_varphi)?;
         }
     }
-    w.u32(u32::try_from(neuron_count).map_err(|_| LinkError::BadValue("neuron_count"))?)?;
+    w.u32(u32::try_from(neuron_count).map_err(|_| SerialError::BadValue("neuron_count"))?)?;
     w.opt_f64(d_hat_limit)?;
     write_limit(u_limit, w)?;
     match surface {
@@ -110,7 +110,7 @@ fn write_smc(p: &SmcParams, w: &mut Writer) -> Result<(), LinkError> {
     write_estimator(&estimator, w)
 }
 
-fn read_smc(r: &mut Reader) -> Result<SmcParams, LinkError> {
+fn read_smc(r: &mut Reader) -> Result<SmcParams, SerialError> {
     let mut v = [0.0; 9];
     for x in &mut v {
         *x = r.f64()?;
@@ -120,7 +120,7 @@ fn read_smc(r: &mut Reader) -> Result<SmcParams, LinkError> {
     let neurons = match r.u8()? {
         0 => NeuronLayout::Published,
         1 => NeuronLayout::Uniform { span_varphi: r.f64()?, width_varphi: r.f64()? },
-        _ => return Err(LinkError::BadTag("neurons.kind")),
+        _ => return Err(SerialError::BadTag("neurons.kind")),
     };
     let neuron_count = r.u32()? as usize;
     let d_hat_limit = r.opt_f64("d_hat_limit")?;
@@ -136,7 +136,7 @@ fn read_smc(r: &mut Reader) -> Result<SmcParams, LinkError> {
             sr_e_ddot_coef: r.f64()?,
             sr_accel_coef: r.f64()?,
         },
-        _ => return Err(LinkError::BadTag("surface.kind")),
+        _ => return Err(SerialError::BadTag("surface.kind")),
     };
     let estimator = read_estimator(r)?;
     Ok(SmcParams {
@@ -159,7 +159,7 @@ fn read_smc(r: &mut Reader) -> Result<SmcParams, LinkError> {
     })
 }
 
-fn write_pid(p: &PidParams, w: &mut Writer) -> Result<(), LinkError> {
+fn write_pid(p: &PidParams, w: &mut Writer) -> Result<(), SerialError> {
     let PidParams { kp, kd, ki, integral_limit, error_sign, u_limit, estimator } = *p;
     for v in [kp, kd, ki, integral_limit] {
         w.f64(v)?;
@@ -169,7 +169,7 @@ fn write_pid(p: &PidParams, w: &mut Writer) -> Result<(), LinkError> {
     write_estimator(&estimator, w)
 }
 
-fn read_pid(r: &mut Reader) -> Result<PidParams, LinkError> {
+fn read_pid(r: &mut Reader) -> Result<PidParams, SerialError> {
     Ok(PidParams {
         kp: r.f64()?,
         kd: r.f64()?,
@@ -181,22 +181,22 @@ fn read_pid(r: &mut Reader) -> Result<PidParams, LinkError> {
     })
 }
 
-fn write_sign(s: ErrorSign, w: &mut Writer) -> Result<(), LinkError> {
+fn write_sign(s: ErrorSign, w: &mut Writer) -> Result<(), SerialError> {
     w.u8(match s {
         ErrorSign::ActualMinusDesired => 0,
         ErrorSign::DesiredMinusActual => 1,
     })
 }
 
-fn read_sign(r: &mut Reader) -> Result<ErrorSign, LinkError> {
+fn read_sign(r: &mut Reader) -> Result<ErrorSign, SerialError> {
     match r.u8()? {
         0 => Ok(ErrorSign::ActualMinusDesired),
         1 => Ok(ErrorSign::DesiredMinusActual),
-        _ => Err(LinkError::BadTag("error_sign")),
+        _ => Err(SerialError::BadTag("error_sign")),
     }
 }
 
-fn write_limit(l: Option<CommandLimit>, w: &mut Writer) -> Result<(), LinkError> {
+fn write_limit(l: Option<CommandLimit>, w: &mut Writer) -> Result<(), SerialError> {
     match l {
         None => w.u8(0),
         Some(CommandLimit::Symmetric(x)) => {
@@ -211,7 +211,7 @@ fn write_limit(l: Option<CommandLimit>, w: &mut Writer) -> Result<(), LinkError>
     }
 }
 
-fn read_limit(r: &mut Reader) -> Result<Option<CommandLimit>, LinkError> {
+fn read_limit(r: &mut Reader) -> Result<Option<CommandLimit>, SerialError> {
     Ok(match r.u8()? {
         0 => None,
         1 => Some(CommandLimit::Symmetric(r.f64()?)),
@@ -219,11 +219,11 @@ fn read_limit(r: &mut Reader) -> Result<Option<CommandLimit>, LinkError> {
             lower: r.opt_f64("u_limit.lower")?,
             upper: r.opt_f64("u_limit.upper")?,
         })),
-        _ => return Err(LinkError::BadTag("u_limit")),
+        _ => return Err(SerialError::BadTag("u_limit")),
     })
 }
 
-fn write_estimator(e: &EstimatorParams, w: &mut Writer) -> Result<(), LinkError> {
+fn write_estimator(e: &EstimatorParams, w: &mut Writer) -> Result<(), SerialError> {
     let EstimatorParams {
         hub,
         link_length_m,
@@ -282,7 +282,7 @@ fn write_estimator(e: &EstimatorParams, w: &mut Writer) -> Result<(), LinkError>
     Ok(())
 }
 
-fn read_estimator(r: &mut Reader) -> Result<EstimatorParams, LinkError> {
+fn read_estimator(r: &mut Reader) -> Result<EstimatorParams, SerialError> {
     let hub = match r.u8()? {
         0 => HubDifferentiator::Levant2 { lipschitz_radps3: r.f64()? },
         1 => HubDifferentiator::Levant1Cascade { vel_lipschitz_radps2: r.f64()?, acc_lipschitz_radps3: r.f64()? },
@@ -298,10 +298,10 @@ fn read_estimator(r: &mut Reader) -> Result<EstimatorParams, LinkError> {
             filter_step: match r.u8()? {
                 0 => FilterStep::Exact,
                 1 => FilterStep::SlippedRk4,
-                _ => return Err(LinkError::BadTag("estimator.hub.filter_step")),
+                _ => return Err(SerialError::BadTag("estimator.hub.filter_step")),
             },
         }),
-        _ => return Err(LinkError::BadTag("estimator.hub.kind")),
+        _ => return Err(SerialError::BadTag("estimator.hub.kind")),
     };
     Ok(EstimatorParams {
         hub,
@@ -313,7 +313,7 @@ fn read_estimator(r: &mut Reader) -> Result<EstimatorParams, LinkError> {
     })
 }
 
-fn write_trajectory(t: &Trajectory, w: &mut Writer) -> Result<(), LinkError> {
+fn write_trajectory(t: &Trajectory, w: &mut Writer) -> Result<(), SerialError> {
     let (tag, v) = match *t {
         Trajectory::Cosine { amplitude_rad, omega_radps, offset_rad } => {
             (0, [amplitude_rad, omega_radps, offset_rad, 0.0])
@@ -329,13 +329,13 @@ fn write_trajectory(t: &Trajectory, w: &mut Writer) -> Result<(), LinkError> {
     v.iter().try_for_each(|&x| w.f64(x))
 }
 
-fn read_trajectory(r: &mut Reader) -> Result<Trajectory, LinkError> {
+fn read_trajectory(r: &mut Reader) -> Result<Trajectory, SerialError> {
     let tag = r.u8()?;
     let [a, b, c, d] = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
     Ok(match tag {
         0 => Trajectory::Cosine { amplitude_rad: a, omega_radps: b, offset_rad: c },
         1 => Trajectory::MinJerk { from_rad: a, to_rad: b, start_secs: c, duration_secs: d },
         2 => Trajectory::Chirp { amplitude_rad: a, f0_hz: b, f1_hz: c, duration_secs: d },
-        _ => return Err(LinkError::BadTag("reference.kind")),
+        _ => return Err(SerialError::BadTag("reference.kind")),
     })
 }

@@ -1,10 +1,10 @@
-//! The driver between the command and the drive: its zero offset, polarity, saturation, dead band
+//! The amplifier between the command and the drive: its zero offset, polarity, saturation, dead band
 //! and the output's quantisation (a DAC or PWM of so many bits).
 
 use super::ActuatorParams;
 
-/// The driver's output for command `u` (command units, volts for a motor).
-pub fn driver_output(p: &ActuatorParams, u: f64) -> f64 {
+/// The amplifier's output for command `u` (command units, volts for a motor).
+pub fn amplifier_output(p: &ActuatorParams, u: f64) -> f64 {
     let u = u + p.offset_u;
     let u = if p.invert { -u } else { u };
     let s = p.saturation_u;

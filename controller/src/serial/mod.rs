@@ -1,4 +1,4 @@
-//! The serial link over which a host drives the controller on its target (processor-in-the-loop,
+//! The serial protocol over which a host drives the controller on its target (processor-in-the-loop,
 //! or a bench computer feeding a board): the host configures the controller, then sends one
 //! measurement per control sample; the target runs [`control_step`](crate::device::control_step)
 //! and answers with the whole command, the reference it used, its learned weights and what the
@@ -11,15 +11,15 @@
 //! exact length (the configuration one exact length per kind of controller), and a frame whose
 //! checksum, kind, length or contents are wrong is refused, never guessed at.
 //!
-//! | kind | direction | payload |
+//! | [`Kind`] | direction | payload |
 //! |---|---|---|
-//! | [`CONFIGURE`] | host -> target | [`Configure`]: the controller's parameters, the reference, the start time |
-//! | [`SAMPLE`] | host -> target | a [`Measurement<f32>`] |
-//! | [`REPORT`] | host -> target | empty: asks for the [`Facts`] |
-//! | [`READY`] | target -> host | [`Ready`]: configured, and its timer's calibration |
-//! | [`REPLY`] | target -> host | [`Reply`] |
-//! | [`FACTS`] | target -> host | [`Facts`]: stack high-water mark and image sizes |
-//! | [`REFUSED`] | target -> host | a reason, UTF-8 |
+//! | [`Kind::Configure`] | host -> target | [`Configure`]: the controller's parameters, the reference, the start time |
+//! | [`Kind::Sample`] | host -> target | a [`Measurement<f32>`] |
+//! | [`Kind::Report`] | host -> target | empty: asks for the [`Facts`] |
+//! | [`Kind::Ready`] | target -> host | [`Ready`]: configured, and its timer's calibration |
+//! | [`Kind::Reply`] | target -> host | [`Reply`] |
+//! | [`Kind::Facts`] | target -> host | [`Facts`]: stack high-water mark and image sizes |
+//! | [`Kind::Refused`] | target -> host | a reason, UTF-8 |
 
 mod config;
 mod messages;
@@ -34,20 +34,41 @@ use crate::Measurement;
 
 /// First byte of every frame.
 pub const SYNC: u8 = 0xA5;
-/// Host -> target: configure (payload [`Configure`]).
-pub const CONFIGURE: u8 = 0x01;
-/// Host -> target: one control sample (payload a [`Measurement<f32>`]).
-pub const SAMPLE: u8 = 0x02;
-/// Host -> target: ask for the [`Facts`] (empty payload).
-pub const REPORT: u8 = 0x03;
-/// Target -> host: configured (payload [`Ready`]).
-pub const READY: u8 = 0x81;
-/// Target -> host: one command (payload [`Reply`]).
-pub const REPLY: u8 = 0x82;
-/// Target -> host: the facts (payload [`Facts`]).
-pub const FACTS: u8 = 0x83;
-/// Target -> host: a frame refused (payload the reason, UTF-8).
-pub const REFUSED: u8 = 0x8F;
+/// A frame's kind, its second byte.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Kind {
+    /// Host -> target: configure (payload [`Configure`]).
+    Configure = 0x01,
+    /// Host -> target: one control sample (payload a [`Measurement<f32>`]).
+    Sample = 0x02,
+    /// Host -> target: ask for the [`Facts`] (empty payload).
+    Report = 0x03,
+    /// Target -> host: configured (payload [`Ready`]).
+    Ready = 0x81,
+    /// Target -> host: one command (payload [`Reply`]).
+    Reply = 0x82,
+    /// Target -> host: the facts (payload [`Facts`]).
+    Facts = 0x83,
+    /// Target -> host: a frame refused (payload the reason, UTF-8).
+    Refused = 0x8F,
+}
+
+impl Kind {
+    /// Every kind.
+    pub const ALL: [Kind; 7] =
+        [Kind::Configure, Kind::Sample, Kind::Report, Kind::Ready, Kind::Reply, Kind::Facts, Kind::Refused];
+
+    /// Its byte on the wire.
+    pub const fn byte(self) -> u8 {
+        self as u8
+    }
+
+    /// The kind of a byte, if it is one.
+    pub fn of_byte(b: u8) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.byte() == b)
+    }
+}
 
 /// Largest payload of any frame.
 pub const MAX_PAYLOAD: usize = 512;
@@ -58,7 +79,7 @@ pub const MAX_WEIGHTS: usize = 21;
 
 /// What is wrong with a frame or a payload.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LinkError {
+pub enum SerialError {
     /// The payload ended before the message did.
     Truncated,
     /// Bytes left after the message.
@@ -77,22 +98,22 @@ pub enum LinkError {
     NoRoom,
 }
 
-impl core::fmt::Display for LinkError {
+impl core::fmt::Display for SerialError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            LinkError::Truncated => f.write_str("the message is shorter than its kind"),
-            LinkError::TrailingBytes => f.write_str("the message is longer than its kind"),
-            LinkError::TooLong => write!(f, "the length field exceeds {MAX_PAYLOAD} bytes"),
-            LinkError::Checksum => f.write_str("the checksum does not match"),
-            LinkError::UnexpectedKind(k) => write!(f, "unexpected frame kind 0x{k:02x}"),
-            LinkError::BadTag(what) => write!(f, "`{what}` has an unknown tag"),
-            LinkError::BadValue(what) => write!(f, "`{what}` is out of range"),
-            LinkError::NoRoom => f.write_str("the output buffer is too small"),
+            SerialError::Truncated => f.write_str("the message is shorter than its kind"),
+            SerialError::TrailingBytes => f.write_str("the message is longer than its kind"),
+            SerialError::TooLong => write!(f, "the length field exceeds {MAX_PAYLOAD} bytes"),
+            SerialError::Checksum => f.write_str("the checksum does not match"),
+            SerialError::UnexpectedKind(k) => write!(f, "unexpected frame kind 0x{k:02x}"),
+            SerialError::BadTag(what) => write!(f, "`{what}` has an unknown tag"),
+            SerialError::BadValue(what) => write!(f, "`{what}` is out of range"),
+            SerialError::NoRoom => f.write_str("the output buffer is too small"),
         }
     }
 }
 
-impl core::error::Error for LinkError {}
+impl core::error::Error for SerialError {}
 
 /// CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xFFFF), continued from `crc`.
 pub fn crc16(mut crc: u16, bytes: &[u8]) -> u16 {
@@ -106,13 +127,14 @@ pub fn crc16(mut crc: u16, bytes: &[u8]) -> u16 {
 }
 
 /// Writes a frame of `kind` around `payload` into `out`; returns its length.
-pub fn frame(kind: u8, payload: &[u8], out: &mut [u8]) -> Result<usize, LinkError> {
+pub fn frame(kind: Kind, payload: &[u8], out: &mut [u8]) -> Result<usize, SerialError> {
+    let kind = kind.byte();
     let n = payload.len();
     if n > MAX_PAYLOAD {
-        return Err(LinkError::TooLong);
+        return Err(SerialError::TooLong);
     }
     if out.len() < n + OVERHEAD {
-        return Err(LinkError::NoRoom);
+        return Err(SerialError::NoRoom);
     }
     let len = (n as u16).to_le_bytes();
     out[0] = SYNC;
@@ -139,9 +161,9 @@ impl Default for FrameReader {
 
 impl FrameReader {
     /// Takes one byte; `Ok(Some(kind))` when it completes a frame, whose payload is then
-    /// [`FrameReader::payload`] until the next byte. A bad length or checksum is an error, and the
-    /// reader starts over.
-    pub fn push(&mut self, byte: u8) -> Result<Option<u8>, LinkError> {
+    /// [`FrameReader::payload`] until the next byte. A bad length or checksum, or a whole frame of
+    /// no known kind, is an error, and the reader starts over.
+    pub fn push(&mut self, byte: u8) -> Result<Option<Kind>, SerialError> {
         if self.n == 0 && byte != SYNC {
             return Ok(None);
         }
@@ -153,16 +175,16 @@ impl FrameReader {
         self.n += 1;
         if self.n == 4 && self.len() > MAX_PAYLOAD {
             self.n = 0;
-            return Err(LinkError::TooLong);
+            return Err(SerialError::TooLong);
         }
         if self.n >= 4 && self.n == self.len() + OVERHEAD {
             let body = &self.buf[1..4 + self.len()];
             let got = u16::from_le_bytes([self.buf[self.n - 2], self.buf[self.n - 1]]);
             if crc16(0xFFFF, body) != got {
                 self.n = 0;
-                return Err(LinkError::Checksum);
+                return Err(SerialError::Checksum);
             }
-            return Ok(Some(self.buf[1]));
+            return Kind::of_byte(self.buf[1]).map(Some).ok_or(SerialError::UnexpectedKind(self.buf[1]));
         }
         Ok(None)
     }
@@ -239,7 +261,7 @@ mod tests {
     #[test]
     fn frames_reassemble_and_bad_ones_are_refused() {
         let mut out = [0u8; 64];
-        let n = frame(SAMPLE, &[1, 2, 3, 4], &mut out).unwrap();
+        let n = frame(Kind::Sample, &[1, 2, 3, 4], &mut out).unwrap();
         let mut rd = FrameReader::default();
         // Noise before the frame is skipped.
         for b in [0u8, 7, 9] {
@@ -251,7 +273,7 @@ mod tests {
                 got = Some(k);
             }
         }
-        assert_eq!(got, Some(SAMPLE));
+        assert_eq!(got, Some(Kind::Sample));
         assert_eq!(rd.payload(), &[1, 2, 3, 4]);
         // One flipped bit anywhere after the sync byte fails the checksum.
         for i in 1..n {
@@ -284,8 +306,8 @@ mod tests {
         reply.write(&mut w).unwrap();
         let n = w.len();
         assert_eq!(Reply::read(&mut Reader::new(&buf[..n])).unwrap(), reply);
-        assert_eq!(Reply::read(&mut Reader::new(&buf[..n - 1])), Err(LinkError::Truncated));
+        assert_eq!(Reply::read(&mut Reader::new(&buf[..n - 1])), Err(SerialError::Truncated));
         buf[..4].copy_from_slice(&f32::NAN.to_le_bytes());
-        assert_eq!(Reply::read(&mut Reader::new(&buf[..n])), Err(LinkError::BadValue("u")));
+        assert_eq!(Reply::read(&mut Reader::new(&buf[..n])), Err(SerialError::BadValue("u")));
     }
 }

@@ -1,10 +1,10 @@
 //! The per-sample messages and the target's reports.
 
-use super::{LinkError, Reader, Writer, MAX_WEIGHTS};
+use super::{Reader, SerialError, Writer, MAX_WEIGHTS};
 use crate::{Command, Estimates, Measurement, Reference, Reject, Status, Terms};
 
 /// Encodes a sample's payload.
-pub fn write_sample(m: &Measurement<f32>, w: &mut Writer) -> Result<(), LinkError> {
+pub fn write_sample(m: &Measurement<f32>, w: &mut Writer) -> Result<(), SerialError> {
     let Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2 } = *m;
     w.u64(timestamp_us)?;
     w.f32(hub_angle_rad)?;
@@ -12,7 +12,7 @@ pub fn write_sample(m: &Measurement<f32>, w: &mut Writer) -> Result<(), LinkErro
 }
 
 /// Decodes a sample's payload (all of it).
-pub fn read_sample(r: &mut Reader) -> Result<Measurement<f32>, LinkError> {
+pub fn read_sample(r: &mut Reader) -> Result<Measurement<f32>, SerialError> {
     let m = Measurement { timestamp_us: r.u64()?, hub_angle_rad: r.f32()?, tip_accel_mps2: r.f32()? };
     r.finish()?;
     Ok(m)
@@ -29,12 +29,12 @@ pub struct Ready {
 
 impl Ready {
     /// Encodes the payload.
-    pub fn write(&self, w: &mut Writer) -> Result<(), LinkError> {
+    pub fn write(&self, w: &mut Writer) -> Result<(), SerialError> {
         w.u32(self.ticks_per_1000_nops)?;
         w.u32(self.cycles_per_1000_nops)
     }
     /// Decodes a payload (all of it).
-    pub fn read(r: &mut Reader) -> Result<Self, LinkError> {
+    pub fn read(r: &mut Reader) -> Result<Self, SerialError> {
         let v = Self { ticks_per_1000_nops: r.u32()?, cycles_per_1000_nops: r.u32()? };
         r.finish()?;
         Ok(v)
@@ -76,7 +76,7 @@ impl Reply {
     }
 
     /// Encodes the payload.
-    pub fn write(&self, w: &mut Writer) -> Result<(), LinkError> {
+    pub fn write(&self, w: &mut Writer) -> Result<(), SerialError> {
         let Command { u, u_unlimited, saturated, status, terms } = self.command;
         let Terms { s, s_r, s_r_dot, u_equivalent, switching, d_hat, e, e_dot, e_ddot, estimates } = terms;
         let Estimates {
@@ -126,7 +126,7 @@ impl Reply {
             Status::Fault => 4,
         })?;
         if self.weight_count > MAX_WEIGHTS {
-            return Err(LinkError::BadValue("weights"));
+            return Err(SerialError::BadValue("weights"));
         }
         w.u8(self.weight_count as u8)?;
         for &x in self.weights() {
@@ -140,7 +140,7 @@ impl Reply {
 
     /// Decodes a payload (all of it), refusing a non-finite command: the controller never sends
     /// one (a law that produces one reports a fault and commands 0).
-    pub fn read(r: &mut Reader) -> Result<Self, LinkError> {
+    pub fn read(r: &mut Reader) -> Result<Self, SerialError> {
         let mut v = [0.0f32; 23];
         for x in &mut v {
             *x = r.f32()?;
@@ -148,12 +148,12 @@ impl Reply {
         let [u, u_unlimited, s, s_r, s_r_dot, u_equivalent, switching, d_hat, e, e_dot, e_ddot, dt_secs, theta_rad, theta_dot_radps, theta_ddot_radps2, tip_accel_mps2, phi_rad, phi_dot_radps, phi_ddot_radps2, pos_rad, vel_radps, acc_radps2, jerk_radps3] =
             v;
         if !u.is_finite() {
-            return Err(LinkError::BadValue("u"));
+            return Err(SerialError::BadValue("u"));
         }
         let saturated = match r.u8()? {
             0 => false,
             1 => true,
-            _ => return Err(LinkError::BadTag("saturated")),
+            _ => return Err(SerialError::BadTag("saturated")),
         };
         let status = match r.u8()? {
             0 => Status::Ok,
@@ -161,11 +161,11 @@ impl Reply {
             2 => Status::Rejected(Reject::NonMonotonicTime),
             3 => Status::Rejected(Reject::NonFiniteReference),
             4 => Status::Fault,
-            _ => return Err(LinkError::BadTag("status")),
+            _ => return Err(SerialError::BadTag("status")),
         };
         let weight_count = usize::from(r.u8()?);
         if weight_count > MAX_WEIGHTS {
-            return Err(LinkError::BadValue("weights"));
+            return Err(SerialError::BadValue("weights"));
         }
         let mut weights = [0.0; MAX_WEIGHTS];
         for x in &mut weights[..weight_count] {
@@ -223,7 +223,7 @@ pub struct Facts {
 
 impl Facts {
     /// Encodes the payload.
-    pub fn write(&self, w: &mut Writer) -> Result<(), LinkError> {
+    pub fn write(&self, w: &mut Writer) -> Result<(), SerialError> {
         let Facts {
             stack_used_bytes,
             stack_size_bytes,
@@ -248,7 +248,7 @@ impl Facts {
         .try_for_each(|&v| w.u32(v))
     }
     /// Decodes a payload (all of it).
-    pub fn read(r: &mut Reader) -> Result<Self, LinkError> {
+    pub fn read(r: &mut Reader) -> Result<Self, SerialError> {
         let v = Self {
             stack_used_bytes: r.u32()?,
             stack_size_bytes: r.u32()?,

@@ -1,6 +1,6 @@
 //! Little-endian numbers in and out of a payload, bit for bit.
 
-use super::LinkError;
+use super::SerialError;
 
 /// Little-endian writer into a fixed buffer.
 pub struct Writer<'a> {
@@ -25,34 +25,34 @@ impl<'a> Writer<'a> {
     pub fn written(&self) -> &[u8] {
         &self.buf[..self.n]
     }
-    fn put(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+    fn put(&mut self, bytes: &[u8]) -> Result<(), SerialError> {
         let end = self.n + bytes.len();
-        self.buf.get_mut(self.n..end).ok_or(LinkError::NoRoom)?.copy_from_slice(bytes);
+        self.buf.get_mut(self.n..end).ok_or(SerialError::NoRoom)?.copy_from_slice(bytes);
         self.n = end;
         Ok(())
     }
     /// One byte.
-    pub fn u8(&mut self, v: u8) -> Result<(), LinkError> {
+    pub fn u8(&mut self, v: u8) -> Result<(), SerialError> {
         self.put(&[v])
     }
     /// A `u32`.
-    pub fn u32(&mut self, v: u32) -> Result<(), LinkError> {
+    pub fn u32(&mut self, v: u32) -> Result<(), SerialError> {
         self.put(&v.to_le_bytes())
     }
     /// A `u64`.
-    pub fn u64(&mut self, v: u64) -> Result<(), LinkError> {
+    pub fn u64(&mut self, v: u64) -> Result<(), SerialError> {
         self.put(&v.to_le_bytes())
     }
     /// An `f32`, bit for bit.
-    pub fn f32(&mut self, v: f32) -> Result<(), LinkError> {
+    pub fn f32(&mut self, v: f32) -> Result<(), SerialError> {
         self.put(&v.to_le_bytes())
     }
     /// An `f64`, bit for bit.
-    pub fn f64(&mut self, v: f64) -> Result<(), LinkError> {
+    pub fn f64(&mut self, v: f64) -> Result<(), SerialError> {
         self.put(&v.to_le_bytes())
     }
     /// An optional `f64`: a tag byte (0 none, 1 some) and the value when there is one.
-    pub fn opt_f64(&mut self, v: Option<f64>) -> Result<(), LinkError> {
+    pub fn opt_f64(&mut self, v: Option<f64>) -> Result<(), SerialError> {
         match v {
             None => self.u8(0),
             Some(x) => {
@@ -74,15 +74,15 @@ impl<'a> Reader<'a> {
         Self { buf }
     }
     /// Fails unless everything was read.
-    pub fn finish(&self) -> Result<(), LinkError> {
+    pub fn finish(&self) -> Result<(), SerialError> {
         if self.buf.is_empty() {
             Ok(())
         } else {
-            Err(LinkError::TrailingBytes)
+            Err(SerialError::TrailingBytes)
         }
     }
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], LinkError> {
-        let (head, rest) = self.buf.split_at_checked(N).ok_or(LinkError::Truncated)?;
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], SerialError> {
+        let (head, rest) = self.buf.split_at_checked(N).ok_or(SerialError::Truncated)?;
         self.buf = rest;
         let mut out = [0; N];
         out.copy_from_slice(head);
@@ -93,31 +93,31 @@ impl<'a> Reader<'a> {
         core::mem::take(&mut self.buf)
     }
     /// One byte.
-    pub fn u8(&mut self) -> Result<u8, LinkError> {
+    pub fn u8(&mut self) -> Result<u8, SerialError> {
         Ok(self.take::<1>()?[0])
     }
     /// A `u32`.
-    pub fn u32(&mut self) -> Result<u32, LinkError> {
+    pub fn u32(&mut self) -> Result<u32, SerialError> {
         Ok(u32::from_le_bytes(self.take()?))
     }
     /// A `u64`.
-    pub fn u64(&mut self) -> Result<u64, LinkError> {
+    pub fn u64(&mut self) -> Result<u64, SerialError> {
         Ok(u64::from_le_bytes(self.take()?))
     }
     /// An `f32`.
-    pub fn f32(&mut self) -> Result<f32, LinkError> {
+    pub fn f32(&mut self) -> Result<f32, SerialError> {
         Ok(f32::from_le_bytes(self.take()?))
     }
     /// An `f64`.
-    pub fn f64(&mut self) -> Result<f64, LinkError> {
+    pub fn f64(&mut self) -> Result<f64, SerialError> {
         Ok(f64::from_le_bytes(self.take()?))
     }
     /// An optional `f64` (see [`Writer::opt_f64`]).
-    pub fn opt_f64(&mut self, what: &'static str) -> Result<Option<f64>, LinkError> {
+    pub fn opt_f64(&mut self, what: &'static str) -> Result<Option<f64>, SerialError> {
         match self.u8()? {
             0 => Ok(None),
             1 => Ok(Some(self.f64()?)),
-            _ => Err(LinkError::BadTag(what)),
+            _ => Err(SerialError::BadTag(what)),
         }
     }
 }
