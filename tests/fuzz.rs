@@ -241,19 +241,15 @@ fn mutated_logs_read_or_fail_clearly() {
                 Ok(log) => {
                     bump(&valid);
                     let n = log.time_s.len();
-                    prop_assert!(
-                        [
-                            &log.reference_rad,
-                            &log.hub_angle_rad,
-                            &log.reference_radps,
-                            &log.reference_radps2,
-                            &log.tip_accel.values().to_vec(),
-                            &log.command_u
-                        ]
-                        .iter()
-                        .all(|c| c.len() == n),
-                        "ragged columns"
-                    );
+                    let columns: [&[f64]; 6] = [
+                        log.reference_rad.as_deref().unwrap_or(&log.time_s),
+                        &log.hub_angle_rad,
+                        log.reference_radps.as_deref().unwrap_or(&log.time_s),
+                        log.reference_radps2.as_deref().unwrap_or(&log.time_s),
+                        log.tip_accel.as_ref().map_or(&log.time_s[..], |t| t.values()),
+                        &log.command_u,
+                    ];
+                    prop_assert!(columns.iter().all(|c| c.len() == n), "ragged columns");
                 }
             }
             Ok(())

@@ -58,10 +58,10 @@ fn run_plot_is_written_and_spans_the_run() {
     let (umin, umax) = log.command_u.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &u| (a.min(u), b.max(u)));
     assert_eq!(ranges[4].1, (umin, umax));
     assert_eq!(umin.abs().max(umax.abs()), max_u);
-    let thd = log.reference_rad.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    let thd = log.reference_rad.as_deref().unwrap().iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     assert!(ranges[0].1 .1 >= thd);
     // Refuses to overwrite, and a format it does not write is refused with the ones it does.
-    assert!(write(&fig, &out, Existing::Refuse).unwrap_err().to_string().contains("--force"));
+    assert!(matches!(write(&fig, &out, Existing::Refuse), Err(flexlink::io::error::IoError::Exists { .. })));
     let e = write(&fig, &d.join("run.jpg"), Existing::Refuse).unwrap_err().to_string();
     assert!(e.contains("run.jpg") && e.contains(".svg, .png or .pdf"), "{e}");
     assert!(!d.join("run.jpg").exists());
@@ -173,7 +173,7 @@ fn compare_a_run_with_its_own_log() {
     let (a, b) = (read_run(&m).unwrap(), read_run(&c).unwrap());
     let cmp = compare(&a, &b, "mcap", "csv").unwrap();
     assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
-    assert!((cmp.itae_a / cmp.itae_b - 1.0).abs() < 1e-4, "{} vs {}", cmp.itae_a, cmp.itae_b);
+    assert!((cmp.itae_a.unwrap() / cmp.itae_b.unwrap() - 1.0).abs() < 1e-4, "{:?} vs {:?}", cmp.itae_a, cmp.itae_b);
     write(&cmp.figure, &d.join("cmp.svg"), Existing::Refuse).unwrap();
     check_formats(&cmp.figure, &d, "cmp");
     // One colour per run across every panel: every trace named after a run has that run's colour,

@@ -126,13 +126,13 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
     for name in ["results_int.txt", "results_ada.txt"] {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
-        let ev: Vec<f64> = log.hub_rate_est_radps.iter().zip(&vel).map(|(a, b)| a - b).collect();
-        let ea: Vec<f64> = log.hub_accel_est_radps2.iter().zip(&acc).map(|(a, b)| a - b).collect();
+        let ev: Vec<f64> = log.hub_rate_est_radps.as_deref().unwrap().iter().zip(&vel).map(|(a, b)| a - b).collect();
+        let ea: Vec<f64> = log.hub_accel_est_radps2.as_deref().unwrap().iter().zip(&acc).map(|(a, b)| a - b).collect();
         let shares = [
-            rms_share(&ev, &log.hub_rate_est_radps),
-            rms_share(&ea, &log.hub_accel_est_radps2),
-            median_share(&ev, &log.hub_rate_est_radps),
-            median_share(&ea, &log.hub_accel_est_radps2),
+            rms_share(&ev, &log.hub_rate_est_radps.as_deref().unwrap()),
+            rms_share(&ea, &log.hub_accel_est_radps2.as_deref().unwrap()),
+            median_share(&ev, &log.hub_rate_est_radps.as_deref().unwrap()),
+            median_share(&ea, &log.hub_accel_est_radps2.as_deref().unwrap()),
         ];
         eprintln!(
             "{name}: RMS error / range: velocity {:.3}%, acceleration {:.3}%; median |error| / range: {:.4}%, {:.4}%",
@@ -150,15 +150,18 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
         let (mut dv, mut da) = (Vec::new(), Vec::new());
         for (i, &t) in log.time_s.iter().enumerate() {
             let v = d1.update(log.hub_angle_rad[i], t - last);
-            dv.push(log.hub_rate_est_radps[i] - v);
-            da.push(log.hub_accel_est_radps2[i] - d2.update(v, t - last));
+            dv.push(log.hub_rate_est_radps.as_deref().unwrap()[i] - v);
+            da.push(log.hub_accel_est_radps2.as_deref().unwrap()[i] - d2.update(v, t - last));
             last = t;
         }
-        let (mv, ma) = (median_share(&dv, &log.hub_rate_est_radps), median_share(&da, &log.hub_accel_est_radps2));
+        let (mv, ma) = (
+            median_share(&dv, &log.hub_rate_est_radps.as_deref().unwrap()),
+            median_share(&da, &log.hub_accel_est_radps2.as_deref().unwrap()),
+        );
         eprintln!(
             "{name}: dirty derivatives' RMS error / range: velocity {:.3}%, acceleration {:.3}%; median {:.3}%, {:.3}%",
-            100.0 * rms_share(&dv, &log.hub_rate_est_radps),
-            100.0 * rms_share(&da, &log.hub_accel_est_radps2),
+            100.0 * rms_share(&dv, &log.hub_rate_est_radps.as_deref().unwrap()),
+            100.0 * rms_share(&da, &log.hub_accel_est_radps2.as_deref().unwrap()),
             100.0 * mv,
             100.0 * ma
         );
@@ -193,7 +196,9 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
             let mut c = AdaptiveSmc::<f64>::adaptive(p).unwrap();
             (Box::new(move |e, r| c.law(e, r).0), p)
         }
-        ControllerSpec::Pid(_) => unreachable!("the as-run scenarios run the paper's laws"),
+        ControllerSpec::Pid(_) | ControllerSpec::OpenLoop(_) => {
+            unreachable!("the as-run scenarios run the paper's laws")
+        }
     };
     let (lo, hi) = params.u_limit.map_or((f64::NEG_INFINITY, f64::INFINITY), |l| l.bounds());
     (0..log.time_s.len())
@@ -203,7 +208,7 @@ fn law_on_log(scenario: &str, log: &flexlink::closed_loop::runlog::RunLog, vel: 
                 theta_rad: log.hub_angle_rad[i],
                 theta_dot_radps: vel[i],
                 theta_ddot_radps2: acc[i],
-                tip_accel_mps2: log.tip_accel_mps2(i, params.estimator.link_length_m),
+                tip_accel_mps2: log.tip_accel_mps2(i, params.estimator.link_length_m).unwrap(),
                 ..Estimates::default()
             };
             law(&est, &loaded.scenario.reference.sample::<f64>(log.time_s[i])).clamp(lo, hi)
@@ -228,7 +233,12 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
         let (log, phase) = log(name);
         let (vel, acc) = chain_on_log(&log, phase);
         let through_chain = law_on_log(scenario, &log, &vel, &acc);
-        let through_rig = law_on_log(scenario, &log, &log.hub_rate_est_radps, &log.hub_accel_est_radps2);
+        let through_rig = law_on_log(
+            scenario,
+            &log,
+            &log.hub_rate_est_radps.as_deref().unwrap(),
+            &log.hub_accel_est_radps2.as_deref().unwrap(),
+        );
         let (same, _) = correlation(&through_chain, &through_rig);
         let (chain, slope) = correlation(&through_chain, &log.command_u);
         let (rig, _) = correlation(&through_rig, &log.command_u);
@@ -244,7 +254,7 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
             .scenario
             .reference;
         let off = (0..log.time_s.len())
-            .map(|i| (reference.sample::<f64>(log.time_s[i]).pos_rad - log.reference_rad[i]).abs())
+            .map(|i| (reference.sample::<f64>(log.time_s[i]).pos_rad - log.reference_rad.as_deref().unwrap()[i]).abs())
             .fold(0.0, f64::max);
         assert!(off < 2e-6, "{name}: column 2 is {off} rad from the reference at the log's time");
     }
@@ -269,7 +279,8 @@ fn a_controller_reads_the_latest_completed_sensor_step() {
     let mut t_us = 0u64;
     for i in 0..55u64 {
         let angle = 0.3 * (t_us as f64 * 1e-6 * 6.0).sin();
-        let m = Measurement { timestamp_us: t_us, hub_angle_rad: angle, tip_accel_mps2: 0.1 };
+        let m =
+            Measurement { timestamp_us: t_us, hub_angle_rad: angle, tip_accel_mps2: 0.1, link_deflection_rad: None };
         let e = c.step(&m, &Trajectory::PAPER.sample::<f64>(t_us as f64 * 1e-6)).terms.estimates;
         let mut stepped = false;
         while next_step_us <= t_us {

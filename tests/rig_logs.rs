@@ -26,7 +26,7 @@ fn the_logs_are_the_published_ones() {
         assert_eq!(got, sha, "{file} differs from the published log");
         let log = read_run(&path).unwrap();
         assert_eq!(log.time_s.len(), rows);
-        assert!((log.itae() - itae).abs() < 5e-4, "{file}: ITAE {}", log.itae());
+        assert!((log.itae().unwrap() - itae).abs() < 5e-4, "{file}: ITAE {:?}", log.itae());
     }
 }
 
@@ -69,7 +69,12 @@ fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
         let logged = read_run(&root().join("data/paper-logs").join(log)).unwrap();
         let c = flexlink::studies::compare::compare(&rec, &logged, k, log).unwrap();
         assert!(c.hub_angle_rms_diff_rad < rms_max, "{k}: hub angle RMS {} rad", c.hub_angle_rms_diff_rad);
-        assert!((c.itae_a / c.itae_b - 1.0).abs() < itae_tol, "{k}: ITAE {} against {}", c.itae_a, c.itae_b);
+        assert!(
+            (c.itae_a.unwrap() / c.itae_b.unwrap() - 1.0).abs() < itae_tol,
+            "{k}: ITAE {} against {}",
+            c.itae_a.unwrap(),
+            c.itae_b.unwrap()
+        );
     }
 }
 
@@ -114,7 +119,7 @@ fn a_short_cross_validation_on_the_real_logs() {
     let v = &c.validations[0];
     assert!(v.hub_angle_rms_rad < 0.14, "{:?} {v:?}", c.params);
     assert!(v.windows_hub_angle_rms_rad < 0.042, "{:?} {v:?}", c.params);
-    assert!((v.itae_sim / v.itae_log - 1.0).abs() < 0.22, "{:?} {v:?}", c.params);
+    assert!((v.itae_sim.unwrap() / v.itae_log.unwrap() - 1.0).abs() < 0.22, "{:?} {v:?}", c.params);
 }
 
 /// The logs' columns are aligned in time: the as-run laws, fed each log's own angle and tip
@@ -145,7 +150,8 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
             let m = Measurement {
                 timestamp_us: (t * 1e6).round() as u64,
                 hub_angle_rad: r.hub_angle_rad[i],
-                tip_accel_mps2: r.tip_accel_mps2(i, spec.estimator().link_length_m),
+                tip_accel_mps2: r.tip_accel_mps2(i, spec.estimator().link_length_m).unwrap(),
+                link_deflection_rad: None,
             };
             let cmd = c.step(&m, &l.scenario.reference.sample::<f64>(t));
             u.push(cmd.u);
@@ -162,7 +168,7 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
             (-200i64..=200).map(|lag| (lag, diff(a, b, lag))).min_by(|x, y| x.1.total_cmp(&y.1)).unwrap()
         };
         let (lag_u, e_u) = best(&u, &r.command_u);
-        let (lag_v, e_v) = best(&vel, &r.hub_rate_est_radps);
+        let (lag_v, e_v) = best(&vel, &r.hub_rate_est_radps.as_deref().unwrap());
         // How much of the logged command the law gives: the logged command against the law's by least
         // squares over 1-9 s (slope, offset), and the mean difference over each second.
         let range: Vec<usize> =

@@ -40,9 +40,9 @@ fn report(what: &str, f: &TargetFit) {
         f.from_secs,
         f.to_secs,
         f.hub_angle_rms_rad,
-        f.itae_sim,
-        f.itae_log,
-        100.0 * (f.itae_sim / f.itae_log - 1.0),
+        f.itae_sim.unwrap(),
+        f.itae_log.unwrap(),
+        100.0 * (f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0),
         f.windows_hub_angle_rms_rad
     );
 }
@@ -64,7 +64,10 @@ fn the_plant_alone_fits_each_log_within_its_bound() {
         let f = assess(&target(name), &with(&values), Span::ALL, 0.5).unwrap();
         report(name, &f);
         assert!(f.windows_hub_angle_rms_rad <= bound, "{name}: {f:?}");
-        assert!(f.hub_angle_rms_rad < 0.03 && (f.itae_sim / f.itae_log - 1.0).abs() < 0.05, "{name}: {f:?}");
+        assert!(
+            f.hub_angle_rms_rad < 0.03 && (f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0).abs() < 0.05,
+            "{name}: {f:?}"
+        );
     }
 }
 
@@ -88,7 +91,7 @@ fn fitted_on_the_first_six_seconds_the_last_four_are_predicted() {
         let f = assess(&target(name), &with_offset_restoring(&values), span, 0.5).unwrap();
         report(name, &f);
         assert!(f.hub_angle_rms_rad <= 0.02, "{name}: {f:?}");
-        assert!((f.itae_sim / f.itae_log - 1.0).abs() < 0.1, "{name}: {f:?}");
+        assert!((f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0).abs() < 0.1, "{name}: {f:?}");
     }
 }
 
@@ -101,7 +104,7 @@ fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
     let values = [0.000396, 0.092587, 0.024868, 0.147814, 0.189096, 0.006352, 3.227054];
     let f = assess(&target("adaptive"), &with(&values), Span::ALL, 0.5).unwrap();
     report("adaptive, predicted", &f);
-    assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim / f.itae_log - 1.0).abs() <= 0.2, "{f:?}");
+    assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0).abs() <= 0.2, "{f:?}");
 }
 
 /// `flexlink run SCENARIO --json` from the repository's root: the hub angle's RMS difference from

@@ -137,7 +137,7 @@ fn elements_need_a_beam_model() {
     let axes = vec![Axis { key: "model.elements".into(), values: vec!["4".into()] }];
     let rows = run_sweep(Path::new(&file), &axes, None, 1, None, &Default::default(), &|| {}).unwrap();
     assert!(
-        rows[0].error.as_deref().unwrap().contains("--elements needs a scenario whose [model] is `beam"),
+        rows[0].error.as_deref().unwrap().contains("`model.elements` needs a scenario whose [model] is `beam"),
         "{:?}",
         rows[0].error
     );
@@ -276,7 +276,7 @@ fn bad_overrides_are_refused_before_any_run() {
         (&file, &["--set", "controller.nokey=1,2"], "unknown field `nokey`"),
         (&file, &["--set", "controller.kp=abc"], "invalid type: string \"abc\", expected f64"),
         (&file, &["--set", "controller.kp=-1,6"], "`controller.kp`: must be finite and >= 0"),
-        (&urdf, &["--elements", "1,2"], "--elements needs a scenario whose [model] is `beam = {...}`"),
+        (&urdf, &["--elements", "1,2"], "`model.elements` needs a scenario whose [model] is `beam = {...}`"),
         (&with_kp, &["--runs", "8", "--jitter", "controller.kp=500"], "`controller.kp`: must be finite and >= 0"),
     ];
     for (i, (scenario, args, want)) in cases.iter().enumerate() {

@@ -36,7 +36,12 @@ fn bench<C: Controller<f32>>(c: &mut Criterion, name: &str, inputs: Inputs, mut 
         b.iter(|| {
             k += 1;
             let ((angle, accel), r) = &inputs[(k % 10_000) as usize];
-            let m = Measurement { timestamp_us: k * 1000, hub_angle_rad: *angle, tip_accel_mps2: *accel };
+            let m = Measurement {
+                timestamp_us: k * 1000,
+                hub_angle_rad: *angle,
+                tip_accel_mps2: *accel,
+                link_deflection_rad: None,
+            };
             black_box(ctl.step(black_box(&m), black_box(r)))
         })
     });

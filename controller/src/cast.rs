@@ -13,8 +13,13 @@ fn to<F: Real, G: Real>(x: F) -> G {
 impl<F: Real> Measurement<F> {
     /// The sample in arithmetic `G`.
     pub fn cast<G: Real>(&self) -> Measurement<G> {
-        let Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2 } = *self;
-        Measurement { timestamp_us, hub_angle_rad: to(hub_angle_rad), tip_accel_mps2: to(tip_accel_mps2) }
+        let Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2, link_deflection_rad } = *self;
+        Measurement {
+            timestamp_us,
+            hub_angle_rad: to(hub_angle_rad),
+            tip_accel_mps2: to(tip_accel_mps2),
+            link_deflection_rad: link_deflection_rad.map(to),
+        }
     }
 }
 

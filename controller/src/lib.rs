@@ -52,6 +52,9 @@ pub struct Measurement<F> {
     pub hub_angle_rad: F,
     /// Tip accelerometer, the axis tangent to the link (m/s^2).
     pub tip_accel_mps2: F,
+    /// A strain gauge's link deflection angle (rad), on a rig that has one (`None` otherwise; the
+    /// shipped laws do not read it).
+    pub link_deflection_rad: Option<F>,
 }
 
 /// Why a sample was refused. The command then holds the previous output.
@@ -264,6 +267,9 @@ pub enum ParamError {
         /// The controller's N.
         got: usize,
     },
+    /// An open-loop experiment ([`ControllerSpec::OpenLoop`]) has no law to build: its host plays
+    /// the command.
+    NoLaw,
     /// A neuron count [`AnyController`] does not hold ([`spec::SUPPORTED_NEURON_COUNTS`]).
     UnsupportedNeuronCount {
         /// `neuron_count` in the parameters.
@@ -285,6 +291,7 @@ impl ParamError {
             ParamError::NeuronCount { .. }
             | ParamError::PublishedLayoutNeedsSeven { .. }
             | ParamError::UnsupportedNeuronCount { .. } => Some("neuron_count"),
+            ParamError::NoLaw => Some("kind"),
         }
     }
 
@@ -318,6 +325,7 @@ impl ParamError {
             ParamError::NeuronCount { .. } => "must equal the controller's number of neurons",
             ParamError::PublishedLayoutNeedsSeven { .. } => "the published neuron layout has 7 neurons",
             ParamError::UnsupportedNeuronCount { .. } => "is not one of 1, 3, 5, 7, 9, 11, 15, 21",
+            ParamError::NoLaw => "is open-loop: there is no law to run, its host plays the command",
         }
     }
 }
@@ -338,6 +346,7 @@ impl core::fmt::Display for ParamError {
             ParamError::PublishedLayoutNeedsSeven { got } => {
                 write!(f, "the published neuron layout has 7 neurons, not {got}: use a uniform layout")
             }
+            ParamError::NoLaw => write!(f, "`kind` {}", self.reason()),
             ParamError::UnsupportedNeuronCount { got } => {
                 write!(f, "`neuron_count` {got} is not one of {:?}", spec::SUPPORTED_NEURON_COUNTS)
             }

@@ -18,6 +18,20 @@ pub enum ControllerSpec {
     Adaptive(SmcParams),
     /// Collocated hub PID.
     Pid(PidParams),
+    /// No law: an open-loop experiment, whose command the host plays (a rig's identification run:
+    /// a square wave, a chirp); the estimators still run, for what is recorded. [`ControllerSpec::build`]
+    /// refuses it ([`ParamError::NoLaw`]).
+    OpenLoop(OpenLoopParams),
+}
+
+/// An open-loop experiment's parameters: the estimators its recorded estimates come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct OpenLoopParams {
+    /// The estimators in front of the (absent) law. (default: [`EstimatorParams::default`])
+    pub estimator: EstimatorParams,
 }
 
 /// Neuron counts [`AnyController`] can hold (N is a const generic of the controller).
@@ -36,6 +50,7 @@ impl ControllerSpec {
             }
             ControllerSpec::Adaptive(p) => p.validate(),
             ControllerSpec::Pid(p) => p.validate(),
+            ControllerSpec::OpenLoop(p) => p.estimator.validate(),
         }
     }
 
@@ -44,6 +59,7 @@ impl ControllerSpec {
         match self {
             ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => &p.estimator,
             ControllerSpec::Pid(p) => &p.estimator,
+            ControllerSpec::OpenLoop(p) => &p.estimator,
         }
     }
 
@@ -52,6 +68,7 @@ impl ControllerSpec {
         match self {
             ControllerSpec::Intelligent(p) | ControllerSpec::Adaptive(p) => &mut p.estimator,
             ControllerSpec::Pid(p) => &mut p.estimator,
+            ControllerSpec::OpenLoop(p) => &mut p.estimator,
         }
     }
 
@@ -61,6 +78,7 @@ impl ControllerSpec {
             ControllerSpec::Intelligent(_) => "intelligent",
             ControllerSpec::Adaptive(_) => "adaptive",
             ControllerSpec::Pid(_) => "pid",
+            ControllerSpec::OpenLoop(_) => "open-loop",
         }
     }
 
@@ -80,6 +98,7 @@ impl ControllerSpec {
                 9 => Intelligent9, 11 => Intelligent11, 15 => Intelligent15, 21 => Intelligent21),
             ControllerSpec::Adaptive(p) => AnyController::Adaptive(AdaptiveSmc::<F>::adaptive(*p)?),
             ControllerSpec::Pid(p) => AnyController::Pid(HubPid::<F>::new(*p)?),
+            ControllerSpec::OpenLoop(_) => return Err(ParamError::NoLaw),
         })
     }
 }

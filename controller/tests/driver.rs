@@ -283,6 +283,7 @@ fn control_step_on_the_mock_rig_equals_the_controller_fed_directly() {
             timestamp_us: 1000 * k as u64,
             hub_angle_rad: (counts as f64 / (4096.0 / std::f64::consts::TAU)) as f32,
             tip_accel_mps2: ((k as i16 * 37) % 300 - 150) as f32 / 1024.0 * G0,
+            link_deflection_rad: None,
         };
         let r = Trajectory::PAPER.sample::<f32>(m.timestamp_us as f64 * 1e-6);
         assert_eq!(direct.step(&m, &r), *cmd, "sample {k}");

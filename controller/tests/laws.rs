@@ -211,8 +211,12 @@ fn command_limits_clip_the_sides_they_name() {
         let p = SmcParams { u_limit: Some(limit), ms_hat: 1.0, ..SmcParams::default() };
         let mut c = AdaptiveSmc::<f64>::adaptive(p).unwrap();
         let r = Reference { pos_rad: 0.0, vel_radps: 0.0, acc_radps2: 0.0, jerk_radps3: 0.0 };
-        let m =
-            |t_us| flexlink_controller::Measurement { timestamp_us: t_us, hub_angle_rad: hub_rad, tip_accel_mps2: 0.0 };
+        let m = |t_us| flexlink_controller::Measurement {
+            timestamp_us: t_us,
+            hub_angle_rad: hub_rad,
+            tip_accel_mps2: 0.0,
+            link_deflection_rad: None,
+        };
         c.step(&m(0), &r);
         c.step(&m(1000), &r)
     };

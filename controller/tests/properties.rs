@@ -16,6 +16,7 @@ fn random_inputs(seed: u64, n: usize) -> Vec<(Measurement<f64>, Reference<f64>)>
                 timestamp_us: t_us,
                 hub_angle_rad: rng.uniform(-3.0, 3.0),
                 tip_accel_mps2: rng.uniform(-40.0, 40.0),
+                link_deflection_rad: None,
             };
             let r = Reference {
                 pos_rad: rng.uniform(-1.0, 1.0),
@@ -145,6 +146,7 @@ fn ideal_loop<F: Real, C: Controller<F>>(c: &mut C, ms_true: f64, duration: f64)
             timestamp_us: k as u64 * 1000,
             hub_angle_rad: F::c(plant.x[0]),
             tip_accel_mps2: F::c(0.5 * plant.accel()),
+            link_deflection_rad: None,
         };
         let cmd = c.step(&m, &r);
         // s from the true state (alpha_u terms vanish for a rigid link).

@@ -91,6 +91,8 @@ pub(crate) struct Observation {
     pub(crate) hub_angle_rad: f64,
     /// The accelerometer's reading (m/s^2).
     pub(crate) tip_accel_mps2: f64,
+    /// The strain gauge's link deflection angle (rad), on a scenario with one.
+    pub(crate) link_deflection_rad: Option<f64>,
     /// The encoder's count (in a `Sim`; a controller gets the angle only).
     pub(crate) encoder_count: Option<i64>,
     /// The accelerometer's 12-bit counts (in a `Sim`).
@@ -123,6 +125,7 @@ impl Observation {
             timestamp_us: m.timestamp_us,
             hub_angle_rad: m.hub_angle_rad,
             tip_accel_mps2: m.tip_accel_mps2,
+            link_deflection_rad: m.link_deflection_rad,
             encoder_count: counts.map(|c| c.0),
             accel_counts: counts.map(|c| c.1),
             reference_rad: r.pos_rad,
@@ -189,6 +192,7 @@ impl Estimator {
                 timestamp_us: o.timestamp_us,
                 hub_angle_rad: F::c(o.hub_angle_rad),
                 tip_accel_mps2: F::c(o.tip_accel_mps2),
+                link_deflection_rad: o.link_deflection_rad.map(F::c),
             };
             f.update(&m).map(Estimates::from).map_err(|why| {
                 ControllerError::new_err(format!("at t = {:.6} s the sample was refused: {why:?}", o.t_secs))

@@ -104,7 +104,8 @@ pub fn sweep<'py>(
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
 #[pyo3(signature = (targets, fit, cost = "windows", window_secs = DEFAULT_WINDOW_SECS, validate = Vec::new(),
     fit_span = None, validate_span = None, starts = Options::default().starts, max_evals = Options::default().max_evals,
-    budget_secs = Options::default().budget_secs, draws = Options::default().draws, set = None))]
+    budget_secs = Options::default().budget_secs, draws = Options::default().draws, set = None,
+    deflection_weight = Options::default().deflection_weight))]
 pub fn calibrate<'py>(
     py: Python<'py>,
     targets: Vec<(PathBuf, PathBuf)>,
@@ -119,6 +120,7 @@ pub fn calibrate<'py>(
     budget_secs: f64,
     draws: usize,
     set: Option<&Bound<'py, PyDict>>,
+    deflection_weight: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let fixed = overrides(set)?;
     let load = |(s, l): &(PathBuf, PathBuf)| -> PyResult<Target> {
@@ -148,6 +150,7 @@ pub fn calibrate<'py>(
         fit_span: span(fit_span)?,
         validate_span: span(validate_span)?,
         draws,
+        deflection_weight,
     };
     let interrupt = Interrupt::new();
     let c = interruptible(py, &interrupt, || fit_logs(&targets, &params, &held_out, &options, &interrupt, &|_, _| {}))?

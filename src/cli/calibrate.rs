@@ -55,6 +55,10 @@ pub struct CalibrateArgs {
     /// Draws over the fitted uncertainty for each held-out experiment (0: none).
     #[arg(long, default_value_t = Options::default().draws)]
     pub draws: usize,
+    /// The weight of the link deflection in the closed-loop cost, where a log has a deflection and
+    /// its scenario a strain gauge (1: as the hub angle; 0: the hub alone, the gauge only validates).
+    #[arg(long, default_value_t = Options::default().deflection_weight)]
+    pub deflection_weight: f64,
     /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.
     /// physics.backend=lumped (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
@@ -146,13 +150,14 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
         fit_span: a.fit_span.unwrap_or(Span::ALL),
         validate_span: a.validate_span.unwrap_or(Span::ALL),
         draws: a.draws,
+        deflection_weight: a.deflection_weight,
     };
     let progress = Progress::new("calibrate", s.verbosity);
     let budget = options.max_evals.max(1) as f64;
     let tick = |n: usize, c: f64| {
         progress.update(n as f64 / budget, Milestone::No, || format!("{n} evaluations, cost {c:.5}"));
     };
-    options.check().context("--budget-secs")?;
+    options.check().context("--budget-secs, --deflection-weight")?;
     let c = calibrate(&targets, fit, &held_out, &options, interrupt, &tick)?;
     progress.finish();
     if a.json {
@@ -199,17 +204,15 @@ fn calibration_note(source: &str, c: &Calibration, fit: &[FitParam], a: &Calibra
 }
 
 fn fit_line(name: &str, f: &TargetFit) -> String {
+    let itae = match (f.itae_sim, f.itae_log) {
+        (Some(s), Some(l)) => format!("ITAE sim {s:.3} vs log {l:.3} ({:+.1}%)", 100.0 * (s / l - 1.0)),
+        _ => "no ITAE (the log has no reference)".to_string(),
+    };
+    let deflection = f.deflection_rms_rad.map_or(String::new(), |d| format!(", link deflection RMS {d:.5} rad"));
     format!(
-        "  {name} {}: {:.1}-{:.1} s: hub angle RMS {:.4} rad closed loop ({:.4} rad plant alone, in windows), \
-         ITAE sim {:.3} vs log {:.3} ({:+.1}%)",
-        f.log,
-        f.from_secs,
-        f.to_secs,
-        f.hub_angle_rms_rad,
-        f.windows_hub_angle_rms_rad,
-        f.itae_sim,
-        f.itae_log,
-        100.0 * (f.itae_sim / f.itae_log - 1.0)
+        "  {name} {}: {:.1}-{:.1} s: hub angle RMS {:.4} rad closed loop ({:.4} rad plant alone, in windows){deflection}, \
+         {itae}",
+        f.log, f.from_secs, f.to_secs, f.hub_angle_rms_rad, f.windows_hub_angle_rms_rad,
     )
 }
 
@@ -256,14 +259,14 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
     for (f, s) in c.validations.iter().zip(&c.spreads) {
         outln!("{}", fit_line("predicted", f))?;
         if let Some(s) = s {
+            let itae = match (s.itae_p10, s.itae_p50, s.itae_p90, s.within_20pct) {
+                (Some(a), Some(b), Some(c), Some(w)) => {
+                    format!("ITAE {a:.3} / {b:.3} / {c:.3} (10/50/90%), {w} of {} within 20% of the log; ", s.draws)
+                }
+                _ => String::new(),
+            };
             outln!(
-                "    over the fitted uncertainty ({} draws): ITAE {:.3} / {:.3} / {:.3} (10/50/90%), {} of {} within 20% of the log; \
-                 hub angle RMS {:.4} / {:.4} / {:.4} rad",
-                s.draws,
-                s.itae_p10,
-                s.itae_p50,
-                s.itae_p90,
-                s.within_20pct,
+                "    over the fitted uncertainty ({} draws): {itae}hub angle RMS {:.4} / {:.4} / {:.4} rad",
                 s.draws,
                 s.hub_angle_rms_p10_rad,
                 s.hub_angle_rms_p50_rad,

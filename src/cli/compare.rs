@@ -43,8 +43,9 @@ pub(super) fn compare_runs(a: &CompareArgs, s: &super::Session) -> Result<()> {
             serde_json::json!({"itae_a": c.itae_a, "itae_b": c.itae_b, "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad})
         )?;
     } else {
-        outln!("A {na}: ITAE {:.4}", c.itae_a)?;
-        outln!("B {nb}: ITAE {:.4}", c.itae_b)?;
+        let itae = |v: Option<f64>| v.map_or("none (no reference)".to_string(), |v| format!("{v:.4}"));
+        outln!("A {na}: ITAE {}", itae(c.itae_a))?;
+        outln!("B {nb}: ITAE {}", itae(c.itae_b))?;
         outln!("hub angle RMS difference {:.4} rad", c.hub_angle_rms_diff_rad)?;
     }
     if let Some(out) = &a.out {

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use super::output::outln;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 
 use super::progress::{Milestone, Progress};
@@ -23,6 +23,7 @@ use flexlink::io::outputs::{OutputSpec, Outputs};
 use flexlink::io::scenario_file::load_with;
 use flexlink::io::staged::Existing;
 use flexlink::studies::compare::{compare, Comparison};
+use flexlink_controller::ControllerSpec;
 
 /// Arguments of `flexlink run`.
 #[derive(Debug, Args)]
@@ -103,7 +104,14 @@ impl RunArgs {
     fn outputs(&self, s: &Session) -> Result<OutputSpec> {
         let live = match &self.live {
             Some(addr) => {
-                let (host, port) = LiveOptions::parse_addr(addr)?;
+                // The library checks these too; here they are named by their flags.
+                if !(self.speed.is_finite() && self.speed > 0.0) {
+                    bail!("--speed {}: must be a positive number (1 is real time)", self.speed);
+                }
+                if !(self.live_wait.is_finite() && self.live_wait >= 0.0) {
+                    bail!("--live-wait {}: must be zero or more seconds", self.live_wait);
+                }
+                let (host, port) = LiveOptions::parse_addr(addr).with_context(|| format!("--live {addr}"))?;
                 let interrupt = s.interrupt.clone();
                 Some(LiveOptions { host, port, speed: self.speed, wait_secs: self.live_wait, scene_hz: 0.0, interrupt })
             }
@@ -231,8 +239,12 @@ fn print_summary(
         sc.duration_secs,
         sc.seed
     )?;
-    outln!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise)?;
-    outln!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured)?;
+    if matches!(sc.controller, ControllerSpec::OpenLoop(_)) {
+        outln!("  open loop: the logged command played (no reference is tracked)")?;
+    } else {
+        outln!("  ITAE {:.4}  IAE {:.4}  ISE {:.4}  (true hub angle)", s.itae, s.iae, s.ise)?;
+        outln!("  ITAE {:.4} from the hub angle the controller used, as a log has it", s.itae_measured)?;
+    }
     outln!("  max |u| {:.3}  final error {:+.4} rad", s.max_abs_u, s.final_error_rad)?;
     outln!(
         "  tip deflection RMS {:.3} mm  tip acceleration RMS {:.3} m/s^2",
@@ -240,13 +252,14 @@ fn print_summary(
         s.tip_accel_rms_mps2
     )?;
     if let Some((path, c)) = against {
+        let itae = match (c.itae_a, c.itae_b) {
+            (Some(a), Some(b)) => format!("; ITAE {a:.3} here, {b:.3} logged ({:+.1}%)", 100.0 * (a / b - 1.0)),
+            _ => String::new(),
+        };
         outln!(
-            "  against the logged run {}: hub angle RMS difference {:.4} rad; ITAE {:.3} here, {:.3} logged ({:+.1}%)",
+            "  against the logged run {}: hub angle RMS difference {:.4} rad{itae}",
             path.display(),
             c.hub_angle_rms_diff_rad,
-            c.itae_a,
-            c.itae_b,
-            100.0 * (c.itae_a / c.itae_b - 1.0)
         )?;
     }
     outln!("  wall {:.3} s, real-time factor {:.1}", s.wall_secs, s.realtime_factor)?;

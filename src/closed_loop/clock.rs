@@ -38,6 +38,8 @@ pub enum SensorKind {
     Accelerometer,
     /// The hub encoder (when it updates at its own rate).
     Encoder,
+    /// The strain gauge (where the scenario has one).
+    Gauge,
 }
 
 /// The loop's clock.
@@ -60,6 +62,9 @@ pub struct Clock {
     /// `u64::MAX`: the encoder is read fresh at each control sample instead.
     next_encoder: u64,
     encoder: Periodic,
+    /// `u64::MAX`: no gauge.
+    next_gauge: u64,
+    gauge: Periodic,
     /// Commands sampled but not yet applied (latency), in time order: `(due ns, command)`.
     pub pending: VecDeque<(u64, f64)>,
     /// Delay from a sample to its command taking effect (ns).
@@ -84,6 +89,8 @@ impl Clock {
             accel: Periodic { period_secs: 1.0 / sc.sensors.accel.odr_hz, k: 0 },
             next_encoder: if enc_hz > 0.0 { 0 } else { u64::MAX },
             encoder: Periodic { period_secs: if enc_hz > 0.0 { 1.0 / enc_hz } else { 0.0 }, k: 0 },
+            next_gauge: if sc.sensors.deflection.is_some() { 0 } else { u64::MAX },
+            gauge: Periodic { period_secs: sc.sensors.deflection.map_or(0.0, |d| 1.0 / d.rate_hz), k: 0 },
             pending: VecDeque::new(),
             latency_ns: secs_to_ns(sc.timing.latency_secs),
         }
@@ -100,13 +107,18 @@ impl Clock {
         self.next_control.min(self.pending.front().map_or(u64::MAX, |p| p.0)).min(self.end_ns)
     }
 
-    /// The next sensor update and which sensor it is (the accelerometer first when both fall
-    /// together).
+    /// The next sensor update and which sensor it is (the accelerometer first, the gauge last, when
+    /// they fall together).
     pub fn next_sensor(&self) -> (u64, SensorKind) {
-        if self.next_accel <= self.next_encoder {
+        let first = if self.next_accel <= self.next_encoder {
             (self.next_accel, SensorKind::Accelerometer)
         } else {
             (self.next_encoder, SensorKind::Encoder)
+        };
+        if self.next_gauge < first.0 {
+            (self.next_gauge, SensorKind::Gauge)
+        } else {
+            first
         }
     }
 
@@ -115,6 +127,7 @@ impl Clock {
         match kind {
             SensorKind::Accelerometer => self.next_accel = self.accel.next(),
             SensorKind::Encoder => self.next_encoder = self.encoder.next(),
+            SensorKind::Gauge => self.next_gauge = self.gauge.next(),
         }
     }
 

@@ -39,7 +39,9 @@ pub enum OverrideError {
         part: String,
     },
     /// An element count asked of a scenario whose model is a URDF file.
-    #[error("--elements needs a scenario whose [model] is `beam = {{...}}`, not a URDF file")]
+    #[error(
+        "`model.elements` needs a scenario whose [model] is `beam = {{...}}`, not a URDF file (its chain is its own)"
+    )]
     ElementsOfUrdf,
     /// The base is not TOML.
     #[error("the base scenario is not valid TOML: {0}")]

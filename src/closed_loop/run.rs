@@ -6,11 +6,14 @@
 //! goes to the metrics and, only when someone records, to the recorders.
 
 use flexlink_controller::device::{control_step, Device};
-use flexlink_controller::{Command, Controller, Measurement, Real, Trajectory};
+use flexlink_controller::estimators::EstimatorParams;
+use flexlink_controller::frontend::Frontend;
+use flexlink_controller::{Command, Controller, ControllerSpec, Estimates, Measurement, Real, Trajectory};
 
 use super::controllers::build_controller;
 use super::interrupt::Interrupt;
 use super::metrics::Summary;
+use super::runlog::RunLog;
 use super::sample::Recorder;
 use super::scenario::{Loaded, Precision};
 use super::sim::{Applied, Observation, RunError, Sim};
@@ -61,8 +64,16 @@ pub struct RunOutcome {
     pub summary: Summary,
 }
 
-/// Runs a loaded scenario with the controller it names.
+/// Runs a loaded scenario with the controller it names (an open-loop scenario plays its replayed
+/// log's command, [`LogPlayer`]).
 pub fn run(loaded: &Loaded, recorders: &mut [&mut dyn Recorder], hooks: Hooks) -> Result<RunOutcome, RunError> {
+    if let ControllerSpec::OpenLoop(p) = &loaded.scenario.controller {
+        let Some((_, log)) = &loaded.replayed_log else { return Err(RunError::NoLog) };
+        return match loaded.scenario.controller_precision {
+            Precision::F32 => run_from(loaded, &mut LogPlayer::<f32>::new(log, &p.estimator), recorders, hooks),
+            Precision::F64 => run_from(loaded, &mut LogPlayer::<f64>::new(log, &p.estimator), recorders, hooks),
+        };
+    }
     match loaded.scenario.controller_precision {
         Precision::F32 => {
             let mut c = build_controller::<f32>(&loaded.scenario.controller).map_err(RunError::Controller)?;
@@ -83,6 +94,52 @@ pub trait CommandSource<F: Real> {
     fn command(&mut self, obs: &Observation, reference: &Trajectory) -> Result<Command<F>, RunError>;
     /// The learned parameters after the last command, for the recorders.
     fn weights(&self) -> &[F];
+}
+
+/// An open-loop experiment: the log's command, held from each of its samples to the next on the
+/// log's own clock (its first sample at the run's `t = 0`), and before the first 0; the scenario's
+/// estimators run on every measurement, for what is recorded.
+pub struct LogPlayer<'a, F> {
+    log: &'a RunLog,
+    k: usize,
+    frontend: Frontend<F>,
+    last: Estimates<F>,
+}
+
+impl<'a, F: Real> LogPlayer<'a, F> {
+    /// The player of `log`'s command, with the estimators of `estimator`.
+    pub fn new(log: &'a RunLog, estimator: &EstimatorParams) -> Self {
+        Self { log, k: 0, frontend: Frontend::new(estimator), last: Estimates::default() }
+    }
+
+    /// The command held at `t_secs` after the log's first sample. A sample counts from its own time
+    /// (to within half a microsecond: the loop's clock is whole nanoseconds of the log's seconds).
+    pub fn command_at(&mut self, t_secs: f64) -> f64 {
+        let times = &self.log.time_s;
+        let at = times[0] + t_secs + 5e-7;
+        while self.k + 1 < times.len() && times[self.k + 1] <= at {
+            self.k += 1;
+        }
+        if times[self.k] <= at {
+            self.log.command_u[self.k]
+        } else {
+            0.0
+        }
+    }
+}
+
+impl<F: Real> CommandSource<F> for LogPlayer<'_, F> {
+    fn command(&mut self, obs: &Observation, reference: &Trajectory) -> Result<Command<F>, RunError> {
+        let u = self.command_at(obs.t_secs);
+        let m = obs.measurement::<F>();
+        if let Ok(e) = self.frontend.accept(&m, &reference.sample(m.timestamp_us as f64 * 1e-6)) {
+            self.last = e;
+        }
+        Ok(Command::bare(F::c(u), self.last))
+    }
+    fn weights(&self) -> &[F] {
+        &[]
+    }
 }
 
 /// A controller in this process, through the device abstraction.

@@ -21,6 +21,8 @@ pub struct SensorSample {
     pub accel_counts: i16,
     /// Tip acceleration the controller got (m/s^2).
     pub tip_accel_mps2: f64,
+    /// The strain gauge's link deflection the controller got (rad), where the scenario has one.
+    pub link_deflection_rad: Option<f64>,
 }
 
 /// Ground truth at one sample (for recorders only; empty when no recorder reads it).

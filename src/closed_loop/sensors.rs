@@ -139,7 +139,60 @@ impl AccelParams {
     }
 }
 
-/// Both sensors.
+/// A strain gauge at the link's root, calibrated (as Quanser's rotary flexible link reports it) to
+/// the link's deflection angle `alpha`: the tip's angle seen from the hub, from the hub's line,
+/// `alpha = asin(w / r)` for the tip's deflection `w` and its radius `r` with the link straight
+/// (docs/physics.md#the-strain-gauge).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeflectionParams {
+    /// White noise on each reading, RMS (rad). (default: `0`)
+    pub noise_rad: f64,
+    /// The reading is rounded to a multiple of this (rad), its converter's step; 0 = none.
+    /// (default: `0`)
+    pub resolution_rad: f64,
+    /// Sample rate (Hz); the reading is held between samples. (default: `1000`)
+    pub rate_hz: f64,
+}
+
+impl Default for DeflectionParams {
+    fn default() -> Self {
+        Self { noise_rad: 0.0, resolution_rad: 0.0, rate_hz: 1000.0 }
+    }
+}
+
+impl DeflectionParams {
+    /// Checks ranges; keys are below `deflection`.
+    pub fn validate(&self) -> Result<(), OutOfRange> {
+        nonneg("noise_rad", self.noise_rad)?;
+        nonneg("resolution_rad", self.resolution_rad)?;
+        at_most("resolution_rad", self.resolution_rad, 0.1, "rad")?;
+        positive("rate_hz", self.rate_hz)?;
+        at_most("rate_hz", self.rate_hz, 1e6, "Hz")
+    }
+
+    /// A reading of the true deflection angle `alpha_rad`: noise from `rng`, then the resolution.
+    pub fn sample(&self, alpha_rad: f64, rng: &mut ChaCha8Rng) -> f64 {
+        let noisy = if self.noise_rad > 0.0 {
+            let n: f64 = StandardNormal.sample(rng);
+            alpha_rad + self.noise_rad * n
+        } else {
+            alpha_rad
+        };
+        if self.resolution_rad > 0.0 {
+            (noisy / self.resolution_rad).round() * self.resolution_rad
+        } else {
+            noisy
+        }
+    }
+}
+
+/// The link's deflection angle of a deflection `deflection_m` at `radius_m` from the hub axis (rad).
+pub fn deflection_angle_rad(deflection_m: f64, radius_m: f64) -> f64 {
+    (deflection_m / radius_m).clamp(-1.0, 1.0).asin()
+}
+
+/// The sensors.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorParams {
@@ -147,6 +200,9 @@ pub struct SensorParams {
     pub encoder: EncoderParams,
     /// Tip accelerometer.
     pub accel: AccelParams,
+    /// A strain gauge reading the link's deflection angle. (default: none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<DeflectionParams>,
     /// Ideal sensors: the controller sees the true hub angle and tip acceleration at every sample
     /// (no quantisation, noise, offset or hold). For checks, not for results. (default: `false`)
     pub ideal: bool,
@@ -156,6 +212,9 @@ impl SensorParams {
     /// Checks ranges; keys are below `sensors`.
     pub fn validate(&self) -> Result<(), OutOfRange> {
         self.encoder.validate().map_err(|e| e.below("encoder"))?;
+        if let Some(d) = &self.deflection {
+            d.validate().map_err(|e| e.below("deflection"))?;
+        }
         self.accel.validate().map_err(|e| e.below("accel"))
     }
 }

@@ -25,7 +25,7 @@ use super::clock::{secs_to_ns, Clock, SensorKind};
 use super::metrics::{Metrics, Summary};
 use super::sample::{LoopSample, Recorder, SensorSample, Truth};
 use super::scenario::{Backend, Loaded, Scenario};
-use super::sensors::AccelAxis;
+use super::sensors::{deflection_angle_rad, AccelAxis};
 use crate::plant::backend::{Axis, InStep, PlantError, StepStart, TipAxes};
 use crate::plant::lumped::LumpedModel;
 use crate::plant::Plant;
@@ -74,6 +74,9 @@ pub enum RunError {
         /// Where the run had got to (s).
         time_secs: f64,
     },
+    /// An open-loop scenario without a log to play.
+    #[error("an open-loop run plays a logged command: set `timing.replay_log` to the log")]
+    NoLog,
     /// The controller on its target (processor-in-the-loop) failed.
     #[error("processor-in-the-loop: {0}")]
     Target(String),
@@ -102,6 +105,7 @@ impl Observation {
             timestamp_us: self.sensors.timestamp_us,
             hub_angle_rad: F::c(self.sensors.hub_angle_rad),
             tip_accel_mps2: F::c(self.sensors.tip_accel_mps2),
+            link_deflection_rad: self.sensors.link_deflection_rad.map(F::c),
         }
     }
 }
@@ -140,6 +144,12 @@ struct State {
     axis: Axis,
     accel_counts: i16,
     encoder_count: i64,
+    /// The strain gauge's held reading (rad), and its own noise stream (so a gauge added to a
+    /// scenario leaves the other sensors' draws as they were).
+    gauge_rad: f64,
+    gauge_rng: ChaCha8Rng,
+    /// The tip's radius the gauge's angle is measured at (m).
+    tip_radius_m: f64,
     u_applied: f64,
     last_act: ActuatorOutput,
     metrics: Metrics,
@@ -154,6 +164,9 @@ struct State {
     last_sample_secs: Option<f64>,
     started: Instant,
 }
+
+/// Mixed into the run's seed for the strain gauge's noise stream.
+const GAUGE_STREAM: u64 = 0x6761_7567_655f_6e6f;
 
 /// The closed loop, stopped at a control sample. `L` is the scenario, owned or borrowed.
 pub struct Sim<L: Borrow<Loaded>> {
@@ -264,6 +277,7 @@ impl State {
             u_applied = start.u;
             clock.pending.extend(start.pending.iter().map(|&(t, u)| (secs_to_ns(t.max(0.0)), u)));
         }
+        let tip_radius_m = plant.tip_radius_m();
         Ok(Self {
             plant,
             actuator,
@@ -275,6 +289,9 @@ impl State {
             },
             accel_counts: 0,
             encoder_count: 0,
+            gauge_rad: 0.0,
+            gauge_rng: ChaCha8Rng::seed_from_u64(seed ^ GAUGE_STREAM),
+            tip_radius_m,
             u_applied,
             last_act: ActuatorOutput::default(),
             metrics: Metrics::default(),
@@ -315,6 +332,7 @@ impl State {
             None => InStep {
                 hub_angle_rad: self.plant.hub_angle_rad(),
                 accel_mps2: if accel { self.plant.accel_mps2(self.axis) } else { 0.0 },
+                deflection_m: if kind == SensorKind::Gauge { self.plant.reads().tip_deflection_m } else { 0.0 },
             },
         };
         match kind {
@@ -322,6 +340,12 @@ impl State {
                 self.accel_counts = sc.sensors.accel.sample_counts(read.accel_mps2, &mut self.rng)
             }
             SensorKind::Encoder => self.encoder_count = sc.sensors.encoder.count(read.hub_angle_rad),
+            SensorKind::Gauge => {
+                if let Some(g) = &sc.sensors.deflection {
+                    let alpha = deflection_angle_rad(read.deflection_m, self.tip_radius_m);
+                    self.gauge_rad = g.sample(alpha, &mut self.gauge_rng);
+                }
+            }
         }
         self.clock.sensor_taken(kind);
     }
@@ -466,12 +490,15 @@ impl State {
     fn read_sensors(&mut self, sc: &Scenario, t_ns: u64, theta: f64) -> SensorSample {
         let s = &sc.sensors;
         if s.ideal {
+            let gauge =
+                s.deflection.map(|_| deflection_angle_rad(self.plant.reads().tip_deflection_m, self.tip_radius_m));
             return SensorSample {
                 timestamp_us: t_ns / 1000,
                 encoder_count: 0,
                 hub_angle_rad: theta,
                 accel_counts: 0,
                 tip_accel_mps2: self.plant.accel_mps2(self.axis),
+                link_deflection_rad: gauge,
             };
         }
         let count = if s.encoder.update_hz > 0.0 { self.encoder_count } else { s.encoder.count(theta) };
@@ -481,6 +508,7 @@ impl State {
             hub_angle_rad: s.encoder.angle_rad(count),
             accel_counts: self.accel_counts,
             tip_accel_mps2: s.accel.counts_to_mps2(self.accel_counts),
+            link_deflection_rad: s.deflection.map(|_| self.gauge_rad),
         }
     }
 }

@@ -117,6 +117,9 @@ impl Columns {
         ReferenceMsg::of(&s.reference).cells(|n, c| take("reference", n, c));
         StateMsg::of(&s.truth).cells(|n, c| take("state", n, c));
         SensorsMsg::of(&s.sensors).cells(|n, c| take("sensors", n, c));
+        if let Some(a) = s.sensors.link_deflection_rad {
+            take("sensors", "link_deflection_rad", Cell::Number(a));
+        }
         ControlMsg::of(&s.command, &s.weights).cells(|n, c| take("control", n, c));
         ActuatorMsg::of(&s.actuator).cells(|n, c| take("actuator", n, c));
         result?;

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use super::error::{IoError, Result};
 use super::ros2;
 use super::staged::{Existing, Staged};
-use super::topics::{json_messages, json_topics, sample_ns, scene_messages, SceneGrid};
+use super::topics::{json_messages, json_topics, sample_ns, scene_messages, GaugeMsg, SceneGrid};
 use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
 use crate::closed_loop::scenario::Loaded;
 use crate::plant::model::LinkModel;
@@ -140,6 +140,9 @@ pub struct RunInfo<'a> {
     pub hub_inertia_added_kgm2: f64,
     /// The messages it holds.
     pub profile: Profile,
+    /// The run has a strain gauge: its readings get a topic of their own (`/gauge`; in the ROS 2
+    /// profile `/controller/link_deflection`).
+    pub gauge: bool,
 }
 
 impl<'a> RunInfo<'a> {
@@ -152,6 +155,7 @@ impl<'a> RunInfo<'a> {
             seed: loaded.scenario.seed,
             hub_inertia_added_kgm2: loaded.hub_inertia_added_kgm2(),
             profile: Profile::Foxglove,
+            gauge: loaded.scenario.sensors.deflection.is_some(),
         }
     }
 }
@@ -211,7 +215,22 @@ impl McapWriter {
             })
             .library(format!("flexlink {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))?;
-        let channels = register_channels(&mut writer, info.profile)?;
+        let mut channels = register_channels(&mut writer, info.profile)?;
+        if info.gauge {
+            let (topic, name, schema, encoding, schema_encoding) = match info.profile {
+                Profile::Foxglove => ("/gauge", GaugeMsg::TITLE, GaugeMsg::schema(), "json", "jsonschema"),
+                Profile::Ros2 => (
+                    "/controller/link_deflection",
+                    "std_msgs/msg/Float64",
+                    ros2::float64_definition().into_bytes(),
+                    "cdr",
+                    "ros2msg",
+                ),
+            };
+            let sid = writer.add_schema(name, schema_encoding, &schema)?;
+            let cid = writer.add_channel(sid, topic, encoding, &BTreeMap::new())?;
+            channels.insert(topic, cid);
+        }
         let mut meta = BTreeMap::new();
         meta.insert("flexlink_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         meta.insert("scenario_file".to_string(), info.scenario_file.to_string());
@@ -311,6 +330,12 @@ impl McapWriter {
         let ns = sample_ns(s);
         let mut buf = std::mem::take(&mut self.buf);
         json_messages(s, &mut buf, |topic, data| self.put(topic, ns, data))?;
+        if let Some(a) = s.sensors.link_deflection_rad.filter(|_| self.channels.contains_key("/gauge")) {
+            buf.clear();
+            serde_json::to_writer(&mut buf, &GaugeMsg { link_deflection_rad: a })
+                .map_err(|e| IoError::Encode { what: "a message as JSON", reason: e.to_string() })?;
+            self.put("/gauge", ns, &buf)?;
+        }
         self.buf = buf;
         if self.grid.due(ns) {
             self.scene(ns, &s.truth.q)?;
@@ -330,6 +355,11 @@ impl McapWriter {
             ("/controller/command", s.command.u),
         ] {
             self.put(topic, ns, ros2::float64_msg(v).bytes())?;
+        }
+        if let Some(a) =
+            s.sensors.link_deflection_rad.filter(|_| self.channels.contains_key("/controller/link_deflection"))
+        {
+            self.put("/controller/link_deflection", ns, ros2::float64_msg(a).bytes())?;
         }
         if self.grid.due(ns) {
             self.put("/tf", ns, ros2::transforms(&self.model, ns, &s.truth.q).bytes())?;

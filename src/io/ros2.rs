@@ -161,6 +161,11 @@ const DEFS: &[(&str, &str)] = &[
     ),
 ];
 
+/// The schema text of `std_msgs/msg/Float64` (a strain gauge's topic, where a run has one).
+pub fn float64_definition() -> String {
+    definition("float64 data\n", &[])
+}
+
 /// The topics of the profile: (topic, type, schema text, channel metadata), in the order they are
 /// registered.
 pub fn topics() -> Vec<(&'static str, &'static str, String, BTreeMap<String, String>)> {

@@ -71,7 +71,7 @@ pub fn from_text(text: &str, path: &Path, dir: &Path) -> Result<Loaded, Scenario
     let mut loaded = from_text_without_replay(text, path, dir)?;
     if let Some(log) = loaded.scenario.timing.replay_log.clone() {
         let log = dir.join(log);
-        let run = super::runlog::read_run(&log)
+        let run = super::runlog::read_run_with(&log, &loaded.scenario.log)
             .map_err(|e| invalid(&path.display().to_string(), "timing.replay_log", format!("{e:#}")))?;
         loaded.replay(&run.time_s);
         loaded.replayed_log = Some((log, std::sync::Arc::new(run)));

@@ -214,6 +214,14 @@ message! {
 }
 
 message! {
+    /// `/gauge`: the strain gauge's reading, where the run has one.
+    GaugeMsg = "flexlink.Gauge" {
+        /// The link's deflection angle the controller got (rad).
+        link_deflection_rad: f64,
+    }
+}
+
+message! {
     /// `/control`: the command and every term of the law.
     ControlMsg<'a> = "flexlink.Control" {
         /// Command applied.

@@ -75,6 +75,8 @@ pub struct InStep {
     pub hub_angle_rad: f64,
     /// Acceleration along the sensor's axis (m/s^2).
     pub accel_mps2: f64,
+    /// Tip deflection from the hub's line (m).
+    pub deflection_m: f64,
 }
 
 /// The truth at a control sample, as the loop reads it of the plant in one pass (and as a `Sim`'s
@@ -246,6 +248,12 @@ impl Plant {
         }
     }
 
+    /// The tip's distance from the hub axis with the link straight (m): the radius a deflection
+    /// angle is measured at.
+    pub fn tip_radius_m(&self) -> f64 {
+        self.planar.straight_tip_radius_m()
+    }
+
     /// The hub angle and rate and the tip's deflection and tangential acceleration now.
     pub fn reads(&mut self) -> TrueSample {
         match (&mut self.engine, &self.lumped_rows) {
@@ -299,7 +307,7 @@ impl Plant {
                     Axis::Tangential => tip.tangential_mps2,
                     Axis::Radial => tip.radial_mps2,
                 };
-                InStep { hub_angle_rad: q[0] + self.hub_offset_rad, accel_mps2: a }
+                InStep { hub_angle_rad: q[0] + self.hub_offset_rad, accel_mps2: a, deflection_m: tip.deflection_m }
             }
             (Engine::Lumped(l), Some(rows)) => {
                 l.peek(offset_secs);
@@ -307,7 +315,8 @@ impl Plant {
                     Axis::Tangential => l.peeked_output(&rows.tangential),
                     Axis::Radial => straight_radial(&rows.tip, l.peeked_state().1),
                 };
-                InStep { hub_angle_rad: l.peeked_hub_angle_rad(), accel_mps2: a }
+                let deflection_m = rows.tip.deflection_rest_m + l.peeked_output(&rows.deflection);
+                InStep { hub_angle_rad: l.peeked_hub_angle_rad(), accel_mps2: a, deflection_m }
             }
             (Engine::Lumped(_), None) => unreachable!("a lumped plant has its rows"),
         }

@@ -224,6 +224,12 @@ impl PlanarChain {
         }
     }
 
+    /// The tip's distance from the hub axis with every relative angle zero (m).
+    pub fn straight_tip_radius_m(&self) -> f64 {
+        let (x, y) = self.links_m.iter().fold((0.0, 0.0), |(x, y), l| (x + l[0], y + l[1]));
+        (x * x + y * y).sqrt()
+    }
+
     /// Exact kinetic energy (J).
     pub fn kinetic_energy_j(&self, q: &[f64], qd: &[f64]) -> f64 {
         let zeros = vec![0.0; q.len()];

@@ -10,10 +10,10 @@ use crate::io::plot::{comparison_figure, Figure};
 /// (B interpolated at A's samples).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Comparison {
-    /// ITAE of A.
-    pub itae_a: f64,
+    /// ITAE of A (`None` for a log without a reference).
+    pub itae_a: Option<f64>,
     /// ITAE of B.
-    pub itae_b: f64,
+    pub itae_b: Option<f64>,
     /// RMS of `theta_A - theta_B` (rad).
     pub hub_angle_rms_diff_rad: f64,
     /// The figure: hub angles and their difference; control signals.

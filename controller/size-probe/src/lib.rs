@@ -29,7 +29,7 @@ pub extern "C" fn flexlink_step(timestamp_us: u64, hub_angle_rad: f32, tip_accel
         })
     });
     let r = Trajectory::PAPER.sample::<f32>(timestamp_us as f64 * 1e-6);
-    c.step(&Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2 }, &r).u
+    c.step(&Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2, link_deflection_rad: None }, &r).u
 }
 
 #[cfg(target_os = "none")]

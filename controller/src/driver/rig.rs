@@ -207,7 +207,7 @@ impl<I2C: I2c, C: QuadratureCounter, M: MotorOutput, K: Clock> Device<f32> for R
             return Err(self.trip(Fault::AngleLimit(angle)));
         }
         self.last_sample_us = Some(t);
-        Ok(Measurement { timestamp_us: t, hub_angle_rad: angle, tip_accel_mps2: accel })
+        Ok(Measurement { timestamp_us: t, hub_angle_rad: angle, tip_accel_mps2: accel, link_deflection_rad: None })
     }
 
     fn apply(&mut self, u: f32) -> Result<(), Self::Error> {

@@ -34,6 +34,11 @@ impl Configure {
                 w.u8(2)?;
                 write_pid(p, w)?;
             }
+            ControllerSpec::OpenLoop(p) => {
+                w.u8(3)?;
+                let crate::spec::OpenLoopParams { estimator } = p;
+                write_estimator(estimator, w)?;
+            }
         }
         write_trajectory(&self.reference, w)?;
         w.u64(self.start_us)
@@ -45,6 +50,7 @@ impl Configure {
             0 => ControllerSpec::Intelligent(read_smc(r)?),
             1 => ControllerSpec::Adaptive(read_smc(r)?),
             2 => ControllerSpec::Pid(read_pid(r)?),
+            3 => ControllerSpec::OpenLoop(crate::spec::OpenLoopParams { estimator: read_estimator(r)? }),
             _ => return Err(SerialError::BadTag("controller.kind")),
         };
         let reference = read_trajectory(r)?;

@@ -3,19 +3,32 @@
 use super::{Reader, SerialError, Writer, MAX_WEIGHTS};
 use crate::{Command, Estimates, Measurement, Reference, Reject, Status, Terms};
 
-/// Encodes a sample's payload.
+/// Encodes a sample's payload: the timestamp, the angle, the acceleration, and a flag byte with
+/// the gauge's deflection after it where there is one.
 pub fn write_sample(m: &Measurement<f32>, w: &mut Writer) -> Result<(), SerialError> {
-    let Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2 } = *m;
+    let Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2, link_deflection_rad } = *m;
     w.u64(timestamp_us)?;
     w.f32(hub_angle_rad)?;
-    w.f32(tip_accel_mps2)
+    w.f32(tip_accel_mps2)?;
+    match link_deflection_rad {
+        None => w.u8(0),
+        Some(a) => {
+            w.u8(1)?;
+            w.f32(a)
+        }
+    }
 }
 
 /// Decodes a sample's payload (all of it).
 pub fn read_sample(r: &mut Reader) -> Result<Measurement<f32>, SerialError> {
-    let m = Measurement { timestamp_us: r.u64()?, hub_angle_rad: r.f32()?, tip_accel_mps2: r.f32()? };
+    let (timestamp_us, hub_angle_rad, tip_accel_mps2) = (r.u64()?, r.f32()?, r.f32()?);
+    let link_deflection_rad = match r.u8()? {
+        0 => None,
+        1 => Some(r.f32()?),
+        _ => return Err(SerialError::BadTag("link_deflection_rad")),
+    };
     r.finish()?;
-    Ok(m)
+    Ok(Measurement { timestamp_us, hub_angle_rad, tip_accel_mps2, link_deflection_rad })
 }
 
 /// The target is configured; how its timer relates to instructions.

@@ -37,6 +37,7 @@ impl Scenario {
         self.timing.validate().map_err(|e| e.below("timing"))?;
         crate::closed_loop::controllers::validate(&self.controller).map_err(|e| e.below("controller"))?;
         self.reference.validate().map_err(|e| OutOfRange::new("reference", e.to_string()))?;
+        self.log.validate().map_err(|e| e.below("log"))?;
         positive("output.scene_hz", self.output.scene_hz)?;
         at_most("output.scene_hz", self.output.scene_hz, 1e3, "Hz")?;
         self.check_work()

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::actuator::ActuatorParams;
 use super::controllers::ControllerSpec;
+use super::runlog::LogLayout;
 use super::sensors::{SensorParams, TimingParams};
 use crate::plant::beam::Layout;
 use crate::plant::chain::ChainParams;
@@ -136,7 +137,7 @@ pub struct Scenario {
     /// Physics integration.
     #[serde(default)]
     pub physics: PhysicsParams,
-    /// Driver, drive, friction.
+    /// Amplifier, drive, friction.
     #[serde(default)]
     pub actuator: ActuatorParams,
     /// Encoder and accelerometer.
@@ -159,6 +160,10 @@ pub struct Scenario {
     /// Bounds on the work the run may take.
     #[serde(default)]
     pub limits: LimitParams,
+    /// How this rig's logs are laid out (column names and units), for the logs read with this
+    /// scenario: `timing.replay_log`, a calibration's targets. (default: flexlink's own names)
+    #[serde(default, skip_serializing_if = "LogLayout::is_empty")]
+    pub log: LogLayout,
 }
 
 /// Why a scenario was refused.

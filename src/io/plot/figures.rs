@@ -27,57 +27,67 @@ fn time_panel(title: &str, y_label: &str, traces: Vec<Trace>) -> Panel {
 /// measured tip acceleration's spectrum. Two columns, 17 cm wide.
 pub fn run_figure(log: &RunLog) -> Figure {
     let t = &log.time_s;
-    let err: Vec<f64> = log.reference_rad.iter().zip(&log.hub_angle_rad).map(|(a, b)| a - b).collect();
     let (c_ref, c_meas, c_true, c_err) = (6, 0, 1, 2);
-    let mut p1 = vec![
-        coloured("reference", t, &log.reference_rad, c_ref),
-        coloured("measured", t, &log.hub_angle_rad, c_meas),
-        coloured("error", t, &err, c_err),
-    ];
-    let mut p2 = vec![
-        coloured("reference", t, &log.reference_radps, c_ref),
-        coloured("estimated", t, &log.hub_rate_est_radps, c_meas),
-    ];
-    let mut p3 = vec![
-        coloured("reference", t, &log.reference_radps2, c_ref),
-        coloured("estimated", t, &log.hub_accel_est_radps2, c_meas),
-    ];
+    let some = |v: &Option<Vec<f64>>, name: &str, c: usize| v.as_deref().map(|v| coloured(name, t, v, c));
+    let mut p1: Vec<Trace> = some(&log.reference_rad, "reference", c_ref).into_iter().collect();
+    p1.push(coloured("measured", t, &log.hub_angle_rad, c_meas));
+    if let Some(r) = &log.reference_rad {
+        let err: Vec<f64> = r.iter().zip(&log.hub_angle_rad).map(|(a, b)| a - b).collect();
+        p1.push(coloured("error", t, &err, c_err));
+    }
+    let mut p2: Vec<Trace> =
+        [some(&log.reference_radps, "reference", c_ref), some(&log.hub_rate_est_radps, "estimated", c_meas)]
+            .into_iter()
+            .flatten()
+            .collect();
+    let mut p3: Vec<Trace> =
+        [some(&log.reference_radps2, "reference", c_ref), some(&log.hub_accel_est_radps2, "estimated", c_meas)]
+            .into_iter()
+            .flatten()
+            .collect();
     let mut p4 = Vec::new();
     if let Some(truth) = &log.truth {
-        p1.insert(2, coloured("true", t, &truth.hub_angle_rad, c_true));
+        let at = p1.len().min(2);
+        p1.insert(at, coloured("true", t, &truth.hub_angle_rad, c_true));
         p2.push(coloured("true", t, &truth.hub_rate_radps, c_true));
         p3.push(coloured("true", t, &truth.hub_accel_radps2, c_true));
         // The true signal under the measured one, which is noisier: the measured is drawn on top.
         p4.push(coloured("true", t, &truth.tip_accel_mps2, c_true));
     }
-    p4.push(Trace { emphasis: true, ..coloured("measured", t, log.tip_accel.values(), c_meas) });
-    let tip_label = match log.tip_accel {
-        TipAccel::Mps2(_) => "acceleration (m/s²)".to_string(),
-        TipAccel::PerArmRadps2(_) => "over the arm a/L (rad/s²)".to_string(),
-    };
-    Figure {
-        panels: vec![
-            time_panel("hub angle", "angle (rad)", p1),
-            time_panel("hub rate", "rate (rad/s)", p2),
-            time_panel("hub acceleration", "acceleration (rad/s²)", p3),
-            time_panel("tip acceleration", &tip_label, p4),
-            time_panel("command", "command (u)", vec![coloured("u", t, &log.command_u, c_meas)]),
-            tip_spectrum(log),
-        ],
-        columns: 2,
-        width: Width::Double,
+    let mut panels = vec![time_panel("hub angle", "angle (rad)", p1)];
+    if !p2.is_empty() {
+        panels.push(time_panel("hub rate", "rate (rad/s)", p2));
     }
+    if !p3.is_empty() {
+        panels.push(time_panel("hub acceleration", "acceleration (rad/s²)", p3));
+    }
+    if let Some(tip) = &log.tip_accel {
+        p4.push(Trace { emphasis: true, ..coloured("measured", t, tip.values(), c_meas) });
+        let tip_label = match tip {
+            TipAccel::Mps2(_) => "acceleration (m/s²)",
+            TipAccel::PerArmRadps2(_) => "over the arm a/L (rad/s²)",
+        };
+        panels.push(time_panel("tip acceleration", tip_label, p4));
+    }
+    if let Some(alpha) = &log.link_deflection_rad {
+        panels.push(time_panel("link deflection", "angle (rad)", vec![coloured("gauge", t, alpha, c_meas)]));
+    }
+    panels.push(time_panel("command", "command (u)", vec![coloured("u", t, &log.command_u, c_meas)]));
+    if let Some(tip) = &log.tip_accel {
+        panels.push(tip_spectrum(t, tip));
+    }
+    Figure { panels, columns: 2, width: Width::Double }
 }
 
 /// Power spectral density of the measured tip acceleration (log-log), at the mean sample time.
-fn tip_spectrum(log: &RunLog) -> Panel {
-    let n = log.time_s.len();
-    let dt = if n > 1 { (log.time_s[n - 1] - log.time_s[0]) / (n - 1) as f64 } else { 1.0 };
-    let (f, p) = crate::spectral::power_spectral_density(log.tip_accel.values(), dt);
+fn tip_spectrum(t: &[f64], tip: &TipAccel) -> Panel {
+    let n = t.len();
+    let dt = if n > 1 { (t[n - 1] - t[0]) / (n - 1) as f64 } else { 1.0 };
+    let (f, p) = crate::spectral::power_spectral_density(tip.values(), dt);
     Panel {
         title: "tip acceleration spectrum".into(),
         x: Axis { label: "frequency (Hz)".into(), scale: Scale::Log10 },
-        y: Axis { label: format!("PSD (({})²/Hz)", log.tip_accel.unit()), scale: Scale::Log10 },
+        y: Axis { label: format!("PSD (({})²/Hz)", tip.unit()), scale: Scale::Log10 },
         traces: vec![Trace { name: String::new(), ..trace("", &f, &p) }],
         marks: vec![],
     }
@@ -234,11 +244,15 @@ pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, dif
             time_panel(
                 "hub angle",
                 "angle (rad)",
-                vec![
-                    coloured("reference", &a.time_s, &a.reference_rad, cref),
-                    coloured(name_a, &a.time_s, &a.hub_angle_rad, ca),
-                    coloured(name_b, &b.time_s, &b.hub_angle_rad, cb),
-                ],
+                a.reference_rad
+                    .as_deref()
+                    .map(|r| coloured("reference", &a.time_s, r, cref))
+                    .into_iter()
+                    .chain([
+                        coloured(name_a, &a.time_s, &a.hub_angle_rad, ca),
+                        coloured(name_b, &b.time_s, &b.hub_angle_rad, cb),
+                    ])
+                    .collect(),
             ),
             time_panel("difference", "A − B (rad)", vec![coloured("", diff_t, diff, cdiff)]),
             time_panel(

@@ -54,16 +54,25 @@ impl CostKind {
     }
 }
 
-/// The angle the controller used and its command, at every sample.
-pub(super) struct Traces {
-    pub(super) angle: Vec<f64>,
-    pub(super) u: Vec<f64>,
+/// The angle the controller used, its command and the strain gauge's reading (where the scenario
+/// has one), at every sample.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Traces {
+    /// The hub angle the controller used (rad).
+    pub angle: Vec<f64>,
+    /// The command.
+    pub u: Vec<f64>,
+    /// The link deflection the gauge read (rad), with a gauge.
+    pub deflection: Option<Vec<f64>>,
 }
 
 impl Recorder for Traces {
     fn record(&mut self, s: &LoopSample) -> Result<(), RecordError> {
         self.angle.push(s.command.terms.estimates.theta_rad);
         self.u.push(s.command.u);
+        if let Some(alpha) = s.sensors.link_deflection_rad {
+            self.deflection.get_or_insert_with(Vec::new).push(alpha);
+        }
         Ok(())
     }
 
@@ -72,15 +81,19 @@ impl Recorder for Traces {
     }
 }
 
-/// Simulates target `t` closed loop with the overrides; returns the angles the controller saw and
-/// its commands, at the log's sample times.
-pub fn simulate(t: &Target, overrides: &[Override]) -> Result<(Vec<f64>, Vec<f64>)> {
+/// Simulates target `t` closed loop (or, for an open-loop scenario, playing its command) with the
+/// overrides; returns the angles the controller saw, its commands and the gauge's readings, at the
+/// log's sample times.
+pub fn simulate(t: &Target, overrides: &[Override]) -> Result<Traces> {
     let mut loaded = t.loaded(overrides)?;
     loaded.scenario.duration_secs = f64::INFINITY;
     loaded.replay(&t.log.time_s);
-    let mut rec = Traces { angle: Vec::with_capacity(t.log.time_s.len()), u: Vec::with_capacity(t.log.time_s.len()) };
+    // The run plays this log (an open-loop scenario's command) and is compared with it.
+    loaded.replayed_log = Some((t.log_file.clone(), std::sync::Arc::clone(&t.log)));
+    let n = t.log.len();
+    let mut rec = Traces { angle: Vec::with_capacity(n), u: Vec::with_capacity(n), deflection: None };
     run(&loaded, &mut [&mut rec], Hooks::default())?;
-    Ok((rec.angle, rec.u))
+    Ok(rec)
 }
 
 /// The rig's own filter on the simulated encoder, and the logged command in place of the law: the
@@ -165,10 +178,10 @@ fn window_runs(t: &Target, overrides: &[Override], span: Span, secs: f64) -> Res
             u: t.log.command_u[i0..i1].to_vec(),
             k: 0,
             hub: filter.settled(t.log.hub_angle_rad[i0], t.log.time_s[i0] - t.log.time_s[0]),
-            accel: LowPass::settled(tau_a, t.log.tip_accel_mps2(i0, link)),
+            accel: LowPass::settled(tau_a, t.log.tip_accel_mps2(i0, link).unwrap_or(0.0)),
             last_us: None,
         };
-        let mut rec = Traces { angle: Vec::with_capacity(i1 - i0), u: Vec::new() };
+        let mut rec = Traces { angle: Vec::with_capacity(i1 - i0), ..Traces::default() };
         run_with::<f64>(&l, &mut c, &mut [&mut rec], Hooks::default())?;
         out.push((i0, rec.angle));
     }
@@ -236,31 +249,44 @@ pub(super) fn spread(v: &[f64]) -> f64 {
 }
 
 /// The closed-loop trace error of one target over `span`: hub-angle RMS difference over the
-/// logged angle's spread plus control RMS difference over the logged control's spread. The angle
-/// alone is piecewise constant in the parameters (the encoder quantises it); the control adds the
-/// many small changes a simplex needs to move.
-pub(super) fn closed_loop_error(t: &Target, angle: &[f64], u: &[f64], span: Span) -> f64 {
-    let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < angle.len()).collect();
+/// logged angle's spread plus control RMS difference over the logged control's spread, plus, where
+/// the log has a link deflection and the scenario a gauge, `deflection_weight` times the
+/// deflection's RMS difference over the logged deflection's spread. The angle alone is piecewise constant in the parameters (the encoder
+/// quantises it); the control adds the many small changes a simplex needs to move (an open-loop
+/// run plays the logged command, so there it adds nothing). Each term is relative to its own
+/// spread, so the hub and the link weigh alike whatever their units and amplitudes.
+pub(super) fn closed_loop_error(t: &Target, sim: &Traces, span: Span, deflection_weight: f64) -> f64 {
+    let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < sim.angle.len()).collect();
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let (a, la, s, ls) = (pick(angle), pick(&t.log.hub_angle_rad), pick(u), pick(&t.log.command_u));
-    rms_diff(&a, &la) / spread(&la) + rms_diff(&s, &ls) / spread(&ls)
+    let (a, la, s, ls) = (pick(&sim.angle), pick(&t.log.hub_angle_rad), pick(&sim.u), pick(&t.log.command_u));
+    let link = match (&sim.deflection, &t.log.link_deflection_rad) {
+        (Some(d), Some(ld)) if d.len() >= sim.angle.len() && deflection_weight > 0.0 => {
+            let (d, ld) = (pick(d), pick(ld));
+            deflection_weight * rms_diff(&d, &ld) / spread(&ld)
+        }
+        _ => 0.0,
+    };
+    rms_diff(&a, &la) / spread(&la) + rms_diff(&s, &ls) / spread(&ls) + link
 }
 
 /// The cost of one target with the overrides over `span`.
-pub(super) fn target_cost(t: &Target, o: &[Override], cost: CostKind, span: Span) -> Result<f64> {
+pub(super) fn target_cost(
+    t: &Target,
+    o: &[Override],
+    cost: CostKind,
+    span: Span,
+    deflection_weight: f64,
+) -> Result<f64> {
     Ok(match cost {
         CostKind::Windows(secs) => {
             let (s, l) = simulate_windows(t, o, span, secs)?;
             rms_diff(&s, &l)
         }
-        CostKind::ClosedLoop => {
-            let (a, u) = simulate(t, o)?;
-            closed_loop_error(t, &a, &u, span)
-        }
+        CostKind::ClosedLoop => closed_loop_error(t, &simulate(t, o)?, span, deflection_weight),
         CostKind::Both(secs) => {
-            let (a, u) = simulate(t, o)?;
+            let sim = simulate(t, o)?;
             let (s, l) = simulate_windows(t, o, span, secs)?;
-            closed_loop_error(t, &a, &u, span) + rms_diff(&s, &l) / spread(&l)
+            closed_loop_error(t, &sim, span, deflection_weight) + rms_diff(&s, &l) / spread(&l)
         }
         CostKind::Law => {
             let u = law_commands(t, o)?;

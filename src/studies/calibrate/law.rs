@@ -36,6 +36,10 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
     let link = estimator.link_length_m;
     let mut c = build_controller::<f64>(&spec)
         .map_err(|e| StudyError::Refused { file: t.scenario.display().to_string(), reason: e.to_string() })?;
+    if t.log.tip_accel.is_none() {
+        let reason = "the law cost feeds the law the log's tip acceleration, and this log has none".into();
+        return Err(StudyError::Refused { file: t.log_file.display().to_string(), reason });
+    }
     let t0 = t.t0();
     Ok((0..t.log.time_s.len())
         .map(|i| {
@@ -43,7 +47,8 @@ pub fn law_commands(t: &Target, overrides: &[Override]) -> Result<Vec<f64>> {
             let m = Measurement {
                 timestamp_us: (time * 1e6).round() as u64,
                 hub_angle_rad: t.log.hub_angle_rad[i],
-                tip_accel_mps2: t.log.tip_accel_mps2(i, link),
+                tip_accel_mps2: t.log.tip_accel_mps2(i, link).unwrap_or(0.0),
+                link_deflection_rad: None,
             };
             c.step(&m, &loaded.scenario.reference.sample::<f64>(time)).u
         })

@@ -31,6 +31,10 @@ pub struct Options {
     pub validate_span: Span,
     /// Draws over the fitted uncertainty for each held-out experiment (0: none).
     pub draws: usize,
+    /// The weight of the link deflection's term in the closed-loop cost, where a log has a
+    /// deflection and its scenario a strain gauge: 1 weighs it as the hub angle, 0 fits the hub
+    /// alone (and the gauge only validates).
+    pub deflection_weight: f64,
 }
 
 impl Default for Options {
@@ -43,6 +47,7 @@ impl Default for Options {
             fit_span: Span::ALL,
             validate_span: Span::ALL,
             draws: 32,
+            deflection_weight: 1.0,
         }
     }
 }
@@ -59,6 +64,14 @@ impl Options {
             }
         };
         positive("budget_secs", self.budget_secs)?;
+        if !(self.deflection_weight.is_finite() && self.deflection_weight >= 0.0) {
+            let reason = "must be a number >= 0".into();
+            return Err(StudyError::Value {
+                option: "deflection_weight",
+                value: self.deflection_weight.to_string(),
+                reason,
+            });
+        }
         if let CostKind::Windows(w) | CostKind::Both(w) = self.cost {
             positive("window_secs", w)?;
         }
@@ -103,10 +116,12 @@ impl Problem<'_> {
         let errors: Vec<f64> = self
             .targets
             .par_iter()
-            .map(|t| match target_cost(t, &o, self.options.cost, self.options.fit_span) {
-                Ok(e) if e.is_finite() => e,
-                // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
-                _ => 1e3,
+            .map(|t| {
+                match target_cost(t, &o, self.options.cost, self.options.fit_span, self.options.deflection_weight) {
+                    Ok(e) if e.is_finite() => e,
+                    // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
+                    _ => 1e3,
+                }
             })
             .collect();
         let c = errors.iter().sum::<f64>() / self.targets.len() as f64 + penalty;

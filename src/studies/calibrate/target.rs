@@ -8,7 +8,7 @@ use super::rig_filter::RigFilter;
 use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::scenario::Loaded;
-use crate::io::runlog::read_run;
+use crate::io::runlog::read_run_with;
 use crate::io::scenario_file::{from_text, from_text_without_replay};
 use crate::studies::error::{Result, StudyError};
 use crate::studies::sweep::read_scenario;
@@ -117,8 +117,8 @@ pub struct Target {
     pub scenario: PathBuf,
     /// Its text.
     pub text: String,
-    /// The log.
-    pub log: RunLog,
+    /// The log (shared with the runs that replay it: an open-loop scenario plays its command).
+    pub log: std::sync::Arc<RunLog>,
     /// The log file, for reports.
     pub log_file: PathBuf,
     /// Overrides applied to the scenario before the fitted values (e.g. `physics.backend`).
@@ -135,11 +135,11 @@ impl Target {
     /// `timing.replay_log` included, though every run of the fit replays the target's log).
     pub fn load(scenario: &Path, log: &Path) -> Result<Target> {
         let text = read_scenario(scenario)?;
-        from_text(&text, scenario, scenario.parent().unwrap_or(Path::new(".")))?;
+        let loaded = from_text(&text, scenario, scenario.parent().unwrap_or(Path::new(".")))?;
         Ok(Target {
             scenario: scenario.to_path_buf(),
             text,
-            log: read_run(log)?,
+            log: std::sync::Arc::new(read_run_with(log, &loaded.scenario.log)?),
             log_file: log.to_path_buf(),
             fixed: Vec::new(),
             angle_times: std::sync::OnceLock::new(),

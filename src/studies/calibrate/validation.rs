@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use super::costs::{rms_diff, simulate, simulate_windows};
+use super::costs::{rms_diff, simulate, simulate_windows, Traces};
 use super::identifiability::Curvature;
 use super::search::overrides;
 use super::target::{in_span, FitParam, Span, Target};
@@ -23,12 +23,20 @@ pub struct TargetFit {
     pub hub_angle_rms_rad: f64,
     /// RMS of the command difference, closed loop.
     pub u_rms: f64,
+    /// RMS of the link-deflection difference, simulated gauge vs logged, closed loop (rad); where the
+    /// log has a deflection and the scenario a gauge.
+    pub deflection_rms_rad: Option<f64>,
+    /// RMS of the logged hub angle itself over the part compared (rad), the scale of the errors.
+    pub log_hub_angle_rms_rad: f64,
+    /// RMS of the logged link deflection over the part compared (rad).
+    pub log_deflection_rms_rad: Option<f64>,
     /// The same hub-angle RMS, the plant alone driven by the logged command in windows (rad).
     pub windows_hub_angle_rms_rad: f64,
-    /// ITAE of the simulation (from the angle the controller saw, as the log has it).
-    pub itae_sim: f64,
+    /// ITAE of the simulation (from the angle the controller saw, as the log has it); `None` for a
+    /// log without a reference (an open-loop experiment).
+    pub itae_sim: Option<f64>,
     /// ITAE of the log.
-    pub itae_log: f64,
+    pub itae_log: Option<f64>,
     /// The part of the log compared.
     pub from_secs: f64,
     /// End of the part compared.
@@ -40,12 +48,13 @@ pub struct TargetFit {
 pub struct Spread {
     /// Draws that ran.
     pub draws: usize,
-    /// 10%, 50% and 90% points of the ITAE (as logged) over the draws.
-    pub itae_p10: f64,
+    /// 10%, 50% and 90% points of the ITAE (as logged) over the draws (`None` without a
+    /// reference, as for the other ITAE figures).
+    pub itae_p10: Option<f64>,
     /// Median ITAE.
-    pub itae_p50: f64,
+    pub itae_p50: Option<f64>,
     /// 90% point.
-    pub itae_p90: f64,
+    pub itae_p90: Option<f64>,
     /// The same points of the closed-loop hub-angle RMS against the log (rad).
     pub hub_angle_rms_p10_rad: f64,
     /// Median.
@@ -53,18 +62,19 @@ pub struct Spread {
     /// 90% point.
     pub hub_angle_rms_p90_rad: f64,
     /// Draws whose ITAE is within 20% of the logged one.
-    pub within_20pct: usize,
+    pub within_20pct: Option<usize>,
 }
 
 /// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows.
 pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) -> Result<TargetFit> {
-    let (a, u) = simulate(t, overrides)?;
+    let sim = simulate(t, overrides)?;
+    let (a, u) = (&sim.angle, &sim.u);
     let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < a.len()).collect();
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let (ws, wl) = simulate_windows(t, overrides, span, window_secs)?;
     let sub = |theta: &[f64]| RunLog {
         time_s: pick(&t.log.time_s),
-        reference_rad: pick(&t.log.reference_rad),
+        reference_rad: t.log.reference_rad.as_deref().map(pick),
         hub_angle_rad: theta.to_vec(),
         command_u: pick(&t.log.command_u),
         ..RunLog::default()
@@ -73,10 +83,16 @@ pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) 
     let last = idx.last().map_or(0.0, |&i| t.log.time_s[i] - t0);
     Ok(TargetFit {
         log: t.log_file.display().to_string(),
-        hub_angle_rms_rad: rms_diff(&pick(&a), &pick(&t.log.hub_angle_rad)),
-        u_rms: rms_diff(&pick(&u), &pick(&t.log.command_u)),
+        hub_angle_rms_rad: rms_diff(&pick(a), &pick(&t.log.hub_angle_rad)),
+        u_rms: rms_diff(&pick(u), &pick(&t.log.command_u)),
+        deflection_rms_rad: match (&sim.deflection, &t.log.link_deflection_rad) {
+            (Some(d), Some(ld)) if d.len() >= a.len() => Some(rms_diff(&pick(d), &pick(ld))),
+            _ => None,
+        },
+        log_hub_angle_rms_rad: rms(&pick(&t.log.hub_angle_rad)),
+        log_deflection_rms_rad: t.log.link_deflection_rad.as_deref().map(|ld| rms(&pick(ld))),
         windows_hub_angle_rms_rad: rms_diff(&ws, &wl),
-        itae_sim: sub(&pick(&a)).itae(),
+        itae_sim: sub(&pick(a)).itae(),
         itae_log: sub(&pick(&t.log.hub_angle_rad)).itae(),
         from_secs: idx.first().map_or(0.0, |&i| t.log.time_s[i] - t0),
         to_secs: last,
@@ -109,7 +125,7 @@ pub(super) fn uncertainty_spread(
             x
         })
         .collect();
-    let results: Vec<(f64, f64)> = points
+    let results: Vec<(Option<f64>, f64)> = points
         .par_iter()
         .filter_map(|x| {
             let f = assess_closed_loop(t, &overrides(fit, x)).ok()?;
@@ -125,24 +141,34 @@ pub(super) fn uncertainty_spread(
         let (i, f) = (x.floor() as usize, x - x.floor());
         v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
     };
-    let itae: Vec<f64> = results.iter().map(|r| r.0).collect();
+    let itae: Option<Vec<f64>> = results.iter().map(|r| r.0).collect();
     let rms: Vec<f64> = results.iter().map(|r| r.1).collect();
     let logged = t.log.itae();
+    let at = |p: f64| itae.clone().map(|v| q(v, p));
     Some(Spread {
         draws: results.len(),
-        itae_p10: q(itae.clone(), 0.1),
-        itae_p50: q(itae.clone(), 0.5),
-        itae_p90: q(itae.clone(), 0.9),
+        itae_p10: at(0.1),
+        itae_p50: at(0.5),
+        itae_p90: at(0.9),
         hub_angle_rms_p10_rad: q(rms.clone(), 0.1),
         hub_angle_rms_p50_rad: q(rms.clone(), 0.5),
         hub_angle_rms_p90_rad: q(rms, 0.9),
-        within_20pct: itae.iter().filter(|&&v| (v / logged - 1.0).abs() <= 0.2).count(),
+        within_20pct: itae
+            .as_ref()
+            .zip(logged)
+            .map(|(v, logged)| v.iter().filter(|&&v| (v / logged - 1.0).abs() <= 0.2).count()),
     })
 }
 
 /// `(ITAE as logged, hub-angle RMS against the log)` of a closed-loop replay.
-fn assess_closed_loop(t: &Target, o: &[Override]) -> Result<(f64, f64)> {
-    let (a, u) = simulate(t, o)?;
-    let sim = RunLog { hub_angle_rad: a.clone(), command_u: u, ..t.log.clone() };
-    Ok((sim.itae(), rms_diff(&a, &t.log.hub_angle_rad)))
+fn assess_closed_loop(t: &Target, o: &[Override]) -> Result<(Option<f64>, f64)> {
+    let Traces { angle, u, .. } = simulate(t, o)?;
+    let rms = rms_diff(&angle, &t.log.hub_angle_rad);
+    let sim = RunLog { hub_angle_rad: angle, command_u: u, ..(*t.log).clone() };
+    Ok((sim.itae(), rms))
+}
+
+/// Root mean square.
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
