@@ -219,3 +219,44 @@ fn the_strain_gauge_is_recorded_and_read_back() {
     let peak = alpha.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     assert!(peak > 1e-4 && peak < 0.2, "{peak}");
 }
+
+/// A rig that logs a ROS 2 bag: the hub angle from a `sensor_msgs/msg/JointState`, the command
+/// from a `std_msgs/msg/Float64`, the topics named in `[log.ros2]`. flexlink's own ROS 2 profile is
+/// such a bag (its messages checked against ROS 2's own definitions by `mcap-ros2-support` in CI):
+/// read back, its commands are the run's to the bit and its hub angle the true one, within the
+/// encoder's resolution of the angle the controller used.
+#[test]
+fn a_ros2_bag_is_read_by_its_topics() {
+    use flexlink::closed_loop::runlog::{LogLayout, Ros2Topics};
+    let (_g, d) = common::scratch("ros2-bag");
+    let (bag, csv) = (d.join("run.mcap"), d.join("run.csv"));
+    let sc = common::root().join("scenarios/hub-pd.toml");
+    let out = flexlink()
+        .arg("run")
+        .arg(&sc)
+        .args(["--set", "physics.backend=\"lumped\"", "--set", "duration_secs=2", "--profile", "ros2", "--out"])
+        .arg(&bag)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let topics = Ros2Topics { command: "/controller/command".into(), ..Ros2Topics::default() };
+    let layout = LogLayout { ros2: Some(topics.clone()), ..LogLayout::default() };
+    let got = flexlink::io::runlog::read_run_with(&bag, &layout).unwrap();
+    let run = read_run(&csv).unwrap();
+    assert_eq!(got.len(), run.len());
+    assert_eq!(got.command_u, run.command_u);
+    let lsb = std::f64::consts::TAU / 4096.0;
+    for i in 0..run.len() {
+        assert!((got.time_s[i] - run.time_s[i]).abs() < 1e-9);
+        assert!((got.hub_angle_rad[i] - run.hub_angle_rad[i]).abs() <= lsb + 1e-12, "{i}");
+    }
+    // A joint the bag does not have is named with those it has.
+    let wrong = LogLayout { ros2: Some(Ros2Topics { joint: "shoulder".into(), ..topics }), ..LogLayout::default() };
+    let e = flexlink::io::runlog::read_run_with(&bag, &wrong).unwrap_err().to_string();
+    assert!(
+        e.contains("run.mcap") && e.contains("topic /joint_states: no joint `shoulder` (it names: hub_joint"),
+        "{e}"
+    );
+}

@@ -178,6 +178,38 @@ pub struct LogLayout {
     /// The reference hub angle. (default: the column `reference_rad`, in rad, if present)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reference_rad: Option<LogColumn>,
+    /// Where the rig logs a ROS 2 bag (an MCAP of CDR messages) instead: its topics. (default:
+    /// none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ros2: Option<Ros2Topics>,
+}
+
+/// The topics of a rig's ROS 2 bag: the hub angle from a `sensor_msgs/msg/JointState`, the
+/// command (and a strain gauge's deflection) from `std_msgs/msg/Float64` topics. A sample is taken
+/// at each joint state's log time, with the latest command and deflection logged at or before it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ros2Topics {
+    /// The `sensor_msgs/msg/JointState` topic. (default: `/joint_states`)
+    pub joint_states: String,
+    /// The hub's joint among its names. (default: `hub_joint`)
+    pub joint: String,
+    /// The command's `std_msgs/msg/Float64` topic. (default: `/command`)
+    pub command: String,
+    /// A strain gauge's `std_msgs/msg/Float64` topic (rad), if the rig has one. (default: none)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<String>,
+}
+
+impl Default for Ros2Topics {
+    fn default() -> Self {
+        Self {
+            joint_states: "/joint_states".into(),
+            joint: "hub_joint".into(),
+            command: "/command".into(),
+            deflection: None,
+        }
+    }
 }
 
 /// One of a log's columns: its name in the header, or the name with its unit or scale.
@@ -278,7 +310,8 @@ pub const LOG_COLUMNS: [(&str, Quantity); 6] = [
 impl LogLayout {
     /// The mapping of each of [`LOG_COLUMNS`], in order.
     pub fn columns(&self) -> [Option<&LogColumn>; 6] {
-        let LogLayout { time_s, hub_angle_rad, command_u, link_deflection_rad, tip_accel_mps2, reference_rad } = self;
+        let LogLayout { time_s, hub_angle_rad, command_u, link_deflection_rad, tip_accel_mps2, reference_rad, ros2: _ } =
+            self;
         [
             time_s.as_ref(),
             hub_angle_rad.as_ref(),
@@ -291,7 +324,7 @@ impl LogLayout {
 
     /// Whether it maps anything.
     pub fn is_empty(&self) -> bool {
-        self.columns().iter().all(Option::is_none)
+        self.columns().iter().all(Option::is_none) && self.ros2.is_none()
     }
 
     /// Checks every unit against its column's quantity and every scale; the error names the key

@@ -120,6 +120,70 @@ impl Cdr {
     }
 }
 
+/// Reads a CDR message (little-endian, after its 4-byte encapsulation header): the fields of the
+/// messages a rig's ROS 2 bag holds for flexlink (`sensor_msgs/msg/JointState`,
+/// `std_msgs/msg/Float64`). `None` where the bytes end early or say otherwise.
+pub struct CdrReader<'a> {
+    buf: &'a [u8],
+    at: usize,
+}
+
+impl<'a> CdrReader<'a> {
+    /// A message's bytes; `None` unless its encapsulation is little-endian CDR.
+    pub fn new(buf: &'a [u8]) -> Option<Self> {
+        (buf.len() >= 4 && buf[0] == 0 && buf[1] == 1).then_some(Self { buf, at: 4 })
+    }
+
+    fn take(&mut self, n: usize, align: usize) -> Option<&'a [u8]> {
+        while !(self.at - 4).is_multiple_of(align) {
+            self.at += 1;
+        }
+        let b = self.buf.get(self.at..self.at + n)?;
+        self.at += n;
+        Some(b)
+    }
+
+    /// A `uint32` (a sequence's length).
+    pub fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4, 4)?.try_into().ok()?))
+    }
+
+    /// A `float64`.
+    pub fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8, 8)?.try_into().ok()?))
+    }
+
+    /// A `string` (without its NUL).
+    pub fn string(&mut self) -> Option<String> {
+        let n = self.u32()? as usize;
+        let b = self.take(n, 1)?;
+        Some(String::from_utf8_lossy(b.strip_suffix(&[0]).unwrap_or(b)).into_owned())
+    }
+
+    /// A `float64[]`.
+    pub fn f64s(&mut self) -> Option<Vec<f64>> {
+        let n = self.u32()? as usize;
+        if n > self.buf.len() {
+            return None;
+        }
+        (0..n).map(|_| self.f64()).collect()
+    }
+
+    /// A `sensor_msgs/msg/JointState`: its joints' names and positions.
+    pub fn joint_state(mut self) -> Option<(Vec<String>, Vec<f64>)> {
+        let _sec = self.u32()?;
+        let _nanosec = self.u32()?;
+        let _frame = self.string()?;
+        let n = self.u32()? as usize;
+        if n > self.buf.len() {
+            return None;
+        }
+        let names = (0..n).map(|_| self.string()).collect::<Option<Vec<_>>>()?;
+        let positions = self.f64s()?;
+        Some((names, positions))
+    }
+}
+
 const SEP: &str = "================================================================================\n";
 
 /// A schema's text: its own definition, then each dependency's after a separator line and

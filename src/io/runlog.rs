@@ -7,7 +7,7 @@ use std::path::Path;
 use super::error::{IoError, Result};
 
 use super::topics::{ControlMsg, GaugeMsg, ReferenceMsg, StateMsg};
-use crate::closed_loop::runlog::{LogColumn, LogLayout, RunLog, TipAccel, TruthColumns, LOG_COLUMNS};
+use crate::closed_loop::runlog::{LogColumn, LogLayout, Ros2Topics, RunLog, TipAccel, TruthColumns, LOG_COLUMNS};
 
 /// Reads a run: an MCAP written by `flexlink run`, or a 10-column log (CSV or whitespace
 /// separated: time, desired and actual angle, error, desired and estimated velocity, desired and
@@ -19,8 +19,18 @@ pub fn read_run(path: &Path) -> Result<RunLog> {
 /// [`read_run`] with a rig's layout of its columns (the scenario's `[log]`), for a log with a header.
 pub fn read_run_with(path: &Path, layout: &LogLayout) -> Result<RunLog> {
     let data = std::fs::read(path).map_err(IoError::read(path))?;
-    if data.starts_with(b"\x89MCAP") {
-        read_mcap(&data).map_err(|e| IoError::content(path.display().to_string(), None, e.to_string()))
+    let file = path.display().to_string();
+    if let Some(topics) = &layout.ros2 {
+        if !data.starts_with(b"\x89MCAP") {
+            return Err(IoError::content(
+                file,
+                None,
+                "the scenario's `log.ros2` reads a ROS 2 bag (MCAP), and this is not one",
+            ));
+        }
+        read_ros2_bag(&data, topics).map_err(|e| IoError::content(file, None, e.to_string()))
+    } else if data.starts_with(b"\x89MCAP") {
+        read_mcap(&data).map_err(|e| IoError::content(file, None, e.to_string()))
     } else {
         let text = std::str::from_utf8(&data)
             .map_err(|e| IoError::content(path.display().to_string(), None, format!("not text (UTF-8): {e}")))?;
@@ -69,6 +79,73 @@ fn mcap_messages(data: &[u8], mut each: impl FnMut(&str, &str, u64, &[u8]) -> Re
         }
     }
     Ok(())
+}
+
+/// Reads a rig's ROS 2 bag (an MCAP with CDR messages) from its bytes: a sample at each joint
+/// state of `topics.joint_states` (its `topics.joint`'s position), with the latest command (and
+/// deflection) logged at or before it; samples before the first command are left out.
+pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
+    let mut log = RunLog::default();
+    let mut alpha = Vec::new();
+    let (mut command, mut deflection): (Option<f64>, Option<f64>) = (None, None);
+    let (mut seen_joint, mut seen_command) = (false, false);
+    let bad = |topic: &str, what: &str| IoError::content(format!("topic {topic}"), None, what.to_string());
+    mcap_messages(data, |topic, encoding, log_time, bytes| {
+        let is = |t: &str| topic == t;
+        if !(is(&topics.joint_states) || is(&topics.command) || topics.deflection.as_deref().is_some_and(is)) {
+            return Ok(());
+        }
+        if encoding != "cdr" {
+            return Err(bad(topic, &format!("messages in {encoding:?}, not CDR")));
+        }
+        let reader = super::ros2::CdrReader::new(bytes).ok_or_else(|| bad(topic, "not a little-endian CDR message"))?;
+        if is(&topics.command) {
+            command = Some(reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?);
+            seen_command = true;
+        } else if topics.deflection.as_deref().is_some_and(is) {
+            deflection = Some(reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?);
+        } else {
+            let (names, positions) =
+                reader.joint_state().ok_or_else(|| bad(topic, "not a sensor_msgs/msg/JointState"))?;
+            seen_joint = true;
+            let Some(i) = names.iter().position(|n| *n == topics.joint) else {
+                return Err(bad(topic, &format!("no joint `{}` (it names: {})", topics.joint, names.join(", "))));
+            };
+            let theta = *positions.get(i).ok_or_else(|| bad(topic, "fewer positions than names"))?;
+            if let Some(u) = command {
+                let t = log_time as f64 * 1e-9;
+                if log.time_s.last().is_some_and(|&last| t <= last) {
+                    return Err(bad(topic, &format!("time {t} does not increase")));
+                }
+                if !(theta.is_finite() && u.is_finite()) {
+                    return Err(bad(topic, &format!("a value at {t} s is NaN or infinite")));
+                }
+                log.time_s.push(t);
+                log.hub_angle_rad.push(theta);
+                log.command_u.push(u);
+                if topics.deflection.is_some() {
+                    alpha.push(deflection.unwrap_or(0.0));
+                }
+            }
+        }
+        Ok(())
+    })?;
+    if !seen_joint {
+        return Err(bad(&topics.joint_states, "no message on it"));
+    }
+    if !seen_command {
+        return Err(bad(&topics.command, "no message on it"));
+    }
+    if log.time_s.len() < 2 {
+        return Err(IoError::content("the bag", None, "fewer than two samples with a command"));
+    }
+    log.link_deflection_rad = topics.deflection.as_ref().map(|_| alpha);
+    Ok(log)
+}
+
+/// A `std_msgs/msg/Float64`'s value.
+fn reader_f64(mut r: super::ros2::CdrReader<'_>) -> Option<f64> {
+    r.f64()
 }
 
 /// Reads a run MCAP from its bytes (CRCs checked): the loop's columns from its JSON topics.
