@@ -249,7 +249,8 @@ fn a_ros2_bag_is_read_by_its_topics() {
     assert_eq!(got.command_u, run.command_u);
     let lsb = std::f64::consts::TAU / 4096.0;
     for i in 0..run.len() {
-        assert!((got.time_s[i] - run.time_s[i]).abs() < 1e-9);
+        // The CSV writes times to the microsecond.
+        assert!((got.time_s[i] - run.time_s[i]).abs() <= 5e-7 + 1e-12, "{i}");
         assert!((got.hub_angle_rad[i] - run.hub_angle_rad[i]).abs() <= lsb + 1e-12, "{i}");
     }
     // A joint the bag does not have is named with those it has.

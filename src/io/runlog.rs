@@ -85,10 +85,10 @@ fn mcap_messages(data: &[u8], mut each: impl FnMut(&str, &str, u64, &[u8]) -> Re
 /// state of `topics.joint_states` (its `topics.joint`'s position), with the latest command (and
 /// deflection) logged at or before it; samples before the first command are left out.
 pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
-    let mut log = RunLog::default();
-    let mut alpha = Vec::new();
-    let (mut command, mut deflection): (Option<f64>, Option<f64>) = (None, None);
-    let (mut seen_joint, mut seen_command) = (false, false);
+    // Every message first, then the samples: a command logged at the same time as a joint state
+    // counts for it, whichever the bag wrote first.
+    let (mut joints, mut commands, mut deflections): (Vec<(u64, f64)>, Vec<(u64, f64)>, Vec<(u64, f64)>) =
+        Default::default();
     let bad = |topic: &str, what: &str| IoError::content(format!("topic {topic}"), None, what.to_string());
     mcap_messages(data, |topic, encoding, log_time, bytes| {
         let is = |t: &str| topic == t;
@@ -99,42 +99,53 @@ pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
             return Err(bad(topic, &format!("messages in {encoding:?}, not CDR")));
         }
         let reader = super::ros2::CdrReader::new(bytes).ok_or_else(|| bad(topic, "not a little-endian CDR message"))?;
-        if is(&topics.command) {
-            command = Some(reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?);
-            seen_command = true;
-        } else if topics.deflection.as_deref().is_some_and(is) {
-            deflection = Some(reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?);
-        } else {
+        if is(&topics.joint_states) {
             let (names, positions) =
                 reader.joint_state().ok_or_else(|| bad(topic, "not a sensor_msgs/msg/JointState"))?;
-            seen_joint = true;
             let Some(i) = names.iter().position(|n| *n == topics.joint) else {
                 return Err(bad(topic, &format!("no joint `{}` (it names: {})", topics.joint, names.join(", "))));
             };
-            let theta = *positions.get(i).ok_or_else(|| bad(topic, "fewer positions than names"))?;
-            if let Some(u) = command {
-                let t = log_time as f64 * 1e-9;
-                if log.time_s.last().is_some_and(|&last| t <= last) {
-                    return Err(bad(topic, &format!("time {t} does not increase")));
-                }
-                if !(theta.is_finite() && u.is_finite()) {
-                    return Err(bad(topic, &format!("a value at {t} s is NaN or infinite")));
-                }
-                log.time_s.push(t);
-                log.hub_angle_rad.push(theta);
-                log.command_u.push(u);
-                if topics.deflection.is_some() {
-                    alpha.push(deflection.unwrap_or(0.0));
-                }
+            joints.push((log_time, *positions.get(i).ok_or_else(|| bad(topic, "fewer positions than names"))?));
+        } else {
+            let v = reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?;
+            if is(&topics.command) {
+                commands.push((log_time, v))
+            } else {
+                deflections.push((log_time, v))
             }
         }
         Ok(())
     })?;
-    if !seen_joint {
-        return Err(bad(&topics.joint_states, "no message on it"));
+    for (topic, msgs) in [(&topics.joint_states, &joints), (&topics.command, &commands)] {
+        if msgs.is_empty() {
+            return Err(bad(topic, "no message on it"));
+        }
     }
-    if !seen_command {
-        return Err(bad(&topics.command, "no message on it"));
+    // The latest value of `msgs` logged at or before `t` (ns), its cursor moved on.
+    let held = |msgs: &[(u64, f64)], k: &mut usize, t: u64| -> Option<f64> {
+        while *k < msgs.len() && msgs[*k].0 <= t {
+            *k += 1;
+        }
+        (*k > 0).then(|| msgs[*k - 1].1)
+    };
+    let mut log = RunLog::default();
+    let mut alpha = Vec::new();
+    let (mut kc, mut kd) = (0, 0);
+    for &(t_ns, theta) in &joints {
+        let Some(u) = held(&commands, &mut kc, t_ns) else { continue };
+        let t = t_ns as f64 * 1e-9;
+        if log.time_s.last().is_some_and(|&last| t <= last) {
+            return Err(bad(&topics.joint_states, &format!("time {t} does not increase")));
+        }
+        if !(theta.is_finite() && u.is_finite()) {
+            return Err(bad(&topics.joint_states, &format!("a value at {t} s is NaN or infinite")));
+        }
+        log.time_s.push(t);
+        log.hub_angle_rad.push(theta);
+        log.command_u.push(u);
+        if topics.deflection.is_some() {
+            alpha.push(held(&deflections, &mut kd, t_ns).unwrap_or(0.0));
+        }
     }
     if log.time_s.len() < 2 {
         return Err(IoError::content("the bag", None, "fewer than two samples with a command"));

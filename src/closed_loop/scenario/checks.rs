@@ -61,6 +61,7 @@ impl Scenario {
             (d * self.sensors.encoder.update_hz, "sensors.encoder.update_hz"),
             (d / self.physics.dt_max_secs, "physics.dt_max_secs"),
             (d * self.output.scene_hz, "output.scene_hz"),
+            (d * self.sensors.deflection.map_or(0.0, |g| g.rate_hz), "sensors.deflection.rate_hz"),
         ];
         let events = shares.iter().map(|s| s.0).sum();
         let largest_key = shares.iter().max_by(|a, b| a.0.total_cmp(&b.0)).map_or("duration_secs", |s| s.1);
