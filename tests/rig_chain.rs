@@ -129,10 +129,10 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
         let ev: Vec<f64> = log.hub_rate_est_radps.as_deref().unwrap().iter().zip(&vel).map(|(a, b)| a - b).collect();
         let ea: Vec<f64> = log.hub_accel_est_radps2.as_deref().unwrap().iter().zip(&acc).map(|(a, b)| a - b).collect();
         let shares = [
-            rms_share(&ev, &log.hub_rate_est_radps.as_deref().unwrap()),
-            rms_share(&ea, &log.hub_accel_est_radps2.as_deref().unwrap()),
-            median_share(&ev, &log.hub_rate_est_radps.as_deref().unwrap()),
-            median_share(&ea, &log.hub_accel_est_radps2.as_deref().unwrap()),
+            rms_share(&ev, log.hub_rate_est_radps.as_deref().unwrap()),
+            rms_share(&ea, log.hub_accel_est_radps2.as_deref().unwrap()),
+            median_share(&ev, log.hub_rate_est_radps.as_deref().unwrap()),
+            median_share(&ea, log.hub_accel_est_radps2.as_deref().unwrap()),
         ];
         eprintln!(
             "{name}: RMS error / range: velocity {:.3}%, acceleration {:.3}%; median |error| / range: {:.4}%, {:.4}%",
@@ -155,13 +155,13 @@ fn the_chain_gives_the_logged_velocity_and_acceleration() {
             last = t;
         }
         let (mv, ma) = (
-            median_share(&dv, &log.hub_rate_est_radps.as_deref().unwrap()),
-            median_share(&da, &log.hub_accel_est_radps2.as_deref().unwrap()),
+            median_share(&dv, log.hub_rate_est_radps.as_deref().unwrap()),
+            median_share(&da, log.hub_accel_est_radps2.as_deref().unwrap()),
         );
         eprintln!(
             "{name}: dirty derivatives' RMS error / range: velocity {:.3}%, acceleration {:.3}%; median {:.3}%, {:.3}%",
-            100.0 * rms_share(&dv, &log.hub_rate_est_radps.as_deref().unwrap()),
-            100.0 * rms_share(&da, &log.hub_accel_est_radps2.as_deref().unwrap()),
+            100.0 * rms_share(&dv, log.hub_rate_est_radps.as_deref().unwrap()),
+            100.0 * rms_share(&da, log.hub_accel_est_radps2.as_deref().unwrap()),
             100.0 * mv,
             100.0 * ma
         );
@@ -236,8 +236,8 @@ fn the_as_run_laws_see_the_same_through_the_chain_as_through_the_rig() {
         let through_rig = law_on_log(
             scenario,
             &log,
-            &log.hub_rate_est_radps.as_deref().unwrap(),
-            &log.hub_accel_est_radps2.as_deref().unwrap(),
+            log.hub_rate_est_radps.as_deref().unwrap(),
+            log.hub_accel_est_radps2.as_deref().unwrap(),
         );
         let (same, _) = correlation(&through_chain, &through_rig);
         let (chain, slope) = correlation(&through_chain, &log.command_u);

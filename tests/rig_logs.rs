@@ -168,7 +168,7 @@ fn the_logged_command_follows_the_logged_angle_without_a_shift() {
             (-200i64..=200).map(|lag| (lag, diff(a, b, lag))).min_by(|x, y| x.1.total_cmp(&y.1)).unwrap()
         };
         let (lag_u, e_u) = best(&u, &r.command_u);
-        let (lag_v, e_v) = best(&vel, &r.hub_rate_est_radps.as_deref().unwrap());
+        let (lag_v, e_v) = best(&vel, r.hub_rate_est_radps.as_deref().unwrap());
         // How much of the logged command the law gives: the logged command against the law's by least
         // squares over 1-9 s (slope, offset), and the mean difference over each second.
         let range: Vec<usize> =

@@ -118,8 +118,8 @@ impl RunLog {
     pub fn itae(&self) -> Option<f64> {
         let reference = self.reference_rad.as_ref()?;
         let mut m = Metrics::default();
-        for i in 0..self.time_s.len() {
-            m.push(self.time_s[i], reference[i] - self.hub_angle_rad[i], self.command_u[i], 0.0, 0.0);
+        for (i, r) in reference.iter().enumerate().take(self.time_s.len()) {
+            m.push(self.time_s[i], r - self.hub_angle_rad[i], self.command_u[i], 0.0, 0.0);
         }
         Some(m.summary(1.0).itae)
     }

@@ -87,8 +87,7 @@ fn mcap_messages(data: &[u8], mut each: impl FnMut(&str, &str, u64, &[u8]) -> Re
 pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
     // Every message first, then the samples: a command logged at the same time as a joint state
     // counts for it, whichever the bag wrote first.
-    let (mut joints, mut commands, mut deflections): (Vec<(u64, f64)>, Vec<(u64, f64)>, Vec<(u64, f64)>) =
-        Default::default();
+    let (mut joints, mut commands, mut deflections) = (Vec::new(), Vec::<(u64, f64)>::new(), Vec::<(u64, f64)>::new());
     let bad = |topic: &str, what: &str| IoError::content(format!("topic {topic}"), None, what.to_string());
     mcap_messages(data, |topic, encoding, log_time, bytes| {
         let is = |t: &str| topic == t;
