@@ -229,8 +229,8 @@ fn no_two_files_import_each_other() {
 
 #[test]
 fn the_file_check_catches_a_planted_circle() {
-    // Two files of one folder naming each other, as `form.rs` and `numerics.rs` once did through an
-    // error type: the folder-level rules see one unit and pass it; the file-level check must not.
+    // Two files of one folder naming each other through an error type: the folder-level rules see
+    // one unit and pass it; the file-level check must not.
     let own = |p: &str| p.split('/').map(String::from).collect::<Vec<_>>();
     let planted = vec![
         (own("plant/modal/form"), "use super::numerics::eigen;".to_string()),

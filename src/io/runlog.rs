@@ -97,7 +97,8 @@ pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
         if encoding != "cdr" {
             return Err(bad(topic, &format!("messages in {encoding:?}, not CDR")));
         }
-        let reader = super::ros2::CdrReader::new(bytes).ok_or_else(|| bad(topic, "not a little-endian CDR message"))?;
+        let mut reader =
+            super::ros2::CdrReader::new(bytes).ok_or_else(|| bad(topic, "not a little-endian CDR message"))?;
         if is(&topics.joint_states) {
             let (names, positions) =
                 reader.joint_state().ok_or_else(|| bad(topic, "not a sensor_msgs/msg/JointState"))?;
@@ -106,7 +107,7 @@ pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
             };
             joints.push((log_time, *positions.get(i).ok_or_else(|| bad(topic, "fewer positions than names"))?));
         } else {
-            let v = reader_f64(reader).ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?;
+            let v = reader.f64().ok_or_else(|| bad(topic, "not a std_msgs/msg/Float64"))?;
             if is(&topics.command) {
                 commands.push((log_time, v))
             } else {
@@ -151,11 +152,6 @@ pub fn read_ros2_bag(data: &[u8], topics: &Ros2Topics) -> Result<RunLog> {
     }
     log.link_deflection_rad = topics.deflection.as_ref().map(|_| alpha);
     Ok(log)
-}
-
-/// A `std_msgs/msg/Float64`'s value.
-fn reader_f64(mut r: super::ros2::CdrReader<'_>) -> Option<f64> {
-    r.f64()
 }
 
 /// Reads a run MCAP from its bytes (CRCs checked): the loop's columns from its JSON topics.
