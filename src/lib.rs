@@ -8,6 +8,7 @@
 //! | [`closed_loop`] | the scenario schema and its overrides, sensor and actuator models, the run loop and its clock, the metric definitions |
 //! | [`io`] | MCAP and CSV recorders, the reader of logged runs, figures, the temp-file-and-rename writes |
 //! | [`studies`] | sweeps and their tables, Monte Carlo, calibration, comparison of runs |
+//! | [`fmu`] | the plant as an FMI 2.0 co-simulation unit: its variables, an instance's life, the archive, the C interface |
 //!
 //! [`spectral`] (spectral peak fits and power spectra) serves the plant's mode measurement and the
 //! figures alike. The controller itself lives in the `flexlink-controller` crate, which knows nothing
@@ -22,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod closed_loop;
+pub mod fmu;
 pub mod io;
 pub mod plant;
 pub mod spectral;

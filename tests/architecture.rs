@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The folders in import order: each may use those before it, never those after.
-const LAYERS: [&str; 6] = ["spectral", "plant", "closed_loop", "io", "studies", "cli"];
+const LAYERS: [&str; 7] = ["spectral", "plant", "closed_loop", "io", "studies", "fmu", "cli"];
 
 fn layer(folder: &str) -> Option<usize> {
     LAYERS.iter().position(|l| *l == folder)

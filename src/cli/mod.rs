@@ -8,6 +8,7 @@ use flexlink::closed_loop::interrupt::Interrupt;
 mod calibrate;
 mod compare;
 mod completions;
+mod fmu;
 mod linearize;
 mod model;
 mod modes;
@@ -22,6 +23,7 @@ mod sweep;
 pub use calibrate::CalibrateArgs;
 pub use compare::CompareArgs;
 pub use completions::CompletionsArgs;
+pub use fmu::FmuArgs;
 pub use linearize::LinearizeArgs;
 pub use model::ModelCommand;
 pub use modes::ModesArgs;
@@ -83,6 +85,8 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// The plant as a linear model (A, B, C, D; continuous and ZOH at the control period) as .npz or .json.
     Linearize(LinearizeArgs),
+    /// The scenario's plant, actuator and sensors as an FMI 2.0 co-simulation FMU (Simulink, OpenModelica, FMPy).
+    Fmu(FmuArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
     #[command(allow_negative_numbers = true)]
     Pulse(PulseArgs),
@@ -109,6 +113,7 @@ pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
         Command::Compare(a) => compare::compare_runs(a, &s),
         Command::SweepMerge(a) => sweep::sweep_merge(a, &s),
         Command::Linearize(a) => linearize::linearize_cmd(a, &s),
+        Command::Fmu(a) => fmu::fmu(a, &s),
         Command::Modes(a) => modes::modes(a),
         Command::Pulse(a) => pulse::pulse(a),
         Command::Schema(a) => schema::schema(a, &s),

@@ -34,11 +34,13 @@ pub fn note(args: std::fmt::Arguments) {
 /// What the command line adds to a library error it reports: the flag that does what the error says
 /// was not asked for.
 pub fn hint(e: &anyhow::Error) -> &'static str {
+    use flexlink::fmu::package::PackageError;
     use flexlink::io::error::IoError;
     use flexlink::studies::error::StudyError;
     let exists = e.chain().any(|c| {
         matches!(c.downcast_ref::<IoError>(), Some(IoError::Exists { .. }))
             || matches!(c.downcast_ref::<StudyError>(), Some(StudyError::File(IoError::Exists { .. })))
+            || matches!(c.downcast_ref::<PackageError>(), Some(PackageError::Io(IoError::Exists { .. })))
     });
     if exists {
         "; pass --force to overwrite it"

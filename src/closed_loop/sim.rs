@@ -151,6 +151,8 @@ struct State {
     /// The tip's radius the gauge's angle is measured at (m).
     tip_radius_m: f64,
     u_applied: f64,
+    /// A torque on the hub from outside the loop (N m): an FMU's `hub_torque_nm` input.
+    external_nm: f64,
     last_act: ActuatorOutput,
     metrics: Metrics,
     dt_max_ns: u64,
@@ -240,6 +242,43 @@ impl<L: Borrow<Loaded>> Sim<L> {
         Ok(st.current)
     }
 
+    /// Applies command `u` at the current sample and runs, the command held, to `until_ns` (the
+    /// clock's nanoseconds since the start), which becomes the next sample: the loop clocked from
+    /// outside (an FMU's master) instead of by the scenario's `[timing]`. The physics between the
+    /// two is as [`Sim::step`]'s: equal steps no longer than `physics.dt_max_secs`, the sensors
+    /// read at their own times inside them. `None` when the run's end comes first.
+    pub fn step_until(&mut self, u: f64, until_ns: u64) -> Result<Option<Observation>, RunError> {
+        let st = &mut self.st;
+        let obs = st.current.ok_or(RunError::Ended { time_secs: st.clock.t_secs() })?;
+        if until_ns <= st.clock.t_ns {
+            return Err(RunError::Command { time_secs: obs.t_secs, value: u, reason: "the next sample is not later" });
+        }
+        if !u.is_finite() {
+            return Err(RunError::Command { time_secs: obs.t_secs, value: u, reason: "not a finite number" });
+        }
+        let sc = &self.loaded.borrow().scenario;
+        let dt = st.last_sample_secs.map_or(0.0, |t| obs.t_secs - t);
+        let command = bare_command(u, &obs, dt);
+        st.current = None;
+        st.record_sample(sc, &obs, &Applied { u, command: &command, weights: &[] }, &mut [])?;
+        st.last_sample_secs = Some(obs.t_secs);
+        st.clock.next_control = until_ns;
+        st.run_to_next_sample(sc)?;
+        Ok(st.current)
+    }
+
+    /// Sets a torque on the hub from outside the loop (N m), added to the actuator's from the next
+    /// physics step on, until set again.
+    pub fn set_external_torque(&mut self, torque_nm: f64) {
+        self.st.external_nm = torque_nm;
+    }
+
+    /// Moves the run's end to `end_ns` (the clock's nanoseconds; `u64::MAX`: no end), for a caller
+    /// whose own clock ends the run (an FMU's stop time).
+    pub fn set_end_ns(&mut self, end_ns: u64) {
+        self.st.clock.end_ns = end_ns;
+    }
+
     fn start(&mut self) -> Result<(), RunError> {
         let sc = &self.loaded.borrow().scenario;
         // Sensor updates due at the start, from the state at rest.
@@ -293,6 +332,7 @@ impl State {
             gauge_rng: ChaCha8Rng::seed_from_u64(seed ^ GAUGE_STREAM),
             tip_radius_m,
             u_applied,
+            external_nm: 0.0,
             last_act: ActuatorOutput::default(),
             metrics: Metrics::default(),
             dt_max_ns: secs_to_ns(dt_max).max(1),
@@ -368,7 +408,11 @@ impl State {
             // The hub angle only where a restoring torque reads it (an output row over every mode).
             let theta = if sc.actuator.restoring_nm_per_rad != 0.0 { self.plant.hub_angle_rad() } else { 0.0 };
             self.last_act = self.actuator.step(self.u_applied, theta, omega, h);
-            self.plant.step(self.last_act.hub_torque_nm + self.plant_damping * omega, h, keep);
+            let mut torque = self.last_act.hub_torque_nm + self.plant_damping * omega;
+            if self.external_nm != 0.0 {
+                torque += self.external_nm;
+            }
+            self.plant.step(torque, h, keep);
             if sc.physics.backend == Backend::Rapier {
                 self.check_divergence(sc, t0 as f64 * 1e-9 + k as f64 * h)?;
             }
