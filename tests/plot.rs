@@ -13,7 +13,7 @@ use flexlink::io::csv::CsvRecorder;
 use flexlink::io::mcap::{McapRecorder, RunInfo};
 use flexlink::io::plot::{histogram_figure, run_figure, sweep_figure, write, Figure, Mark, Scale, Width};
 use flexlink::io::runlog::{read_log, read_run};
-use flexlink::io::scenario_file::from_text;
+use flexlink::io::scenario_file::{from_text, load};
 use flexlink::studies::compare::compare;
 
 const PD: &str = r#"
@@ -197,4 +197,35 @@ fn compare_a_run_with_its_own_log() {
         let e = read_log(text, "log.csv").unwrap_err().to_string();
         assert!(e.contains(want), "{e}");
     }
+}
+
+/// The comparison a reader makes first, the two-inertia intelligent run against the authors' log:
+/// every axis of every panel has at least 3 numeric tick labels (the difference panel had one,
+/// `0.00`), and the difference panel says which run is taken from which.
+#[test]
+fn the_comparison_with_the_log_has_a_scale_on_every_axis() {
+    let (_scratch, d) = common::scratch("plot-cmp-log");
+    let root = common::root();
+    let l = load(&root.join("scenarios/paper-as-run-intelligent-two-inertia.toml")).unwrap();
+    let c = d.join("ti.csv");
+    let mut csv = CsvRecorder::create(&c, Existing::Replace).unwrap();
+    run(&l, &mut [&mut csv], Hooks::default()).unwrap();
+    csv.finish().unwrap();
+    let (a, b) = (read_run(&c).unwrap(), read_run(&root.join("data/paper-logs/results_int.txt")).unwrap());
+    let cmp = compare(&a, &b, "ti", "results_int").unwrap();
+    let svg = d.join("c.svg");
+    let drawn = write(&cmp.figure, &svg, Existing::Refuse).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(drawn.axis_ticks.len(), cmp.figure.panels.len());
+    for (p, axes) in cmp.figure.panels.iter().zip(&drawn.axis_ticks) {
+        for labels in axes {
+            let numeric = labels.iter().filter(|l| l.replace('\u{2212}', "-").parse::<f64>().is_ok()).count();
+            assert!(numeric >= 3, "{}: {labels:?}", p.title);
+            for l in labels {
+                assert!(text.contains(&format!(">{l}<")), "{l:?} not drawn");
+            }
+        }
+    }
+    assert_eq!(cmp.figure.panels[1].y.label, "ti \u{2212} results_int (rad)");
+    check_formats(&cmp.figure, &d, "cmp-log");
 }

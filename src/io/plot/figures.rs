@@ -237,8 +237,9 @@ pub fn histogram_figure(csv: &str, name: &str, bins: usize, marks: &[Mark]) -> R
 /// Two runs on shared axes: hub angles (A's reference too), their difference `diff` at times
 /// `diff_t`, and both commands. `name_a`, `name_b` are short (a file's stem).
 pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, diff_t: &[f64], diff: &[f64]) -> Figure {
-    // One colour per run across every panel: A, B, the reference, the difference.
-    let (ca, cb, cref, cdiff) = (0, 1, 6, 2);
+    // One colour per run across every panel: A, B, the reference; the difference solid and heavier,
+    // as legible as the traces above it.
+    let (ca, cb, cref, cdiff) = (0, 1, 6, 4);
     Figure {
         panels: vec![
             time_panel(
@@ -254,7 +255,11 @@ pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, dif
                     ])
                     .collect(),
             ),
-            time_panel("difference", "A − B (rad)", vec![coloured("", diff_t, diff, cdiff)]),
+            time_panel(
+                "difference",
+                &format!("{name_a} − {name_b} (rad)"),
+                vec![Trace { emphasis: true, ..coloured("", diff_t, diff, cdiff) }],
+            ),
             time_panel(
                 "command",
                 "command (u)",

@@ -31,6 +31,8 @@ pub struct Drawn {
     pub ranges: Vec<Ranges>,
     /// Every tick label, as drawn.
     pub tick_labels: Vec<String>,
+    /// Each panel's tick labels, `[x, y]`.
+    pub axis_ticks: Vec<[Vec<String>; 2]>,
 }
 
 /// A text's width in points (DejaVu Sans averages about 0.6 em a character).
@@ -128,14 +130,21 @@ fn thinned(xs: &[f64], ys: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
+/// An axis's label with what its tick labels leave out: the offset they count from (`angle −
+/// 0.5 (rad)`) and the power of ten they are in (`angle (×10⁻³ rad)`).
 fn axis_label(label: &str, t: &Ticks) -> String {
-    if t.exponent == 0 {
-        return label.to_string();
-    }
-    let p = super::ticks::power_of_ten(t.exponent);
-    match label.rfind('(') {
-        Some(i) => format!("{}(×{p} {}", &label[..i], &label[i + 1..]),
-        None => format!("{label} (×{p})"),
+    let (quantity, unit) = match label.rfind('(') {
+        Some(i) => (label[..i].trim_end(), Some(label[i + 1..].trim_end_matches(')'))),
+        None => (label, None),
+    };
+    let quantity =
+        if t.offset == 0.0 { quantity.to_string() } else { format!("{quantity} − {}", super::ticks::offset_text(t)) };
+    let power = (t.exponent != 0).then(|| format!("×{}", super::ticks::power_of_ten(t.exponent)));
+    match (power, unit) {
+        (None, None) => quantity,
+        (None, Some(u)) => format!("{quantity} ({u})"),
+        (Some(p), None) => format!("{quantity} ({p})"),
+        (Some(p), Some(u)) => format!("{quantity} ({p} {u})"),
     }
 }
 
@@ -229,6 +238,9 @@ fn axes_svg(out: &mut String, p: &Panel, f: &Frame, drawn: &mut Drawn) {
         let _ = write!(out, r##"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"##, px0 - 4.0, y + 2.4, esc(l));
         drawn.tick_labels.push(l.clone());
     }
+    drawn
+        .axis_ticks
+        .push([xt.marks.iter().map(|m| m.1.clone()).collect(), yt.marks.iter().map(|m| m.1.clone()).collect()]);
     let _ = writeln!(out, "</g>");
     let _ = writeln!(
         out,
