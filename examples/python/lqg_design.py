@@ -10,7 +10,7 @@ What a control researcher does with flexlink from Python:
    models and the actuator's saturation, dead band and friction, which the design never saw;
 3. compare it with the paper's intelligent controller on the same scenario, and plot both.
 
-    python examples/python/lqg_design.py [--duration 10] [--out lqg.png]
+    python examples/python/lqg_design.py [--duration 10] [--out flexlink-out/lqg.png]
 
 Needs ``pip install ./python control matplotlib``.
 """
@@ -81,7 +81,8 @@ class Lqg:
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    p.add_argument("--out", type=Path, default=Path("lqg.png"), help="the figure (default lqg.png)")
+    p.add_argument("--out", type=Path, default=Path("flexlink-out/lqg.png"),
+                   help="the figure (default flexlink-out/lqg.png, a folder git ignores)")
     a = p.parse_args()
 
     scenario = flexlink.load(SCENARIO, set={"duration_secs": a.duration})
@@ -115,6 +116,7 @@ def main():
     ax[2].plot(t, mine["control.u"], color="C0", label="LQG")
     ax[2].set_ylabel("command (V)")
     ax[2].set_xlabel("time (s)")
+    a.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(a.out, dpi=150)
     print(f"wrote {a.out}")
     return mine, paper

@@ -265,8 +265,14 @@ fn print_report(c: &Calibration, a: &CalibrateArgs) -> std::io::Result<()> {
                 }
                 _ => String::new(),
             };
+            // Scored over the validation span, as the line above; said where it is not the whole log.
+            let over = if a.validate_span.is_some() {
+                format!(", over {:.2}-{:.2} s", f.from_secs, f.to_secs)
+            } else {
+                String::new()
+            };
             outln!(
-                "    over the fitted uncertainty ({} draws): {itae}hub angle RMS {:.4} / {:.4} / {:.4} rad",
+                "    over the fitted uncertainty ({} draws{over}): {itae}hub angle RMS {:.4} / {:.4} / {:.4} rad",
                 s.draws,
                 s.hub_angle_rms_p10_rad,
                 s.hub_angle_rms_p50_rad,

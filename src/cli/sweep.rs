@@ -1,6 +1,6 @@
 //! `flexlink sweep` and `flexlink sweep-merge`: a grid (or Monte Carlo) of runs, and the join of shard tables.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::output::outln;
 use anyhow::{bail, Context, Result};
@@ -13,6 +13,9 @@ use super::Session;
 use flexlink::closed_loop::overrides::ELEMENTS_KEY;
 use flexlink::io::scenario_file::load;
 use flexlink::io::staged::{write_atomically, Existing};
+
+/// Where outputs go that the user did not place: one folder, ignored by git in a clone.
+const OUT: &str = "flexlink-out";
 use flexlink::studies::monte_carlo::{distributions_markdown, monte_carlo, Jitter};
 use flexlink::studies::sweep::{check_points, grid, run_points, Axis, Point};
 use flexlink::studies::table::{
@@ -37,7 +40,7 @@ pub struct SweepArgs {
     /// Also print the table as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Folder for the tables (default: `sweep-<scenario name>`).
+    /// Folder for the tables (default: `flexlink-out/sweep-<scenario name>`, in the working folder).
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
     /// Also write one MCAP per point into the folder.
@@ -130,7 +133,7 @@ impl Plan {
         let mine: Vec<Point> = points.iter().filter(|p| shard.is_none_or(|(i, n)| p.index % n == i)).cloned().collect();
         check_points(&a.scenario, &mine)?;
         let stem = a.scenario.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
-        let dir = a.out_dir.clone().unwrap_or_else(|| PathBuf::from(format!("sweep-{stem}")));
+        let dir = a.out_dir.clone().unwrap_or_else(|| Path::new(OUT).join(format!("sweep-{stem}")));
         let suffix = shard.map_or(String::new(), |(i, n)| format!(".shard-{i}-of-{n}"));
         Ok(Self { axes, points, shard, base_text, dir, suffix })
     }

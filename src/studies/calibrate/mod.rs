@@ -197,7 +197,10 @@ pub fn calibrate(
     let fits = targets.par_iter().map(|t| assess(t, &o, options.fit_span, window)).collect::<Result<Vec<_>>>()?;
     let validations =
         held_out.par_iter().map(|t| assess(t, &o, options.validate_span, window)).collect::<Result<Vec<_>>>()?;
-    let spreads = held_out.iter().map(|t| uncertainty_spread(t, fit, &best, &curvature, options.draws)).collect();
+    let spreads = held_out
+        .iter()
+        .map(|t| uncertainty_spread(t, fit, &best, &curvature, options.draws, options.validate_span))
+        .collect();
     Ok(Calibration {
         params: (0..n)
             .map(|i| FittedParam {

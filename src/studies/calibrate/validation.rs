@@ -65,20 +65,32 @@ pub struct Spread {
     pub within_20pct: Option<usize>,
 }
 
-/// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows.
-pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) -> Result<TargetFit> {
-    let sim = simulate(t, overrides)?;
-    let (a, u) = (&sim.angle, &sim.u);
-    let idx: Vec<usize> = in_span(t, span).into_iter().filter(|&i| i < a.len()).collect();
+/// The samples of target `t`'s log over `span` that a simulation of `len` samples reaches.
+fn span_samples(t: &Target, span: Span, len: usize) -> Vec<usize> {
+    in_span(t, span).into_iter().filter(|&i| i < len).collect()
+}
+
+/// The log's samples `idx` with the hub angle `theta` (already picked), as a run whose ITAE is the
+/// span's: the one definition both a fit's ITAE and its draws' use.
+fn span_run(t: &Target, idx: &[usize], theta: &[f64]) -> RunLog {
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let (ws, wl) = simulate_windows(t, overrides, span, window_secs)?;
-    let sub = |theta: &[f64]| RunLog {
+    RunLog {
         time_s: pick(&t.log.time_s),
         reference_rad: t.log.reference_rad.as_deref().map(pick),
         hub_angle_rad: theta.to_vec(),
         command_u: pick(&t.log.command_u),
         ..RunLog::default()
-    };
+    }
+}
+
+/// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows.
+pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) -> Result<TargetFit> {
+    let sim = simulate(t, overrides)?;
+    let (a, u) = (&sim.angle, &sim.u);
+    let idx = span_samples(t, span, a.len());
+    let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let (ws, wl) = simulate_windows(t, overrides, span, window_secs)?;
+    let sub = |theta: &[f64]| span_run(t, &idx, theta);
     let t0 = t.t0();
     let last = idx.last().map_or(0.0, |&i| t.log.time_s[i] - t0);
     Ok(TargetFit {
@@ -100,19 +112,26 @@ pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) 
 }
 
 /// A held-out experiment over `draws` draws of the fitted parameters from their uncertainty
-/// (normal, covariance `2 dJ H^-1` over the felt parameters, clamped to the box; a fixed seed).
+/// (normal, covariance `2 dJ H^-1` over the felt parameters, clamped to the box; a fixed seed),
+/// each scored over `span` as [`assess`] scores the fit (the logged ITAE it is held against too).
 pub(super) fn uncertainty_spread(
     t: &Target,
     fit: &[FitParam],
     best: &[f64],
     c: &Curvature,
     draws: usize,
+    span: Span,
 ) -> Option<Spread> {
     let (felt, cov) = c.covariance.as_ref()?;
     if draws == 0 {
         return None;
     }
-    let l = cov.clone().cholesky()?.l();
+    // A zero covariance (no uncertainty) draws the fitted values themselves.
+    let l = match cov.clone().cholesky() {
+        Some(ch) => ch.l(),
+        None if cov.iter().all(|v| *v == 0.0) => cov.clone(),
+        None => return None,
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let points: Vec<Vec<f64>> = (0..draws)
         .map(|_| {
@@ -128,7 +147,7 @@ pub(super) fn uncertainty_spread(
     let results: Vec<(Option<f64>, f64)> = points
         .par_iter()
         .filter_map(|x| {
-            let f = assess_closed_loop(t, &overrides(fit, x)).ok()?;
+            let f = assess_closed_loop(t, &overrides(fit, x), span).ok()?;
             Some((f.0, f.1))
         })
         .collect();
@@ -143,7 +162,10 @@ pub(super) fn uncertainty_spread(
     };
     let itae: Option<Vec<f64>> = results.iter().map(|r| r.0).collect();
     let rms: Vec<f64> = results.iter().map(|r| r.1).collect();
-    let logged = t.log.itae();
+    let logged = {
+        let idx = span_samples(t, span, t.log.time_s.len());
+        span_run(t, &idx, &idx.iter().map(|&i| t.log.hub_angle_rad[i]).collect::<Vec<f64>>()).itae()
+    };
     let at = |p: f64| itae.clone().map(|v| q(v, p));
     Some(Spread {
         draws: results.len(),
@@ -160,15 +182,64 @@ pub(super) fn uncertainty_spread(
     })
 }
 
-/// `(ITAE as logged, hub-angle RMS against the log)` of a closed-loop replay.
-fn assess_closed_loop(t: &Target, o: &[Override]) -> Result<(Option<f64>, f64)> {
-    let Traces { angle, u, .. } = simulate(t, o)?;
-    let rms = rms_diff(&angle, &t.log.hub_angle_rad);
-    let sim = RunLog { hub_angle_rad: angle, command_u: u, ..(*t.log).clone() };
-    Ok((sim.itae(), rms))
+/// `(ITAE as logged, hub-angle RMS against the log)` of a closed-loop replay over `span`, as
+/// [`assess`] scores it.
+fn assess_closed_loop(t: &Target, o: &[Override], span: Span) -> Result<(Option<f64>, f64)> {
+    let Traces { angle, .. } = simulate(t, o)?;
+    let idx = span_samples(t, span, angle.len());
+    let theta: Vec<f64> = idx.iter().map(|&i| angle[i]).collect();
+    let logged: Vec<f64> = idx.iter().map(|&i| t.log.hub_angle_rad[i]).collect();
+    Ok((span_run(t, &idx, &theta).itae(), rms_diff(&theta, &logged)))
 }
 
 /// Root mean square.
 fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::studies::calibrate::identifiability::Curvature;
+    use crate::studies::calibrate::DEFAULT_WINDOW_SECS;
+    use nalgebra::DMatrix;
+
+    /// With no uncertainty every draw is the fit itself, so the draws' ITAE and hub-angle RMS over a
+    /// validation span are the span's own, as `assess` scores it, not the whole log's.
+    #[test]
+    fn the_draws_are_scored_over_the_validation_span() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let t = Target::load(
+            &root.join("scenarios/paper-as-run-intelligent-two-inertia.toml"),
+            &root.join("data/paper-logs/results_int.txt"),
+        )
+        .unwrap();
+        let fit = vec![FitParam::new("actuator.dead_band_u", 0.0, 0.3).unwrap()];
+        let best = vec![fit[0].normalised(0.07680237030368227)];
+        let zero = DMatrix::zeros(1, 1);
+        let c = Curvature {
+            c0: 0.0,
+            h: zero.clone(),
+            covariance: Some((vec![0], zero)),
+            spread: None,
+            relative_uncertainty: vec![0.0],
+            weakest_combination: vec![0.0],
+            weakest_uncertainty: 0.0,
+        };
+        let span = Span::new(6.0, f64::INFINITY).unwrap();
+        let o = overrides(&fit, &best);
+        let on_span = assess(&t, &o, span, DEFAULT_WINDOW_SECS).unwrap();
+        let s = uncertainty_spread(&t, &fit, &best, &c, 3, span).unwrap();
+        assert_eq!(s.draws, 3);
+        assert_eq!(s.itae_p10, on_span.itae_sim);
+        assert_eq!(s.itae_p90, on_span.itae_sim);
+        assert_eq!(s.hub_angle_rms_p50_rad, on_span.hub_angle_rms_rad);
+        // The whole log's ITAE is another number: the one the draws were scored on before.
+        let whole = assess(&t, &o, Span::ALL, DEFAULT_WINDOW_SECS).unwrap();
+        let (a, b) = (on_span.itae_sim.unwrap(), whole.itae_sim.unwrap());
+        assert!((a / b - 1.0).abs() > 0.2, "span {a}, whole {b}");
+        // Held against the span's logged ITAE too.
+        let within = (a / on_span.itae_log.unwrap() - 1.0).abs() <= 0.2;
+        assert_eq!(s.within_20pct, Some(if within { 3 } else { 0 }));
+    }
 }
