@@ -85,6 +85,13 @@ class LinearModel:
     def __iter__(self):
         return iter(self.continuous)
 
+    def __len__(self):
+        return 4
+
+    def __getitem__(self, i):
+        """``m[0]`` is ``A``, ... ``m[3]`` is ``D``, slices too: as the tuple ``(A, B, C, D)``."""
+        return self.continuous[i]
+
     def __repr__(self):
         return f"LinearModel({len(self.states)} states, inputs {self.inputs}, outputs {self.outputs}, dt={self.dt})"
 

@@ -59,6 +59,46 @@ impl Scenario {
     fn elements(&self) -> usize {
         self.loaded.model.elements()
     }
+    /// The scenario's value at a dotted key (`"sensors.accel.range_g"`), its defaults included: a
+    /// float, int, bool or str; `None` where the key names nothing (or a table).
+    fn value<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let table = toml::Table::try_from(&self.loaded.scenario)
+            .map_err(|e| scenario_error(format!("{}: {e}", self.loaded.file.display())))?;
+        let mut at: Option<&toml::Value> = None;
+        let mut here = &table;
+        for (i, part) in key.split('.').enumerate() {
+            let Some(v) = here.get(part) else { return Ok(None) };
+            at = Some(v);
+            if i + 1 < key.split('.').count() {
+                match v.as_table() {
+                    Some(t) => here = t,
+                    None => return Ok(None),
+                }
+            }
+        }
+        Ok(match at {
+            Some(toml::Value::Float(f)) => Some(f.into_pyobject(py)?.into_any()),
+            Some(toml::Value::Integer(i)) => Some(i.into_pyobject(py)?.into_any()),
+            Some(toml::Value::Boolean(b)) => Some(b.into_pyobject(py)?.to_owned().into_any()),
+            Some(toml::Value::String(s)) => Some(s.into_pyobject(py)?.into_any()),
+            _ => None,
+        })
+    }
+
+    /// The largest magnitudes the reference takes at the control samples of a run: `(angle (rad),
+    /// rate (rad/s), acceleration (rad/s^2))`, sampled as the controller gets it.
+    fn reference_bounds(&self) -> (f64, f64, f64) {
+        let sc = &self.loaded.scenario;
+        let n = (sc.duration_secs / sc.timing.period_secs).ceil() as usize;
+        let mut b = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..=n {
+            let t = (k as f64 * sc.timing.period_secs * 1e6).floor() * 1e-6;
+            let r = sc.reference.sample::<f64>(t);
+            b = (b.0.max(r.pos_rad.abs()), b.1.max(r.vel_radps.abs()), b.2.max(r.acc_radps2.abs()));
+        }
+        b
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario({:?}, {} controller, {} elements, {} s)",

@@ -134,7 +134,51 @@ def test_gymnasium_check_env_passes():
         obs, r, terminated, truncated, info = env.step(np.array([0.5], dtype=np.float32))
         total += r
         done = terminated or truncated
-    assert terminated and not truncated and math.isfinite(total)
+    # The scenario's time running out is a time limit (gymnasium's truncation), not a failure.
+    assert truncated and not terminated and math.isfinite(total)
+
+
+def test_gymnasium_conventions_failure_reward_and_registered_ids():
+    import gymnasium as gym
+
+    from flexlink.gym import IDS, SHIPPED, FlexlinkEnv
+
+    short = {"physics.backend": "lumped", "duration_secs": 0.5}
+    sc = flexlink.load(HUB_PD, set=short)
+    # A hub that leaves its range is a failure: terminated, scored failure_reward.
+    env = FlexlinkEnv(sc, max_angle_rad=0.02, failure_reward=-7.0)
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    steps = 0
+    while True:
+        obs, r, terminated, truncated, info = env.step(np.array([1.0], dtype=np.float32))
+        steps += 1
+        assert env.observation_space.contains(obs)
+        if terminated or truncated:
+            break
+    assert terminated and not truncated and r == -7.0 and "error" in info and steps < 600
+    # The reward's terms, as documented: the command's alone.
+    env = FlexlinkEnv(sc, tracking_weight=0.0, command_weight=2.0)
+    env.reset(seed=1)
+    _, r, *_ = env.step(np.array([0.5], dtype=np.float32))
+    assert r == pytest.approx(-2.0 * 0.25)
+    with pytest.raises(ValueError, match="render_mode"):
+        FlexlinkEnv(sc, render_mode="human")
+    # Every shipped scenario has its id, and the ids make environments.
+    assert sorted(SHIPPED) == sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
+    assert set(IDS) <= set(gym.registry)
+    env = gym.make("flexlink/hub-pd-v0", set=short)
+    obs, _ = env.reset(seed=2)
+    assert obs.shape == (5,)
+    env.close()
+
+
+def test_linear_model_indexes_and_unpacks_as_its_tuple():
+    m = flexlink.linearize(flexlink.load(HUB_PD))
+    assert len(m) == 4 and m[0] is m.A and m[3] is m.D and m[-1] is m.D
+    assert [x is y for x, y in zip(m[:2], (m.A, m.B))] == [True, True]
+    A, B, C, D = m
+    assert A is m.A and tuple(m) == m.continuous
 
 
 def test_linearize_is_a_python_control_model():

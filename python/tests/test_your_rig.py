@@ -120,4 +120,4 @@ def test_the_pages_commands_run_as_written(tmp_path):
         printed += out.stdout
     assert "hub angle RMS difference 0.0009 rad" in printed, printed
     assert "model.beam.youngs_modulus_pa = 79" in printed, printed
-    assert (tmp_path / "scenarios" / "rig-fitted.toml").exists() and (tmp_path / "rig.npz").exists()
+    assert (tmp_path / "scenarios" / "rig-fitted.toml").exists() and (tmp_path / "flexlink-out" / "rig.npz").exists()
