@@ -41,13 +41,16 @@ fn library(given: Option<&Path>) -> Result<PathBuf> {
     if let Some(p) = given {
         return Ok(p.to_path_buf());
     }
-    let mut places = Vec::new();
+    // Beside the executable, then in cargo's profile folder; in each, where `cargo build` puts it,
+    // then in `deps/`, where a build that only made the tests (`cargo test`) left it.
+    let mut dirs = Vec::new();
     if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
-        places.push(dir.join(LIBRARY));
+        dirs.push(dir);
     }
     if let Some(dir) = option_env!("FLEXLINK_PROFILE_DIR") {
-        places.push(Path::new(dir).join(LIBRARY));
+        dirs.push(PathBuf::from(dir));
     }
+    let places: Vec<PathBuf> = dirs.iter().flat_map(|d| [d.join(LIBRARY), d.join("deps").join(LIBRARY)]).collect();
     if let Some(p) = places.iter().find(|p| p.is_file()) {
         return Ok(p.clone());
     }
