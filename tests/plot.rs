@@ -200,8 +200,7 @@ fn compare_a_run_with_its_own_log() {
 }
 
 /// The comparison a reader makes first, the two-inertia intelligent run against the authors' log:
-/// every axis of every panel has at least 3 numeric tick labels (the difference panel had one,
-/// `0.00`), and the difference panel says which run is taken from which.
+/// every axis of every panel has at least 3 numeric tick labels, and the difference panel says which run is taken from which.
 #[test]
 fn the_comparison_with_the_log_has_a_scale_on_every_axis() {
     let (_scratch, d) = common::scratch("plot-cmp-log");

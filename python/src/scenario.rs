@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use flexlink::closed_loop::overrides::Override;
+use flexlink::closed_loop::overrides::{value_at, Override};
 use flexlink::closed_loop::scenario::Loaded;
 use flexlink::io::scenario_file::load_with;
 use pyo3::prelude::*;
@@ -64,19 +64,7 @@ impl Scenario {
     fn value<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
         let table = toml::Table::try_from(&self.loaded.scenario)
             .map_err(|e| scenario_error(format!("{}: {e}", self.loaded.file.display())))?;
-        let mut at: Option<&toml::Value> = None;
-        let mut here = &table;
-        for (i, part) in key.split('.').enumerate() {
-            let Some(v) = here.get(part) else { return Ok(None) };
-            at = Some(v);
-            if i + 1 < key.split('.').count() {
-                match v.as_table() {
-                    Some(t) => here = t,
-                    None => return Ok(None),
-                }
-            }
-        }
-        Ok(match at {
+        Ok(match value_at(&table, key) {
             Some(toml::Value::Float(f)) => Some(f.into_pyobject(py)?.into_any()),
             Some(toml::Value::Integer(i)) => Some(i.into_pyobject(py)?.into_any()),
             Some(toml::Value::Boolean(b)) => Some(b.into_pyobject(py)?.to_owned().into_any()),

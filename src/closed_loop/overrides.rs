@@ -6,14 +6,19 @@
 /// it is refused there; sweeps take it as their outermost axis.
 pub const ELEMENTS_KEY: &str = "model.elements";
 
-/// The number at a dotted key of a TOML document.
-pub fn number_at(doc: &toml::Table, key: &str) -> Option<f64> {
+/// The value at a dotted key of a TOML document.
+pub fn value_at<'a>(doc: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
     let parts: Vec<&str> = key.split('.').collect();
     let mut table = doc;
     for p in &parts[..parts.len() - 1] {
         table = table.get(*p)?.as_table()?;
     }
-    match table.get(parts[parts.len() - 1])? {
+    table.get(parts[parts.len() - 1])
+}
+
+/// The number at a dotted key of a TOML document.
+pub fn number_at(doc: &toml::Table, key: &str) -> Option<f64> {
+    match value_at(doc, key)? {
         toml::Value::Float(f) => Some(*f),
         toml::Value::Integer(i) => Some(*i as f64),
         _ => None,

@@ -277,7 +277,7 @@ mod tests {
 
     #[test]
     fn the_spans_that_gave_one_tick_get_three_to_eight() {
-        // The comparison's difference panel (issue 32's figure), then tiny, huge, negative, straddling
+        // The comparison's difference panel (the two-inertia run against its log), then tiny, huge, negative, straddling
         // zero, constant and narrow-beside-their-values ranges.
         for (lo, hi) in [
             (-0.0046, 0.0052),
