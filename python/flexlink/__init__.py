@@ -7,10 +7,12 @@ A Rust core (the same code as the ``flexlink`` command line) with a thin layer:
   controller or yours (a callable, or an object with ``step``, called at every control sample with
   an ``Observation``), and returns every logged column as a NumPy array and the metrics;
 - ``Sim(scenario)`` is the same loop stepped from Python: ``reset(seed)``, ``step(u)``;
+- ``VecSim(scenario, K)`` steps K copies of it in one call, scored for learning;
 - ``Estimator(scenario)`` gives the controller crate's estimators as the scenario configures them;
 - ``linearize(scenario)`` gives the plant as a linear model, continuous and discretised;
 - ``sweep(...)`` and ``calibrate(...)`` run studies;
-- ``flexlink.gym.FlexlinkEnv`` (with ``gymnasium`` installed) wraps ``Sim`` as an environment.
+- ``flexlink.gym.FlexlinkEnv`` and ``FlexlinkVectorEnv`` (with ``gymnasium`` installed) are its
+  environments.
 
 Errors are ``FlexlinkError`` (``ScenarioError``, ``RunError``, ``ControllerError``) carrying
 flexlink's messages; Ctrl-C raises ``KeyboardInterrupt``.
@@ -28,6 +30,7 @@ from ._flexlink import (
     ScenarioError,
     Sim,
     Truth,
+    VecSim,
     calibrate,
     load,
     run,
@@ -48,6 +51,7 @@ __all__ = [
     "ScenarioError",
     "Sim",
     "Truth",
+    "VecSim",
     "calibrate",
     "linearize",
     "load",

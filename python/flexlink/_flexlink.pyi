@@ -18,6 +18,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "Sim",
+    "VecSim",
     "Truth",
     "calibrate",
     "linearize",
@@ -140,6 +141,54 @@ class Sim:
     @property
     def observation(self) -> Observation | None: ...
     def metrics(self) -> dict[str, Any]: ...
+
+_F64 = npt.NDArray[np.float64]
+
+@final
+class VecSim:
+    """K copies of the closed loop stepped in one call, scored for learning."""
+
+    def __new__(
+        cls,
+        scenario: Scenario,
+        num_envs: int,
+        *,
+        max_command: float = 3.0,
+        max_angle_rad: float = ...,
+        tracking_weight: float = 1.0,
+        vibration_weight: float = 0.0,
+        command_weight: float = 0.0,
+        failure_reward: float = ...,
+        randomize: Mapping[str, float] | None = None,
+        autoreset_mode: str = "NextStep",
+        threads: int | None = None,
+    ) -> VecSim: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def observation_names(self) -> list[str]: ...
+    @property
+    def observation_high(self) -> list[float]: ...
+    @property
+    def truth_names(self) -> list[str]: ...
+    @property
+    def randomized(self) -> list[str]: ...
+    @property
+    def max_command(self) -> float: ...
+    def reward(self, hub_angle_rad: float, reference_rad: float, tip_deflection_m: float, u: float) -> float: ...
+    def reset(
+        self, seeds: Sequence[int] | None = None
+    ) -> tuple[npt.NDArray[np.float32], _F64, npt.NDArray[np.uint64]]: ...
+    def step(
+        self, actions: npt.NDArray[np.float32] | _F64
+    ) -> tuple[
+        npt.NDArray[np.float32], _F64, npt.NDArray[np.bool_], npt.NDArray[np.uint64], list[tuple[int, str]]
+    ]: ...
+    def step1(
+        self, action: float
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, float, list[float], str | None]: ...
 
 @final
 class RunResult:

@@ -1,10 +1,10 @@
-"""flexlink's closed loop as a gymnasium environment (``pip install flexlink[gym]``).
+"""flexlink's closed loop as gymnasium environments (``pip install flexlink[gym]``).
 
-The agent sees what the hardware gives (the encoder's angle, the tip accelerometer) and the
-reference, and sets the command at each control sample. Episodes follow gymnasium's conventions:
-the scenario's time running out *truncates* an episode (a time limit: the state would go on), the
-simulation diverging or the hub leaving ``max_angle_rad`` *terminates* it (a failure, scored
-``failure_reward``).
+The agent sees what the hardware gives (the encoder's angle, the tip accelerometer, a strain
+gauge where the scenario has one) and the reference, and sets the command at each control sample.
+Episodes follow gymnasium's conventions: the scenario's time running out *truncates* an episode (a
+time limit: the state would go on), the simulation diverging or the hub leaving ``max_angle_rad``
+*terminates* it (a failure, scored ``failure_reward``).
 
 The reward at each step is::
 
@@ -15,35 +15,50 @@ with the encoder's angle and the reference in rad, the *true* tip deflection ove
 length L (rad: the environment knows the truth, the agent does not see it) and the command as a
 fraction of its range. The defaults (1, 0, 0) are the tracking error alone.
 
+``FlexlinkVectorEnv(scenario, num_envs=K)`` steps K copies in one call, in Rust, on a thread pool
+(gymnasium's ``VectorEnv``, next-step autoreset). Both environments take ``randomize={key: pct}``:
+at every episode each named scenario value is drawn afresh as ``value * (1 + pct/100 U(-1, 1))``
+(the jitter of ``flexlink sweep --monte-carlo``), and ``info`` reports the draws under their keys.
+
 Shipped scenarios are registered: ``gymnasium.make("flexlink/hub-pd-v0")``,
 ``"flexlink/paper-intelligent-v0"``, ... (``flexlink.gym.IDS``), each taking the keyword arguments
-of ``FlexlinkEnv`` and ``set={...}`` overrides (``set={"physics.backend": "lumped"}``).
+of ``FlexlinkEnv`` and ``set={...}`` overrides (``set={"physics.backend": "lumped"}``);
+``gymnasium.make_vec("flexlink/hub-pd-v0", num_envs=K, vectorization_mode="vector_entry_point")``
+makes the vector environment.
 """
 
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
-from . import RunError, Sim, load
+from . import VecSim, load
 
-__all__ = ["FlexlinkEnv", "IDS", "SHIPPED", "make_scenario_env", "scenario_file"]
-
-#: Standard gravity (m/s^2), the accelerometer's range unit.
-G0 = 9.80665
+__all__ = ["FlexlinkEnv", "FlexlinkVectorEnv", "IDS", "SHIPPED", "make_scenario_env", "scenario_file"]
 
 _SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+_SHAPING = ("max_command", "max_angle_rad", "tracking_weight", "vibration_weight", "command_weight", "failure_reward")
+
+
+def _entropy_seed():
+    return int(np.random.SeedSequence().generate_state(1, np.uint64)[0])
 
 
 class FlexlinkEnv(gym.Env):
     """``FlexlinkEnv(scenario, max_command=3.0, max_angle_rad=2 pi, tracking_weight=1.0,
-    vibration_weight=0.0, command_weight=0.0, failure_reward=-100.0, render_mode=None)``.
+    vibration_weight=0.0, command_weight=0.0, failure_reward=-100.0, randomize=None,
+    render_mode=None)``.
 
     Observation (float32): ``[hub_angle_rad, tip_accel_mps2, reference_rad, reference_radps,
-    reference_radps2]``, bounded by ``max_angle_rad``, the accelerometer's range (``range_g`` g)
-    and the largest reference the scenario takes (5% over). Action (float32, in ``[-1, 1]``): the
-    command as a fraction of ``max_command``. ``info`` holds the time and the truth (hub angle and
-    rate, tip deflection and acceleration), and ``error`` on a failure.
+    reference_radps2]`` and ``link_deflection_rad`` last where the scenario has a strain gauge
+    (``observation_names``), bounded by ``max_angle_rad``, the accelerometer's range (``range_g``
+    g), the largest reference the scenario takes (5% over) and pi/2 for the gauge. Action (float32,
+    in ``[-1, 1]``): the command as a fraction of ``max_command``. ``info`` holds the time, the
+    truth (hub angle and rate, tip deflection and acceleration), the episode's randomised values
+    and ``error`` on a failure.
     """
 
     metadata = {"render_modes": [], "render_fps": None}
@@ -57,6 +72,7 @@ class FlexlinkEnv(gym.Env):
         vibration_weight=0.0,
         command_weight=0.0,
         failure_reward=-100.0,
+        randomize=None,
         render_mode=None,
     ):
         super().__init__()
@@ -64,70 +80,138 @@ class FlexlinkEnv(gym.Env):
             raise ValueError(f"render_mode {render_mode!r}: FlexlinkEnv renders nothing (record an MCAP with flexlink.run)")
         self.render_mode = None
         self.scenario = scenario
-        self.sim = Sim(scenario)
+        self._core = VecSim(
+            scenario,
+            1,
+            max_command=max_command,
+            max_angle_rad=max_angle_rad,
+            tracking_weight=tracking_weight,
+            vibration_weight=vibration_weight,
+            command_weight=command_weight,
+            failure_reward=failure_reward,
+            randomize=randomize,
+            autoreset_mode="Disabled",
+            threads=1,
+        )
         self.max_command = float(max_command)
         self.max_angle_rad = float(max_angle_rad)
-        self.weights = (float(tracking_weight), float(vibration_weight), float(command_weight))
-        self.failure_reward = float(failure_reward)
-        self.link_length_m = float(scenario.value("model.beam.length_m") or 1.0)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        accel = float(scenario.value("sensors.accel.range_g") or 2) * G0
-        pos, vel, acc = scenario.reference_bounds()
-        high = np.array([self.max_angle_rad, accel, 1.05 * pos + 1e-6, 1.05 * vel + 1e-6, 1.05 * acc + 1e-6],
-                        dtype=np.float32)
+        self.observation_names = tuple(self._core.observation_names)
+        high = np.array(self._core.observation_high, dtype=np.float32)
         self.observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
-        self._obs = None
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self._truth_names = tuple(self._core.truth_names)
+        self._randomized = tuple(self._core.randomized)
+        self._params = {}
 
-    @staticmethod
-    def _vector(o):
-        return np.array(
-            [o.hub_angle_rad, o.tip_accel_mps2, o.reference_rad, o.reference_radps, o.reference_radps2],
-            dtype=np.float32,
-        )
-
-    @staticmethod
-    def _info(o):
-        t = o.truth
-        return {
-            "t_secs": o.t_secs,
-            "hub_angle_rad": t.hub_angle_rad,
-            "hub_rate_radps": t.hub_rate_radps,
-            "tip_deflection_m": t.tip_deflection_m,
-            "tip_accel_mps2": t.tip_accel_mps2,
-        }
-
-    def _clipped(self, o):
-        return np.clip(self._vector(o), self.observation_space.low, self.observation_space.high)
+    def _info(self, t, truth, error=None):
+        info = dict(zip(self._truth_names, truth))
+        info["t_secs"] = t
+        info.update(self._params)
+        if error is not None:
+            info["error"] = error
+        return info
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        if seed is None:
-            seed = int(self.np_random.integers(0, 2**63 - 1))
-        self._obs = self.sim.reset(seed=seed)
-        return self._clipped(self._obs), self._info(self._obs)
+        obs, table, _ = self._core.reset([int(self.np_random.integers(0, 2**63 - 1))])
+        row = table[:, 0].tolist()
+        self._params = dict(zip(self._randomized, row[5:]))
+        return obs[0], self._info(row[0], row[1:5])
 
-    def reward(self, obs, u):
-        """The reward of arriving at observation ``obs`` under command ``u`` (the module's formula)."""
-        wt, wv, wu = self.weights
-        e = abs(obs.hub_angle_rad - obs.reference_rad)
-        v = abs(obs.truth.tip_deflection_m) / self.link_length_m
-        return -(wt * e + wv * v + wu * (u / self.max_command) ** 2)
+    def reward(self, hub_angle_rad, reference_rad, tip_deflection_m, u):
+        """The reward of a step arriving at that encoder angle, reference and true tip deflection
+        under command ``u`` (the module's formula)."""
+        return self._core.reward(hub_angle_rad, reference_rad, tip_deflection_m, u)
 
     def step(self, action):
-        u = self.max_command * float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
         try:
-            nxt = self.sim.step(u)
-        except RunError as e:
-            # A failure: terminated, scored, the last observation kept.
-            return self._clipped(self._obs), self.failure_reward, True, False, {**self._info(self._obs), "error": str(e)}
-        if nxt is None:
-            # The scenario's time is up: a time limit, not a failure.
-            return self._clipped(self._obs), 0.0, False, True, self._info(self._obs)
-        self._obs = nxt
-        if abs(nxt.hub_angle_rad) > self.max_angle_rad:
-            info = {**self._info(nxt), "error": f"the hub left |angle| <= {self.max_angle_rad} rad"}
-            return self._clipped(nxt), self.failure_reward, True, False, info
-        return self._clipped(nxt), float(self.reward(nxt, u)), False, False, self._info(nxt)
+            a = float(action[0])
+        except (TypeError, IndexError):
+            a = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        obs, reward, terminated, truncated, t, truth, error = self._core.step1(a)
+        return obs, reward, terminated, truncated, self._info(t, truth, error)
+
+
+class FlexlinkVectorEnv(VectorEnv):
+    """``FlexlinkVectorEnv(scenario, num_envs=8, threads=None, **kwargs)``: ``num_envs`` copies of
+    ``FlexlinkEnv(scenario, **kwargs)`` stepped in one call in Rust, on ``threads`` threads (the
+    machine's cores when None).
+
+    gymnasium's ``VectorEnv`` with next-step autoreset: the step after a copy's episode ends starts
+    its next episode (its action ignored, reward 0, neither flag set). ``reset(seed=s)`` seeds copy
+    ``i`` with ``s + i`` (or ``seed=[s_0, ...]`` one each): every episode's run seed and randomised
+    values come from its copy's seeded stream, so a seed reproduces the copy's episodes.
+    ``reset()`` without a seed continues each stream. ``infos`` holds, per key an array over the
+    copies with its ``_key`` mask: ``t_secs``, the truth (``hub_angle_rad``, ``hub_rate_radps``,
+    ``tip_deflection_m``, ``tip_accel_mps2``), each randomised key's episode value, ``run_seed``,
+    and ``error`` where a copy failed.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, scenario, num_envs=8, threads=None, render_mode=None, **kwargs):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r}: FlexlinkVectorEnv renders nothing")
+        unknown = set(kwargs) - set(_SHAPING) - {"randomize"}
+        if unknown:
+            raise TypeError(f"FlexlinkVectorEnv: unknown arguments {sorted(unknown)}")
+        self.scenario = scenario
+        self._core = VecSim(scenario, int(num_envs), threads=threads, autoreset_mode="NextStep", **kwargs)
+        self.num_envs = self._core.num_envs
+        self.render_mode = None
+        self.observation_names = tuple(self._core.observation_names)
+        high = np.array(self._core.observation_high, dtype=np.float32)
+        self.single_observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
+        self.single_action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._columns = ("t_secs", *self._core.truth_names, *self._core.randomized)
+        mask = np.ones(self.num_envs, dtype=bool)
+        mask.flags.writeable = False
+        self._masks = {"_" + name: mask for name in (*self._columns, "run_seed")}
+
+    @property
+    def threads(self):
+        """Threads the copies are stepped on."""
+        return self._core.threads
+
+    def _infos(self, rows, seeds, errors=()):
+        """gymnasium's vector infos from the core's table, its rows the time, the truth, the draws."""
+        infos = dict(zip(self._columns, rows))
+        infos.update(self._masks)
+        infos["run_seed"] = seeds
+        if errors:
+            error = np.full(self.num_envs, None, dtype=object)
+            where = np.zeros(self.num_envs, dtype=bool)
+            for i, e in errors:
+                error[i], where[i] = e, True
+            infos["error"], infos["_error"] = error, where
+        return infos
+
+    def reset(self, *, seed=None, options=None):
+        """Starts every copy's episode; see the class for seeds."""
+        if seed is None:
+            seeds = None if getattr(self, "_seeded", False) else [_entropy_seed() + i for i in range(self.num_envs)]
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+        if seeds is not None:
+            self._np_random_seed = seeds[0]
+        obs, table, run_seeds = self._core.reset(seeds)
+        self._seeded = True
+        return obs, self._infos(table, run_seeds)
+
+    def step(self, actions):
+        """One action per copy, ``(num_envs,)`` or ``(num_envs, 1)``, each in [-1, 1]."""
+        if type(actions) is not np.ndarray or not actions.flags.c_contiguous:
+            actions = np.ascontiguousarray(actions, dtype=np.float32)
+        obs, table, flags, seeds, errors = self._core.step(actions)
+        rewards, *rows = table
+        return obs, rewards, flags[0], flags[1], self._infos(rows, seeds, errors)
+
+    def close_extras(self, **kwargs):
+        self._core = None
 
 
 #: The shipped scenarios (``scenarios/*.toml`` of a clone), each registered as ``flexlink/<name>-v0``.
@@ -179,9 +263,13 @@ def _make_shipped(*, name: str = "hub-pd", set=None, **kwargs) -> FlexlinkEnv:
     return make_scenario_env(scenario_file(name), set=set, **kwargs)
 
 
+def _make_shipped_vec(*, num_envs: int = 8, name: str = "hub-pd", set=None, **kwargs) -> "FlexlinkVectorEnv":
+    return FlexlinkVectorEnv(load(scenario_file(name), set=set), num_envs=num_envs, **kwargs)
+
+
 #: The registered ids, ``flexlink/<name>-v0`` for each shipped scenario.
 IDS = tuple(f"flexlink/{n}-v0" for n in SHIPPED)
 
 for _name, _id in zip(SHIPPED, IDS):
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=_make_shipped, kwargs={"name": _name})
+        gym.register(id=_id, entry_point=_make_shipped, vector_entry_point=_make_shipped_vec, kwargs={"name": _name})

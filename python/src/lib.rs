@@ -4,6 +4,8 @@
 //! - `run(scenario, controller=None, mcap=None, csv=None)`: a closed-loop run, with the scenario's
 //!   controller or a Python one, its every column as a NumPy array and its metrics;
 //! - `Sim(scenario)`: the same loop, stepped from Python (`reset(seed)`, `step(u)`);
+//! - `VecSim(scenario, K)`: K copies of it stepped in one call, scored for learning (the gym
+//!   environments' core);
 //! - `Estimator(scenario)`: the controller crate's estimators, as the scenario configures them;
 //! - `linearize(scenario)`: the plant as a linear model (A, B, C, D), continuous and discrete;
 //! - `sweep(...)`, `calibrate(...)`: studies, as tables and dicts.
@@ -19,16 +21,19 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod lanes;
 mod observation;
 mod run;
 mod scenario;
 mod sim;
 mod studies;
+mod vector;
 
 use observation::{Estimates, Estimator, Observation, Truth};
 use run::RunResult;
 use scenario::Scenario;
 use sim::Sim;
+use vector::VecSim;
 
 create_exception!(
     _flexlink,
@@ -93,6 +98,7 @@ fn _flexlink(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RunResult>()?;
     m.add_class::<Sim>()?;
     m.add_class::<Estimator>()?;
+    m.add_class::<VecSim>()?;
     m.add_function(wrap_pyfunction!(scenario::load, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;

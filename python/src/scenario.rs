@@ -76,15 +76,7 @@ impl Scenario {
     /// The largest magnitudes the reference takes at the control samples of a run: `(angle (rad),
     /// rate (rad/s), acceleration (rad/s^2))`, sampled as the controller gets it.
     fn reference_bounds(&self) -> (f64, f64, f64) {
-        let sc = &self.loaded.scenario;
-        let n = (sc.duration_secs / sc.timing.period_secs).ceil() as usize;
-        let mut b = (0.0f64, 0.0f64, 0.0f64);
-        for k in 0..=n {
-            let t = (k as f64 * sc.timing.period_secs * 1e6).floor() * 1e-6;
-            let r = sc.reference.sample::<f64>(t);
-            b = (b.0.max(r.pos_rad.abs()), b.1.max(r.vel_radps.abs()), b.2.max(r.acc_radps2.abs()));
-        }
-        b
+        reference_bounds(&self.loaded.scenario)
     }
 
     fn __repr__(&self) -> String {
@@ -96,6 +88,19 @@ impl Scenario {
             self.duration_secs()
         )
     }
+}
+
+/// The largest magnitudes the reference takes at the control samples of a run of `sc`: angle
+/// (rad), rate (rad/s), acceleration (rad/s^2), sampled as the controller gets it.
+pub(crate) fn reference_bounds(sc: &flexlink::closed_loop::scenario::Scenario) -> (f64, f64, f64) {
+    let n = (sc.duration_secs / sc.timing.period_secs).ceil() as usize;
+    let mut b = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..=n {
+        let t = (k as f64 * sc.timing.period_secs * 1e6).floor() * 1e-6;
+        let r = sc.reference.sample::<f64>(t);
+        b = (b.0.max(r.pos_rad.abs()), b.1.max(r.vel_radps.abs()), b.2.max(r.acc_radps2.abs()));
+    }
+    b
 }
 
 /// `set={key: value}` as overrides: numbers, booleans and strings.

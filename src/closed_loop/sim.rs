@@ -134,6 +134,18 @@ pub fn bare_command(u: f64, obs: &Observation, dt_secs: f64) -> Command<f64> {
     Command::bare(u, estimates)
 }
 
+/// Whether the loop keeps the run's metrics ([`Sim::summary`]): a caller that scores the run itself
+/// (a learning environment's reward) skips them and their modal energies, a quarter of a lumped
+/// step's cost at N = 8.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MetricsMode {
+    /// Kept, as every run keeps them.
+    #[default]
+    Kept,
+    /// Not kept: [`Sim::summary`] reports no samples.
+    Skipped,
+}
+
 /// Everything one run holds but the scenario: plant, actuator, sensors' held outputs, clock, random
 /// generator, metrics.
 struct State {
@@ -155,6 +167,7 @@ struct State {
     external_nm: f64,
     last_act: ActuatorOutput,
     metrics: Metrics,
+    metrics_mode: MetricsMode,
     dt_max_ns: u64,
     /// The tip's distance from the hub axis (the lumped model's range check).
     reach_m: f64,
@@ -191,7 +204,9 @@ impl<L: Borrow<Loaded>> Sim<L> {
     /// run. Returns the first control sample.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<Option<Observation>, RunError> {
         let loaded = self.loaded.borrow();
+        let mode = self.st.metrics_mode;
         self.st = State::new(loaded, seed.unwrap_or(loaded.scenario.seed))?;
+        self.st.metrics_mode = mode;
         self.start()?;
         Ok(self.st.current)
     }
@@ -206,6 +221,11 @@ impl<L: Borrow<Loaded>> Sim<L> {
         self.st.current.as_ref()
     }
 
+    /// Keeps the run's metrics or skips them, from the next sample on (and over resets).
+    pub fn set_metrics(&mut self, mode: MetricsMode) {
+        self.st.metrics_mode = mode;
+    }
+
     /// The metrics so far.
     pub fn summary(&self) -> Summary {
         self.st.metrics.summary(self.st.started.elapsed().as_secs_f64())
@@ -215,7 +235,7 @@ impl<L: Borrow<Loaded>> Sim<L> {
     /// when the run has ended). For a controller outside the controller crate: the record shows `u`
     /// and takes the sensor outputs as what it used.
     pub fn step(&mut self, u: f64) -> Result<Option<Observation>, RunError> {
-        let obs = self.st.current.ok_or(RunError::Ended { time_secs: self.st.clock.t_secs() })?;
+        let obs = self.st.current.ok_or_else(|| RunError::Ended { time_secs: self.st.clock.t_secs() })?;
         let dt = self.st.last_sample_secs.map_or(0.0, |t| obs.t_secs - t);
         let command = bare_command(u, &obs, dt);
         self.apply(Applied { u, command: &command, weights: &[] }, &mut [])
@@ -230,7 +250,7 @@ impl<L: Borrow<Loaded>> Sim<L> {
     ) -> Result<Option<Observation>, RunError> {
         let sc = &self.loaded.borrow().scenario;
         let st = &mut self.st;
-        let obs = st.current.take().ok_or(RunError::Ended { time_secs: st.clock.t_secs() })?;
+        let obs = st.current.take().ok_or_else(|| RunError::Ended { time_secs: st.clock.t_secs() })?;
         if !applied.u.is_finite() {
             st.current = Some(obs);
             return Err(RunError::Command { time_secs: obs.t_secs, value: applied.u, reason: "not a finite number" });
@@ -249,7 +269,7 @@ impl<L: Borrow<Loaded>> Sim<L> {
     /// read at their own times inside them. `None` when the run's end comes first.
     pub fn step_until(&mut self, u: f64, until_ns: u64) -> Result<Option<Observation>, RunError> {
         let st = &mut self.st;
-        let obs = st.current.ok_or(RunError::Ended { time_secs: st.clock.t_secs() })?;
+        let obs = st.current.ok_or_else(|| RunError::Ended { time_secs: st.clock.t_secs() })?;
         if until_ns <= st.clock.t_ns {
             return Err(RunError::Command { time_secs: obs.t_secs, value: u, reason: "the next sample is not later" });
         }
@@ -335,6 +355,7 @@ impl State {
             external_nm: 0.0,
             last_act: ActuatorOutput::default(),
             metrics: Metrics::default(),
+            metrics_mode: MetricsMode::Kept,
             dt_max_ns: secs_to_ns(dt_max).max(1),
             reach_m: (model.tip_m[0].powi(2) + model.tip_m[1].powi(2)).sqrt(),
             plant_damping,
@@ -414,7 +435,7 @@ impl State {
             }
             self.plant.step(torque, h, keep);
             if sc.physics.backend == Backend::Rapier {
-                self.check_divergence(sc, t0 as f64 * 1e-9 + k as f64 * h)?;
+                self.check_divergence(sc, t0 as f64 * 1e-9 + k as f64 * h, None)?;
             }
             while at(self.clock.next_sensor().0) <= end {
                 let ts = self.clock.next_sensor().0;
@@ -430,7 +451,13 @@ impl State {
     /// rapier chain (checked after every step) a joint folded past 90 degrees; on the linear lumped
     /// model (checked at every control sample: it cannot blow up between two under a bounded
     /// torque) a tip deflected beyond the link's reach, where the linear model has left its range.
-    fn check_divergence(&mut self, sc: &Scenario, time_secs: f64) -> Result<(), RunError> {
+    /// `lumped_reads`: the lumped model's outputs now, where the caller has them already.
+    fn check_divergence(
+        &mut self,
+        sc: &Scenario,
+        time_secs: f64,
+        lumped_reads: Option<&TrueSample>,
+    ) -> Result<(), RunError> {
         let reason = match sc.physics.backend {
             Backend::Rapier => {
                 let (q, qd, _) = self.plant.state();
@@ -447,7 +474,10 @@ impl State {
                 }
             }
             Backend::Lumped => {
-                let r = self.plant.reads();
+                let r = match lumped_reads {
+                    Some(r) => *r,
+                    None => self.plant.reads(),
+                };
                 if !(r.hub_angle_rad.is_finite() && r.hub_rate_radps.is_finite()) {
                     Some("non-finite state".to_string())
                 } else if r.hub_rate_radps.abs() > 1e4 {
@@ -472,10 +502,10 @@ impl State {
     fn observe(&mut self, sc: &Scenario) -> Result<Observation, RunError> {
         let t_ns = self.clock.t_ns;
         let t = t_ns as f64 * 1e-9;
-        if sc.physics.backend == Backend::Lumped {
-            self.check_divergence(sc, t)?;
-        }
         let reads = self.plant.reads();
+        if sc.physics.backend == Backend::Lumped {
+            self.check_divergence(sc, t, Some(&reads))?;
+        }
         let sensors = self.read_sensors(sc, t_ns, reads.hub_angle_rad);
         let reference = sc.reference.sample::<f64>(sensors.timestamp_us as f64 * 1e-6);
         Ok(Observation { t_secs: t, sensors, reference, truth: reads })
@@ -497,13 +527,19 @@ impl State {
         } else {
             self.clock.pending.push_back((t_ns + self.clock.latency_ns, u));
         }
+        if self.metrics_mode == MetricsMode::Skipped && recorders.is_empty() {
+            return Ok(());
+        }
         // The metrics and the record take the reference at the sample's exact time.
         let reference = sc.reference.sample::<f64>(t);
-        let truth = &obs.truth;
-        self.metrics.push(t, reference.pos_rad - truth.hub_angle_rad, u, truth.tip_deflection_m, truth.tip_accel_mps2);
-        self.metrics.push_measured(t, reference.pos_rad - applied.command.terms.estimates.theta_rad);
-        let energies = self.plant.modal_energies_j();
-        self.metrics.push_modal(energies.first_j, energies.higher_j);
+        if self.metrics_mode == MetricsMode::Kept {
+            let truth = &obs.truth;
+            let e = reference.pos_rad - truth.hub_angle_rad;
+            self.metrics.push(t, e, u, truth.tip_deflection_m, truth.tip_accel_mps2);
+            self.metrics.push_measured(t, reference.pos_rad - applied.command.terms.estimates.theta_rad);
+            let energies = self.plant.modal_energies_j();
+            self.metrics.push_modal(energies.first_j, energies.higher_j);
+        }
         if recorders.is_empty() {
             return Ok(());
         }

@@ -333,7 +333,7 @@ impl Plant {
     /// Energy in the first flexible mode and in all the others (J): the state projected on the
     /// lumped model's undamped mode shapes, `(eta'^2 + omega^2 eta^2) / 2` each.
     pub fn modal_energies_j(&mut self) -> ModalEnergies {
-        let c = match &self.engine {
+        let c = match &mut self.engine {
             Engine::Lumped(l) => {
                 let (first_j, higher_j) = l.modal_energies_j();
                 return ModalEnergies { first_j, higher_j };

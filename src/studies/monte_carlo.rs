@@ -37,6 +37,12 @@ impl Jitter {
         }
         Ok(Jitter { key: key.trim().to_string(), pct })
     }
+
+    /// One draw of the parameter around `base`: `base (1 + pct/100 U(-1, 1))`.
+    pub fn draw(&self, base: f64, rng: &mut impl rand::Rng) -> f64 {
+        let d: f64 = rng.random_range(-1.0..1.0);
+        base * (1.0 + self.pct / 100.0 * d)
+    }
 }
 
 /// `runs` Monte Carlo copies of every grid point, each with its own draws of the jittered
@@ -67,8 +73,7 @@ pub fn monte_carlo(
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let mut overrides = p.overrides.clone();
             for (j, b) in jitters.iter().zip(&bases) {
-                let d: f64 = rng.random_range(-1.0..1.0);
-                overrides.push(Override::number(&j.key, b * (1.0 + j.pct / 100.0 * d)));
+                overrides.push(Override::number(&j.key, j.draw(*b, &mut rng)));
             }
             out.push(Point { index: out.len(), overrides });
         }

@@ -25,8 +25,61 @@ impl OutputRow {
     }
 }
 
-/// Per flexible undamped mode, the terms of its `omega eta` and `eta'` over the modes of its block.
-pub(super) type EnergyRows = Vec<[Vec<(usize, C64)>; 2]>;
+/// The energies of the flexible undamped modes as rows over the modal coordinates: per mode `i`,
+/// row `2 i` is its `omega eta` and row `2 i + 1` its `eta'`, and its energy is half the sum of their
+/// squares.
+#[derive(Clone, Debug)]
+pub(super) enum EnergyRows {
+    /// Each row's few terms `(mode, coefficient)` (proportional damping: one per row).
+    Sparse(Vec<Vec<(usize, C64)>>),
+    /// Every row dense, by mode (column-major: mode `k`'s coefficients of all rows together, real
+    /// parts then imaginary parts), summed in one pass over the modes with the rows side by side
+    /// (damping that couples the modes: every row reads every mode of the block).
+    Dense {
+        /// Number of rows (twice the flexible modes).
+        rows: usize,
+        /// `rows` real parts then `rows` imaginary parts per mode.
+        coef: Vec<f64>,
+    },
+}
+
+impl EnergyRows {
+    /// Energy in the first flexible mode and in all the others (J) at modal state `z`; `acc` is
+    /// scratch.
+    pub(super) fn energies_j(&self, z: &[C64], acc: &mut Vec<f64>) -> (f64, f64) {
+        let row_energy = |values: &[f64]| -> (f64, f64) {
+            let mut e = (0.0, 0.0);
+            for (i, xv) in values.chunks_exact(2).enumerate() {
+                let ei = 0.5 * (xv[0] * xv[0] + xv[1] * xv[1]);
+                if i == 0 {
+                    e.0 = ei;
+                } else {
+                    e.1 += ei;
+                }
+            }
+            e
+        };
+        match self {
+            EnergyRows::Sparse(rows) => {
+                acc.clear();
+                acc.extend(rows.iter().map(|terms| terms.iter().map(|&(k, r)| (r * z[k]).re).sum::<f64>()));
+                row_energy(acc)
+            }
+            EnergyRows::Dense { rows, coef } => {
+                let r = *rows;
+                acc.clear();
+                acc.resize(r, 0.0);
+                for (zk, c) in z.iter().zip(coef.chunks_exact(2 * r)) {
+                    let (re, im) = c.split_at(r);
+                    for ((a, cr), ci) in acc.iter_mut().zip(re).zip(im) {
+                        *a += cr * zk.re - ci * zk.im;
+                    }
+                }
+                row_energy(acc)
+            }
+        }
+    }
+}
 
 /// Which derivative of the state a row reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -264,8 +317,26 @@ impl ModalForm {
         let unit = |i: usize| {
             let mut c = vec![0.0; 2 * nf + 1];
             c[i] = 1.0;
-            self.row_over_x(&c).into_iter().enumerate().filter(|(_, t)| *t != C64::new(0.0, 0.0)).collect()
+            self.row_over_x(&c)
         };
-        (0..nf).map(|i| [unit(i), unit(nf + 1 + i)]).collect()
+        let rows: Vec<Vec<C64>> = (0..nf).flat_map(|i| [unit(i), unit(nf + 1 + i)]).collect();
+        let zero = C64::new(0.0, 0.0);
+        let terms: usize = rows.iter().map(|r| r.iter().filter(|t| **t != zero).count()).sum();
+        // Sparse while the rows hold few terms (a block of one or two modes each); dense, summed
+        // side by side, once they fill up.
+        if terms <= 2 * rows.len() {
+            let sparse =
+                rows.into_iter().map(|r| r.into_iter().enumerate().filter(|(_, t)| *t != zero).collect()).collect();
+            return EnergyRows::Sparse(sparse);
+        }
+        let (r, k) = (rows.len(), self.lambda.len());
+        let mut coef = vec![0.0; 2 * r * k];
+        for (j, row) in rows.iter().enumerate() {
+            for (m, c) in row.iter().enumerate() {
+                coef[2 * r * m + j] = c.re;
+                coef[2 * r * m + r + j] = c.im;
+            }
+        }
+        EnergyRows::Dense { rows: r, coef }
     }
 }

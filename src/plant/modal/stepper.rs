@@ -139,6 +139,7 @@ pub struct ModalStepper {
     hub_angle: OutputRow,
     hub_rate: OutputRow,
     energy: EnergyRows,
+    energy_scratch: Vec<f64>,
     /// `x` of the reconstructed state.
     x: Vec<f64>,
     q: Vec<f64>,
@@ -178,6 +179,7 @@ impl ModalStepper {
             hub_angle,
             hub_rate,
             energy,
+            energy_scratch: Vec::new(),
             x: vec![0.0; m],
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -277,19 +279,8 @@ impl ModalStepper {
 
     /// Energy in the first flexible undamped mode and in all the others (J):
     /// `(eta'^2 + omega^2 eta^2) / 2` each, on the mode shapes of [`LumpedModel::modes`].
-    pub fn modal_energies_j(&self) -> (f64, f64) {
-        let re = |terms: &[(usize, C64)]| terms.iter().map(|&(k, r)| (r * self.z[k]).re).sum::<f64>();
-        let mut e = (0.0, 0.0);
-        for (i, [a, b]) in self.energy.iter().enumerate() {
-            let (x, v) = (re(a), re(b));
-            let ei = 0.5 * (x * x + v * v);
-            if i == 0 {
-                e.0 = ei;
-            } else {
-                e.1 += ei;
-            }
-        }
-        e
+    pub fn modal_energies_j(&mut self) -> (f64, f64) {
+        self.energy.energies_j(&self.z, &mut self.energy_scratch)
     }
 
     /// Hub angle (rad).
