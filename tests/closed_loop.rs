@@ -50,7 +50,7 @@ kind = "pid"
 
 /// The paper's two scenarios run on the default model (N = 8, 10 s). What the paper
 /// reports (ITAE 3.44 intelligent vs 8.20 adaptive, hardware) does not come out with the published
-/// gains on this plant: both land near 22, within 1% of each other (21.73 vs 21.67 at seed 1), so
+/// gains on this plant: both land near 22, within 1% of each other (22.57 vs 22.50 at seed 1), so
 /// the test pins what holds, not the paper's ordering: both runs finish, both track far worse than
 /// the hub PD (ITAE 9.8), and both push the command past the drive's 3 V saturation. Why (the elastic
 /// terms of the published surface feed the first link mode back positively; lambda = 1.3 rad/s is
@@ -123,7 +123,10 @@ fn hold_encoder_step_and_jitter_in_a_run() {
     let changes = s.windows(2).filter(|w| w[0].sensors.tip_accel_mps2 != w[1].sensors.tip_accel_mps2).count();
     let secs = s.last().unwrap().t_secs;
     assert!(changes as f64 <= 800.0 * secs + 1.0, "{changes} changes in {secs} s");
-    assert!(changes as f64 > 0.9 * 800.0 * secs, "the accelerometer barely updated: {changes}");
+    // A fresh sample can repeat the last count: with about 2 counts of noise RMS the difference of
+    // two samples is zero one time in seven, and a saturated stretch repeats 2047 (measured: 2872 and
+    // 2928 of 3200 with the two spring schemes).
+    assert!(changes as f64 > 0.8 * 800.0 * secs, "the accelerometer barely updated: {changes}");
     let q = std::f64::consts::TAU / 4096.0;
     for x in s {
         let k = x.sensors.hub_angle_rad / q;

@@ -2,7 +2,7 @@
 //! expected value and why.
 
 use flexlink::plant::beam::{BeamSpec, Damping, Layout};
-use flexlink::plant::chain::{ChainParams, RapierChain};
+use flexlink::plant::chain::{explicit_step_limit, resolve_scheme, ChainError, ChainParams, RapierChain, SpringScheme};
 use flexlink::plant::continuum::{EulerBernoulli, HubCondition};
 use flexlink::plant::lumped::{LumpedModel, StiffnessRule, TwoDof};
 use flexlink::plant::modal::ModalStepper;
@@ -14,7 +14,7 @@ fn spec(n: usize, layout: Layout) -> BeamSpec {
 }
 
 fn fine(hub: HubCondition) -> ChainParams {
-    ChainParams { dt_secs: 1e-4, solver_iterations: 4, spring_theta: 0.5, hub }
+    ChainParams { dt_secs: 1e-4, solver_iterations: 4, hub, ..ChainParams::default() }
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -139,41 +139,57 @@ fn layout_errors_match_the_published_check_values() {
 }
 
 /// No physical damping: the work done by the hub torque, the power `tau theta'` integrated
-/// by trapezoid, equals kinetic + spring energy just after a 20 ms pulse, within 0.5% (measured:
-/// 0.1-0.2% at the default step). At the default step the numerical damping (zeta_1 = 5e-3) removes
-/// about `2 zeta omega t_pulse` = 0.02% over the pulse. (`tau (theta[k+1] - theta[k])` is not the
-/// work of this integrator: its positions lead by a substep, a bias of `1/n` over n substeps.)
+/// by trapezoid, equals the energy the integrator keeps just after a 20 ms pulse, within 0.5%, under
+/// either spring scheme. The implicit springs keep kinetic + spring energy but for their numerical
+/// damping (zeta_1 = 5e-3 at the default step, about `2 zeta omega t_pulse` = 0.02% over the pulse;
+/// measured 0.1-0.2%); the explicit springs keep it less `(h / 2) sum k q' q`
+/// ([`RapierChain::discrete_energy_j`]: the kinetic + spring energy itself swings by 1% at N = 1
+/// and 1 ms). (`tau (theta[k+1] - theta[k])` is not the work of this integrator: its positions lead
+/// by a substep, a bias of `1/n` over n substeps.)
 #[test]
 fn work_in_equals_energy_after_a_pulse() {
-    for n in [1, 4, 8] {
-        let model = spec(n, Layout::Midpoint).build().unwrap();
-        let p = ChainParams::default();
-        let mut chain = RapierChain::new(&model, p).unwrap();
-        let mut work = 0.0;
-        for _ in 0..20 {
-            let before = chain.state().qd[0];
-            chain.step(0.02);
-            work += 0.02 * 0.5 * (before + chain.state().qd[0]) * p.dt_secs;
+    for scheme in [SpringScheme::Explicit, SpringScheme::Implicit] {
+        for n in [1, 4, 8] {
+            let model = spec(n, Layout::Midpoint).build().unwrap();
+            let mut p = ChainParams { spring_scheme: scheme, ..ChainParams::default() };
+            if scheme == SpringScheme::Explicit {
+                p.dt_secs = p.dt_secs.min(0.5 * explicit_step_limit(&model, HubCondition::Free).h_max_secs);
+            }
+            let mut chain = RapierChain::new(&model, p).unwrap();
+            let mut work = 0.0;
+            for _ in 0..(0.02 / p.dt_secs).round() as usize {
+                let before = chain.state().qd[0];
+                chain.step(0.02);
+                work += 0.02 * 0.5 * (before + chain.state().qd[0]) * p.dt_secs;
+            }
+            let e = chain.discrete_energy_j();
+            assert!((e / work - 1.0).abs() < 5e-3, "{scheme:?} N={n}: energy {e:.6e} vs work {work:.6e}");
         }
-        let e = chain.energy_j();
-        assert!((e / work - 1.0).abs() < 5e-3, "N={n}: energy {e:.6e} vs work {work:.6e}");
     }
 }
 
-/// With structural damping (zeta_1 = 1%) the energy after the pulse never rises.
+/// With structural damping (zeta_1 = 1%) the energy the integrator keeps never rises after the
+/// pulse, under either spring scheme (the scenario's default step, 5e-4 s), to rounding for the
+/// implicit springs and to 1e-7 of it for the explicit ones.
 #[test]
 fn damped_energy_falls_monotonically() {
     let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
-    let mut chain = RapierChain::new(&model, ChainParams::default()).unwrap();
-    for _ in 0..20 {
-        chain.step(0.02);
-    }
-    let mut last = chain.energy_j();
-    for s in 0..3000 {
-        chain.step(0.0);
-        let e = chain.energy_j();
-        assert!(e <= last * (1.0 + 1e-12), "energy rose at step {s}: {last} -> {e}");
-        last = e;
+    for scheme in [SpringScheme::Explicit, SpringScheme::Implicit] {
+        let p = ChainParams { dt_secs: 5e-4, spring_scheme: scheme, ..ChainParams::default() };
+        let mut chain = RapierChain::new(&model, p).unwrap();
+        for _ in 0..40 {
+            chain.step(0.02);
+        }
+        let mut last = chain.discrete_energy_j();
+        for s in 0..6000 {
+            chain.step(0.0);
+            let e = chain.discrete_energy_j();
+            // The explicit springs' kept energy is exact for the linearised chain; the chain's own
+            // kinematics (its mass matrix turns with it) leave rises of 1e-8 of it (measured).
+            let slack = if scheme == SpringScheme::Explicit { 1e-7 } else { 1e-12 };
+            assert!(e <= last * (1.0 + slack), "{scheme:?}: energy rose at step {s}: {last} -> {e}");
+            last = e;
+        }
     }
 }
 
@@ -186,7 +202,8 @@ fn modal_damping_ratio_is_honoured() {
     assert!((z[0] - 0.02).abs() < 1e-12, "{z:?}");
 }
 
-/// The numerical damping of the default step, which docs/validation.md quotes: `zeta_n = beta omega_n h / 2`
+/// The numerical damping of the implicit springs at the chain's default step, which
+/// docs/validation.md quotes: `zeta_n = beta omega_n h / 2`
 /// with `h = dt / iterations` (about 5.1e-3 and 1.7e-2 for the default device's first two modes at
 /// N = 8). Pins the claim that the spring compensation turns rapier's backward Euler (beta = 1) into
 /// a scheme with half the damping.
@@ -194,7 +211,8 @@ fn modal_damping_ratio_is_honoured() {
 fn numerical_damping_is_beta_omega_h_over_two() {
     let model = spec(8, Layout::Midpoint).build().unwrap();
     let w = LumpedModel::from_model(&model).modes(HubCondition::Free).omega_radps;
-    for p in [ChainParams::default(), ChainParams { spring_theta: 1.0, ..ChainParams::default() }] {
+    let implicit = ChainParams { spring_scheme: SpringScheme::Implicit, ..ChainParams::default() };
+    for p in [implicit, ChainParams { spring_theta: 1.0, ..implicit }] {
         let h = p.dt_secs / p.solver_iterations as f64;
         let z = engine_damping_ratios(&model, p, 3.0, 2).unwrap();
         for m in 0..2 {
@@ -392,4 +410,109 @@ fn samples_inside_a_rapier_step_cost_little_against_stepping_to_them() {
     println!("against h/16: hub interpolated {th_i:.3e}, stepped to {th_s:.3e}; tip accel interpolated {a_i:.3e}, stepped to {a_s:.3e}");
     assert!(th_i < 1.5e-3 && a_i < 0.12, "interpolated: hub {th_i:e}, tip accel {a_i:e}");
     assert!(th_i < 2.0 * th_s && a_i < 2.0 * a_s, "interpolated against stepped to");
+}
+
+/// The explicit springs (spring torques from the step's start, implicit joint damping, one
+/// iteration) leave a mode's damping as the model has it: numerically `zeta (1 - zeta omega h)` to
+/// first order, a few 1e-6 here. Measured on the default device with 1% first-mode damping at the
+/// scenario's default step (5e-4 s) for N = 8 and 16, and undamped at N = 8 at half its stability
+/// limit: mode 1 within 1e-4 of the model's ratio (the implicit springs add about 5e-3 at 1e-3 s,
+/// `numerical_damping_is_beta_omega_h_over_two`).
+#[test]
+fn explicit_springs_add_no_measurable_damping_to_mode_one() {
+    for n in [8, 16] {
+        let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(n) }.build().unwrap();
+        let want = LumpedModel::from_model(&model).modes(HubCondition::Free).damping_ratio[0];
+        let p = ChainParams { dt_secs: 5e-4, spring_scheme: SpringScheme::Explicit, ..ChainParams::default() };
+        let z = engine_damping_ratios(&model, p, 3.0, 1).unwrap();
+        println!("N = {n}, 1% damping, explicit at 5e-4 s: mode 1 {:.6e} against {want:.6e}", z[0]);
+        assert!((z[0] - want).abs() < 1e-4, "N = {n}: {:.3e} against {want:.3e}", z[0]);
+    }
+    let model = spec(8, Layout::Midpoint).build().unwrap();
+    let h = 0.5 * explicit_step_limit(&model, HubCondition::Free).h_max_secs;
+    let p = ChainParams { dt_secs: h, spring_scheme: SpringScheme::Explicit, ..ChainParams::default() };
+    let z = engine_damping_ratios(&model, p, 3.0, 2).unwrap();
+    println!("N = 8 undamped, explicit at {h:.3e} s: modes 1, 2 {:.3e}, {:.3e}", z[0], z[1]);
+    assert!(z[0].abs() < 1e-4 && z[1].abs() < 1e-4, "{z:?}");
+}
+
+/// Where a mode would be unstable under explicit springs (the undamped N = 16 device at the shipped
+/// 1/2400 s: its highest modes need a step under about 0.1 ms), `explicit` is refused with the
+/// reason and `auto` falls back to the implicit springs, saying why once, and runs.
+#[test]
+fn the_stability_check_refuses_the_explicit_springs_and_auto_falls_back() {
+    let model = spec(16, Layout::Midpoint).build().unwrap();
+    let h = 1.0 / 2400.0;
+    let limit = explicit_step_limit(&model, HubCondition::Free);
+    assert!(limit.h_max_secs < h, "{limit:?}");
+    let explicit = ChainParams { dt_secs: h, spring_scheme: SpringScheme::Explicit, ..ChainParams::default() };
+    match RapierChain::new(&model, explicit) {
+        Err(ChainError::Unstable(why)) => assert!(why.contains("mode") && why.contains("unstable"), "{why}"),
+        other => panic!("explicit springs at an unstable step: {:?}", other.map(|c| c.spring_scheme())),
+    }
+    let auto = ChainParams { spring_scheme: SpringScheme::Auto, ..explicit };
+    let (scheme, note) = resolve_scheme(&model, &auto).unwrap();
+    assert_eq!(scheme, SpringScheme::Implicit);
+    assert!(note.as_deref().is_some_and(|n| n.contains("implicitly")), "{note:?}");
+    let mut c = RapierChain::new(&model, auto).unwrap();
+    assert_eq!(c.spring_scheme(), SpringScheme::Implicit);
+    assert_eq!(c.scheme_note(), note.as_deref());
+    for k in 0..2400 {
+        c.step(if k < 100 { 0.01 } else { 0.0 });
+    }
+    assert!(c.state().q.iter().chain(&c.state().qd).all(|v| v.is_finite() && v.abs() < 10.0));
+    // With 1% damping the same chain is stable at that step: auto takes the explicit springs.
+    let damped = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(16) }.build().unwrap();
+    assert_eq!(resolve_scheme(&damped, &auto).unwrap(), (SpringScheme::Explicit, None));
+    // A longer step than the check saw turns the explicit springs implicit, with the note.
+    let mut c = RapierChain::new(&damped, ChainParams { dt_secs: 2e-4, ..auto }).unwrap();
+    assert_eq!(c.spring_scheme(), SpringScheme::Explicit);
+    c.set_dt(2e-3);
+    assert_eq!(c.spring_scheme(), SpringScheme::Implicit);
+    assert!(c.scheme_note().is_some());
+}
+
+/// The closed loop's step (1/2400 s) on the default device at N = 8 with 1% damping, under a torque
+/// with 3 Hz and 21 Hz parts for 1 s: the tip deflection against a reference stepped at h/16 (with
+/// either scheme, both shown), RMS of the difference over RMS of the reference, for the explicit
+/// and the implicit springs. Measured: against the explicit reference 4.1e-3 explicit, 1.4e-2
+/// implicit (3.5x); against the implicit one 4.5e-3 and 1.3e-2 (3.0x); the hub angle 3.6e-4 and
+/// 7.7e-4. Less than the 5x the issue expected; what is left of the explicit error is not numerical
+/// damping (below 1e-5 on mode 1, `explicit_springs_add_no_measurable_damping_to_mode_one`), and
+/// where it comes from was not measured. The test asks 2.5x and a hub angle within 1e-3.
+#[test]
+fn explicit_springs_track_a_fine_reference_better_than_the_implicit_ones() {
+    let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();
+    let h = 1.0 / 2400.0;
+    let run = |scheme: SpringScheme, dt: f64| {
+        let mut c =
+            RapierChain::new(&model, ChainParams { dt_secs: dt, spring_scheme: scheme, ..ChainParams::default() })
+                .unwrap();
+        let per = (h / dt).round() as usize;
+        let mut out = Vec::with_capacity(2400);
+        for k in 0..2400 {
+            let t = k as f64 * h;
+            let w = 2.0 * std::f64::consts::PI;
+            let tau = 0.05 * (w * 3.0 * t).sin() + 0.01 * (w * 21.0 * t).sin();
+            for _ in 0..per {
+                c.step(tau);
+            }
+            out.push((c.tip().deflection_m, c.state().q[0]));
+        }
+        out
+    };
+    let explicit = run(SpringScheme::Explicit, h);
+    let implicit = run(SpringScheme::Implicit, h);
+    for (name, reference) in
+        [("explicit", run(SpringScheme::Explicit, h / 16.0)), ("implicit", run(SpringScheme::Implicit, h / 16.0))]
+    {
+        let err = |v: &[(f64, f64)], pick: fn(&(f64, f64)) -> f64| {
+            rms(v.iter().zip(&reference).map(|(a, b)| pick(a) - pick(b))) / rms(reference.iter().map(pick))
+        };
+        let (e_tip, i_tip) = (err(&explicit, |x| x.0), err(&implicit, |x| x.0));
+        let (e_hub, i_hub) = (err(&explicit, |x| x.1), err(&implicit, |x| x.1));
+        println!("against the {name} springs at h/16: tip deflection explicit {e_tip:.3e}, implicit {i_tip:.3e}; hub angle explicit {e_hub:.3e}, implicit {i_hub:.3e}");
+        assert!(2.5 * e_tip < i_tip, "tip: explicit {e_tip:.3e}, implicit {i_tip:.3e}");
+        assert!(e_hub < 1e-3, "hub: explicit {e_hub:.3e}");
+    }
 }

@@ -16,12 +16,13 @@ use flexlink::closed_loop::metrics::Summary;
 use flexlink::closed_loop::overrides::Override;
 use flexlink::closed_loop::pil::{run_pil, PilOptions, PilReport, FAR_RAD};
 use flexlink::closed_loop::run::{run, Hooks};
-use flexlink::closed_loop::scenario::Loaded;
+use flexlink::closed_loop::scenario::{Backend, Loaded};
 use flexlink::io::live::LiveOptions;
 use flexlink::io::mcap::Profile;
 use flexlink::io::outputs::{OutputSpec, Outputs};
 use flexlink::io::scenario_file::load_with;
 use flexlink::io::staged::Existing;
+use flexlink::plant::chain::resolve_scheme;
 use flexlink::studies::compare::{compare, Comparison};
 use flexlink_controller::ControllerSpec;
 
@@ -126,6 +127,12 @@ pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
     let loaded = load_with(&a.scenario, &a.overrides())?;
     let sc = &loaded.scenario;
     let file = a.scenario.display().to_string();
+    if sc.physics.backend == Backend::Rapier {
+        // Once per run: where `auto` could not take the explicit springs, why.
+        if let Ok((_, Some(why))) = resolve_scheme(&loaded.model, &sc.chain_params(sc.physics.dt_max_secs)) {
+            s.note(format!("{file}: {why}"));
+        }
+    }
     let mut outputs = Outputs::open(&loaded, &a.outputs(s)?)?;
     let started = std::time::Instant::now();
     let bar = Progress::new(format!("run {file}"), s.verbosity);

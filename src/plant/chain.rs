@@ -7,18 +7,33 @@
 //! URDF shows; their mass properties come from the model, not from collider density.
 //!
 //! # Spring discretisation and numerical damping
-//! Rapier integrates a joint spring implicitly over each solver substep `h = dt / iterations`
-//! (backward Euler in the spring force), which damps mode `n` by about `zeta_num = omega_n h / 2`.
-//! [`ChainParams::spring_theta`] (`beta`) adds a compensating negative damping
-//! `c = -(1 - beta) k h` to every elastic joint, which turns the scheme into a theta-method with
-//! `zeta_num ~ beta omega h / 2`; it is unconditionally stable for `beta >= 0.5`. The default
-//! (`dt = 1e-3`, 2 iterations, `beta = 0.5`) was chosen by measurement; the numerical damping it
-//! leaves is pinned by a test (`tests/link.rs`) and quoted in docs/validation.md.
+//! Two schemes ([`SpringScheme`]):
+//! - **explicit** (the default where it is stable): each elastic joint's spring torque
+//!   `tau_i = -k_i (q_i - r_i)` is taken from the state at the step's start and applied as a joint
+//!   torque (`tau_i` on body `i`, its reaction on body `i - 1`); the physical joint damping stays
+//!   implicit in the joint (rapier's multibody damping); one solver iteration, so one mass matrix per
+//!   step. MuJoCo's `implicitfast`. A mode of frequency `omega` and damping ratio `zeta` is stable
+//!   while `omega^2 h^2 < 4 + 4 zeta omega h`, that is `h < (2 / omega) (zeta + sqrt(1 + zeta^2))`;
+//!   its numerical damping is `-zeta^2 omega h` to first order (none undamped), under 1e-5 on mode 1
+//!   at the shipped steps.
+//!   [`explicit_step_limit`] checks every mode of the chain's lumped model, with a margin of 10%
+//!   for the coupling that modal damping ratios leave out.
+//! - **implicit** (rapier's own springs): integrated implicitly over each solver substep `h = dt /
+//!   iterations` (backward Euler in the spring force), which damps mode `n` by about `zeta_num =
+//!   omega_n h / 2`. [`ChainParams::spring_theta`] (`beta`) adds a compensating negative damping
+//!   `c = -(1 - beta) k h` to every elastic joint, which turns the scheme into a theta-method with
+//!   `zeta_num ~ beta omega h / 2`; it is unconditionally stable for `beta >= 0.5`. The numerical
+//!   damping it leaves is pinned by a test (`tests/link.rs`) and quoted in docs/validation.md.
+//!
+//! `auto` takes the explicit scheme where the step allows it and the implicit one elsewhere
+//! ([`resolve_scheme`] says why); a step made longer later ([`RapierChain::set_dt`]) is checked
+//! again.
 
 use rapier3d_f64::prelude::*;
 
 use super::geometry::box_cuboid;
 use super::kinematics::{PlanarChain, TipKinematics};
+use super::lumped::LumpedModel;
 use super::model::{HubCondition, LinkModel};
 use super::range::{positive, OutOfRange};
 
@@ -34,11 +49,88 @@ pub struct ChainParams {
     pub spring_theta: f64,
     /// The hub free on its revolute joint, or held still (a fixed root). (default: free)
     pub hub: HubCondition,
+    /// How the joint springs are integrated. (default: `auto`)
+    pub spring_scheme: SpringScheme,
 }
 
 impl Default for ChainParams {
     fn default() -> Self {
-        Self { dt_secs: 1e-3, solver_iterations: 2, spring_theta: 0.5, hub: HubCondition::Free }
+        Self {
+            dt_secs: 1e-3,
+            solver_iterations: 2,
+            spring_theta: 0.5,
+            hub: HubCondition::Free,
+            spring_scheme: SpringScheme::Auto,
+        }
+    }
+}
+
+/// How the rapier chain integrates its joint springs (the module's notes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpringScheme {
+    /// Explicit where every mode is stable at the step, implicit elsewhere.
+    #[default]
+    Auto,
+    /// Spring torques from the step's start, implicit joint damping, one solver iteration; refused
+    /// where a mode would be unstable at the step.
+    Explicit,
+    /// Rapier's implicit joint springs over `solver_iterations` substeps with the `spring_theta`
+    /// compensation.
+    Implicit,
+}
+
+/// The longest step at which the explicit springs are stable, and the mode that sets it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepLimit {
+    /// The longest stable step, with the 10% margin (s).
+    pub h_max_secs: f64,
+    /// The mode that sets it (1 the lowest flexible mode).
+    pub mode: usize,
+    /// Its frequency (Hz) and damping ratio.
+    pub freq_hz: f64,
+    /// Its damping ratio.
+    pub zeta: f64,
+}
+
+/// The explicit springs' longest stable step for `model` with the hub as `hub`: over every mode of
+/// its lumped model, `0.9 (2 / omega) (zeta + sqrt(1 + zeta^2))`.
+pub fn explicit_step_limit(model: &LinkModel, hub: HubCondition) -> StepLimit {
+    let modes = LumpedModel::from_model(model).modes(hub);
+    let mut limit = StepLimit { h_max_secs: f64::INFINITY, mode: 0, freq_hz: 0.0, zeta: 0.0 };
+    for (i, (&w, &z)) in modes.omega_radps.iter().zip(&modes.damping_ratio).enumerate() {
+        if w > 0.0 {
+            let h = 0.9 * (2.0 / w) * (z + (1.0 + z * z).sqrt());
+            if h < limit.h_max_secs {
+                limit = StepLimit { h_max_secs: h, mode: i + 1, freq_hz: w / std::f64::consts::TAU, zeta: z };
+            }
+        }
+    }
+    limit
+}
+
+/// The scheme a chain of `model` runs with `params` (explicit or implicit), and a note where `auto`
+/// had to fall back to the implicit springs; the explicit scheme asked for where a mode would be
+/// unstable is refused.
+pub fn resolve_scheme(model: &LinkModel, params: &ChainParams) -> Result<(SpringScheme, Option<String>), ChainError> {
+    scheme_at(&explicit_step_limit(model, params.hub), params)
+}
+
+/// [`resolve_scheme`] against a limit computed already.
+fn scheme_at(limit: &StepLimit, params: &ChainParams) -> Result<(SpringScheme, Option<String>), ChainError> {
+    if params.spring_scheme == SpringScheme::Implicit {
+        return Ok((SpringScheme::Implicit, None));
+    }
+    if params.dt_secs <= limit.h_max_secs {
+        return Ok((SpringScheme::Explicit, None));
+    }
+    let why = format!(
+        "the explicit springs are unstable at the step {:.4e} s: mode {} ({:.1} Hz, damping ratio {:.2e}) needs a step under {:.4e} s",
+        params.dt_secs, limit.mode, limit.freq_hz, limit.zeta, limit.h_max_secs
+    );
+    match params.spring_scheme {
+        SpringScheme::Explicit => Err(ChainError::Unstable(why)),
+        _ => Ok((SpringScheme::Implicit, Some(format!("{why}; the rapier chain integrates its springs implicitly (physics.spring_scheme = \"implicit\", numerical damping about beta omega h / 2 per mode)")))),
     }
 }
 
@@ -69,6 +161,9 @@ pub enum ChainError {
     /// Rapier refused a joint.
     #[error("rapier refused joint {0}")]
     Joint(usize),
+    /// The explicit springs were asked for at a step where they are unstable.
+    #[error("physics.spring_scheme = \"explicit\": {0}; shorten physics.dt_max_secs, add damping, or take \"auto\" or \"implicit\"")]
+    Unstable(String),
 }
 
 /// Generalised state of the chain.
@@ -92,18 +187,24 @@ pub struct RapierChain {
     joints: Vec<MultibodyJointHandle>,
     planar: PlanarChain,
     state: ChainState,
-    /// Per joint handle: (stiffness, physical damping).
-    joint_kc: Vec<(f64, f64)>,
+    /// Per joint handle: (stiffness, rest angle, physical damping).
+    joint_krc: Vec<(f64, f64, f64)>,
+    /// The scheme in use (explicit or implicit), and why `auto` fell back, if it did.
+    scheme: SpringScheme,
+    note: Option<String>,
+    /// The explicit springs' stability limit (computed once: a longer step is checked against it).
+    limit: StepLimit,
 }
 
 impl RapierChain {
     /// Builds the chain at rest in its straight configuration.
     pub fn new(model: &LinkModel, params: ChainParams) -> Result<Self, ChainError> {
         params.validate()?;
+        let limit = explicit_step_limit(model, params.hub);
+        let (scheme, note) = scheme_at(&limit, &params)?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = params.dt_secs;
-        world.integration_parameters.num_solver_iterations = params.solver_iterations;
 
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let mut bodies = Vec::with_capacity(model.bodies.len());
@@ -148,48 +249,74 @@ impl RapierChain {
             let handle = world.multibody_joints.insert(parent, bodies[b], joint, true).ok_or(ChainError::Joint(b))?;
             joints.push(handle);
         }
-        let mut joint_kc = Vec::with_capacity(joints.len());
-        for (i, &handle) in joints.iter().enumerate() {
+        let mut joint_krc = Vec::with_capacity(joints.len());
+        for i in 0..joints.len() {
             let b = i + first;
-            let (mb, link_id) = world.multibody_joints.get_mut(handle).ok_or(ChainError::Joint(b))?;
-            let (k, r, c) = if b == 0 {
+            joint_krc.push(if b == 0 {
                 (0.0, 0.0, model.hub_joint.damping_nms_per_rad)
             } else {
                 let j = &model.elastic[b - 1];
                 (j.stiffness_nm_per_rad, j.spring_reference_rad, j.damping_nms_per_rad)
-            };
-            let link = mb.link_mut(link_id).ok_or(ChainError::Joint(b))?;
-            link.joint.set_spring(3, k, r);
-            joint_kc.push((k, c));
+            });
         }
         let n = model.dofs();
         let state = ChainState { time_secs: 0.0, q: vec![0.0; n], qd: vec![0.0; n], qdd: vec![0.0; n] };
-        let mut chain = Self { world, params, bodies, joints, planar: PlanarChain::new(model), state, joint_kc };
-        chain.apply_damping();
+        let planar = PlanarChain::new(model);
+        let mut chain = Self { world, params, bodies, joints, planar, state, joint_krc, scheme, note, limit };
+        chain.apply_scheme()?;
         chain.read_state();
         Ok(chain)
     }
 
-    /// Writes every dof's damping: the physical damping plus the spring compensation
-    /// `-(1 - beta) k h` for the current substep `h` (rapier's default 0.1 N m s/rad is replaced).
-    fn apply_damping(&mut self) {
-        let h = self.params.dt_secs / self.params.solver_iterations as f64;
+    /// Sets the joints, the damping and the iterations for the scheme in use: the explicit scheme's
+    /// springs off in rapier (the step applies them), the physical damping alone and one iteration;
+    /// the implicit scheme's springs in rapier, the damping with the spring compensation `-(1 - beta)
+    /// k h` for the current substep `h` and the scenario's iterations. Rapier's default 0.1 N m s/rad
+    /// is replaced either way.
+    fn apply_scheme(&mut self) -> Result<(), ChainError> {
+        let explicit = self.scheme == SpringScheme::Explicit;
+        let iterations = if explicit { 1 } else { self.params.solver_iterations };
+        self.world.integration_parameters.num_solver_iterations = iterations;
+        let h = self.params.dt_secs / iterations as f64;
         let beta = self.params.spring_theta;
-        for (&handle, &(k, c)) in self.joints.iter().zip(&self.joint_kc) {
-            if let Some((mb, link_id)) = self.world.multibody_joints.get_mut(handle) {
-                if let Some(dof) = mb.link(link_id).map(|l| l.assembly_id()) {
-                    mb.damping_mut()[dof] = c - (1.0 - beta) * k * h;
-                }
-            }
+        let first = self.first_dof();
+        for (i, (&handle, &(k, r, c))) in self.joints.iter().zip(&self.joint_krc).enumerate() {
+            let (mb, link_id) = self.world.multibody_joints.get_mut(handle).ok_or(ChainError::Joint(i + first))?;
+            let link = mb.link_mut(link_id).ok_or(ChainError::Joint(i + first))?;
+            link.joint.set_spring(3, if explicit { 0.0 } else { k }, r);
+            let dof = link.assembly_id();
+            mb.damping_mut()[dof] = if explicit { c } else { c - (1.0 - beta) * k * h };
         }
+        Ok(())
+    }
+
+    /// The scheme the springs run with (explicit or implicit).
+    pub fn spring_scheme(&self) -> SpringScheme {
+        self.scheme
+    }
+
+    /// Why `auto` runs the implicit springs, where it does.
+    pub fn scheme_note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// Changes the physics step (the spring compensation follows). Cheap when `dt_secs` is unchanged.
+    /// A step longer than the explicit springs allow turns them implicit (with the note
+    /// [`RapierChain::scheme_note`] gives), whatever `spring_scheme` asked.
     pub fn set_dt(&mut self, dt_secs: f64) {
         if dt_secs != self.params.dt_secs {
+            let longer = dt_secs > self.params.dt_secs;
             self.params.dt_secs = dt_secs;
             self.world.integration_parameters.dt = dt_secs;
-            self.apply_damping();
+            if longer && self.scheme == SpringScheme::Explicit {
+                let p = ChainParams { spring_scheme: SpringScheme::Auto, ..self.params };
+                if let Ok((scheme, note)) = scheme_at(&self.limit, &p) {
+                    self.scheme = scheme;
+                    self.note = self.note.take().or(note);
+                }
+            }
+            // The joints exist (they were set when the chain was built): nothing can be refused.
+            let _ = self.apply_scheme();
         }
     }
 
@@ -236,7 +363,9 @@ impl RapierChain {
     pub fn step_with(&mut self, hub_torque_nm: f64, tip_torque_nm: f64) {
         let hub = self.bodies[0];
         let tip = self.bodies[self.bodies.len() - 1];
-        for h in [hub, tip] {
+        let explicit = self.scheme == SpringScheme::Explicit;
+        let ends = [hub, tip];
+        for &h in if explicit { &self.bodies[..] } else { &ends[..] } {
             if let Some(rb) = self.world.bodies.get_mut(h) {
                 rb.reset_torques(false);
             }
@@ -244,6 +373,23 @@ impl RapierChain {
         for (h, t) in [(hub, hub_torque_nm), (tip, tip_torque_nm)] {
             if let Some(rb) = self.world.bodies.get_mut(h) {
                 rb.add_torque(Vector::new(0.0, 0.0, t), false);
+            }
+        }
+        if explicit {
+            // Each elastic joint's spring from the state at the step's start: on its child body,
+            // and its reaction on the parent (the joint's generalised force alone).
+            let first = self.first_dof();
+            for (i, &(k, r, _)) in self.joint_krc.iter().enumerate() {
+                let b = i + first;
+                if b == 0 || k == 0.0 {
+                    continue;
+                }
+                let tau = -k * (self.state.q[b] - r);
+                for (body, t) in [(self.bodies[b], tau), (self.bodies[b - 1], -tau)] {
+                    if let Some(rb) = self.world.bodies.get_mut(body) {
+                        rb.add_torque(Vector::new(0.0, 0.0, t), false);
+                    }
+                }
             }
         }
         // qdd holds the old velocities until the difference is taken (no allocation per step).
@@ -290,6 +436,26 @@ impl RapierChain {
     /// Kinetic plus spring energy (J).
     pub fn energy_j(&self) -> f64 {
         self.planar.kinetic_energy_j(&self.state.q, &self.state.qd) + self.planar.spring_energy_j(&self.state.q)
+    }
+
+    /// The energy the integrator keeps (J): under the explicit springs (symplectic Euler in the
+    /// springs) the kinetic plus spring energy less `(h / 2) sum k_i q_i' (q_i - r_i)`, which an
+    /// undamped chain conserves exactly in the linear range and converges to [`RapierChain::energy_j`]
+    /// as `h -> 0`; under the implicit springs the energy itself.
+    pub fn discrete_energy_j(&self) -> f64 {
+        let e = self.energy_j();
+        if self.scheme != SpringScheme::Explicit {
+            return e;
+        }
+        let first = self.first_dof();
+        let cross: f64 = self
+            .joint_krc
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i + first > 0)
+            .map(|(i, &(k, r, _))| k * self.state.qd[i + first] * (self.state.q[i + first] - r))
+            .sum();
+        e - 0.5 * self.params.dt_secs * cross
     }
 
     /// Poses of every body's frame as rapier holds them: `(x, y, angle about z)`.

@@ -28,7 +28,7 @@ pub struct MeasureParams {
 impl Default for MeasureParams {
     fn default() -> Self {
         Self {
-            chain: ChainParams { dt_secs: 2e-4, solver_iterations: 2, spring_theta: 0.5, hub: HubCondition::Free },
+            chain: ChainParams { dt_secs: 2e-4, ..ChainParams::default() },
             duration_secs: 2.0,
             impulse_nms: 1e-6,
             hub_rate_radps: 0.0,

@@ -5,14 +5,17 @@ For each N, MuJoCo (the `mujoco` package from PyPI) loads flexlink's own URDF of
 device (`flexlink model beam --elements N --damping-ratio 0.01`), with the Gazebo springs that
 MuJoCo's URDF reader drops set on its joints, gravity off and a motor on the hub joint, and steps
 at flexlink's physics step in the paper scenario (two steps per 1/1200 s loop period). The script
-measures the numerical damping of mode 1 on both sides: flexlink's rapier chain damps it by
-zeta = beta omega h / 2 over a substep h (docs/validation.md); MuJoCo's is
+measures the numerical damping of mode 1 on both sides: flexlink's rapier chain with its implicit
+springs damps it by zeta = beta omega h / 2 over a substep h (docs/validation.md), with its explicit
+springs (the default where stable, the scheme of MuJoCo's implicitfast) by about 1e-5
+(tests/link.rs); MuJoCo's is
 measured from free vibration (log decrement of the modal coordinate, less the physical damping
 ratio of mode 1) and is nil: its implicitfast integrator steps springs semi-implicitly, so "equal
 numerical damping" cannot be met by choosing MuJoCo's step; equal steps can. MuJoCo then
 rolls out 10 s in C (`mujoco.rollout`) under a hub torque like the scenario's, also at 1 ms (stable
 up to N = 16 with the chains' 1% physical damping; a diverged rollout is reported), and flexlink runs the paper
-scenario on the same model (rapier, with and without the MCAP) and on the lumped backend. Each
+scenario on the same model (rapier with each spring scheme, the explicit one with the MCAP too) and
+on the lumped backend. Each
 figure is the median of --repeats runs; ratios are flexlink over MuJoCo at the same step.
 
     python3 tools/bench/mujoco_compare.py [--flexlink target/release/flexlink] [--elements 8,16,32]
@@ -115,11 +118,13 @@ def time_mujoco(m, repeats):
     return statistics.median(walls), steps
 
 
-def time_flexlink(flexlink, scenario, repeats, out=None):
+def time_flexlink(flexlink, scenario, repeats, out=None, scheme=None):
     walls = []
     for _ in range(repeats):
-        args = [flexlink, "run", scenario, "--json", "--force"]
+        args = [flexlink, "run", scenario, "--json", "--force", "--quiet"]
         args += ["--out", out] if out else ["--no-mcap"]
+        if scheme:
+            args += ["--set", f'physics.spring_scheme="{scheme}"']
         r = subprocess.run(args, capture_output=True, text=True, check=True)
         walls.append(json.loads(r.stdout)["wall_secs"])
     return statistics.median(walls)
@@ -133,8 +138,9 @@ def main():
     a = p.parse_args()
     base = open(os.path.join(ROOT, "scenarios", "paper-intelligent.toml")).read()
     print(f"MuJoCo {mujoco.__version__}; flexlink {a.flexlink}; medians of {a.repeats}")
-    print("| N | numerical zeta mode 1: flexlink / MuJoCo | MuJoCo 10 s at 0.417 ms (s) | at 1 ms (s) | flexlink rapier + MCAP (s) | ratio | rapier, no output (s) | ratio | lumped (s) | ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| N | numerical zeta mode 1: implicit / explicit springs / MuJoCo | MuJoCo 10 s at 0.417 ms (s) | at 1 ms (s) "
+          "| rapier explicit springs (s) | ratio | rapier implicit springs (s) | ratio | explicit + MCAP (s) | lumped (s) | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     a.flexlink = os.path.abspath(a.flexlink)
     with tempfile.TemporaryDirectory() as tmp:
         # MuJoCo writes MUJOCO_LOG.TXT into the working folder when a probed step is unstable.
@@ -155,18 +161,20 @@ def main():
             mj_1ms, _ = time_mujoco(mujoco_model(text, 1e-3), a.repeats)
             scen = os.path.join(tmp, f"paper-n{n}.toml")
             open(scen, "w").write(re.sub(r'urdf = "[^"]+"', f'urdf = "{urdf}"', base))
-            fl_mcap = time_flexlink(a.flexlink, scen, a.repeats, out=os.path.join(tmp, "run.mcap"))
-            fl = time_flexlink(a.flexlink, scen, a.repeats)
+            fl_mcap = time_flexlink(a.flexlink, scen, a.repeats, out=os.path.join(tmp, "run.mcap"), scheme="explicit")
+            fl_ex = time_flexlink(a.flexlink, scen, a.repeats, scheme="explicit")
+            fl_im = time_flexlink(a.flexlink, scen, a.repeats, scheme="implicit")
             lumped = os.path.join(tmp, f"paper-n{n}-lumped.toml")
             open(lumped, "w").write(open(scen).read() + '\n[physics]\nbackend = "lumped"\n')
             fl_l = time_flexlink(a.flexlink, lumped, a.repeats)
             zeta_mj = "diverges" if zeta_mj is None else f"{zeta_mj:.0e}"
             mj_1ms = "diverges" if mj_1ms is None else f"{mj_1ms:.3f}"
+            # The explicit springs' numerical damping: about 1e-5 at these steps (tests/link.rs measures it).
+            ratio = (lambda x: f"{x / mj:.2f}") if mj is not None else (lambda x: "-")
+            mj_text = f"{mj:.3f}" if mj is not None else "diverges"
             print(
-                f"| {n} | {zeta_fl:.1e} / {zeta_mj} | {mj:.3f} | {mj_1ms} | {fl_mcap:.3f} | "
-                f"{fl_mcap / mj:.2f} | {fl:.3f} | {fl / mj:.2f} | {fl_l:.4f} | {fl_l / mj:.3f} |"
-                if mj is not None
-                else f"| {n} | {zeta_fl:.1e} / {zeta_mj} | diverges | {mj_1ms} | {fl_mcap:.3f} | - | {fl:.3f} | - | {fl_l:.4f} | - |"
+                f"| {n} | {zeta_fl:.1e} / ~1e-5 / {zeta_mj} | {mj_text} | {mj_1ms} | {fl_ex:.3f} | {ratio(fl_ex)} | "
+                f"{fl_im:.3f} | {ratio(fl_im)} | {fl_mcap:.3f} | {fl_l:.4f} | {ratio(fl_l)} |"
             )
             sys.stdout.flush()
 

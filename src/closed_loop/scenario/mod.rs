@@ -15,7 +15,7 @@ use super::controllers::ControllerSpec;
 use super::runlog::LogLayout;
 use super::sensors::{SensorParams, TimingParams};
 use crate::plant::beam::Layout;
-use crate::plant::chain::ChainParams;
+use crate::plant::chain::{ChainParams, SpringScheme};
 use crate::plant::model::BeamProperties;
 
 pub mod checks;
@@ -59,15 +59,27 @@ pub struct PhysicsParams {
     /// Longest physics step (s); the time between two loop events is split into equal steps no
     /// longer than this. (default: `5e-4`)
     pub dt_max_secs: f64,
-    /// Rapier solver iterations (substeps) per step. (default: `2`)
+    /// Rapier solver iterations (substeps) per step of the implicit springs; the explicit springs
+    /// take one. (default: `2`)
     pub solver_iterations: usize,
-    /// Rapier spring theta-method parameter in [0.5, 1]. (default: `0.5`)
+    /// Rapier spring theta-method parameter in [0.5, 1], of the implicit springs. (default: `0.5`)
     pub spring_theta: f64,
+    /// How the rapier chain integrates its joint springs: `auto` (explicit spring torques with
+    /// implicit joint damping and one solver iteration, MuJoCo's implicitfast, where every mode is
+    /// stable at `dt_max_secs`; rapier's implicit springs elsewhere, said once), `explicit` (refused
+    /// where unstable) or `implicit`. (default: `auto`)
+    pub spring_scheme: SpringScheme,
 }
 
 impl Default for PhysicsParams {
     fn default() -> Self {
-        Self { backend: Backend::Rapier, dt_max_secs: 5e-4, solver_iterations: 2, spring_theta: 0.5 }
+        Self {
+            backend: Backend::Rapier,
+            dt_max_secs: 5e-4,
+            solver_iterations: 2,
+            spring_theta: 0.5,
+            spring_scheme: SpringScheme::Auto,
+        }
     }
 }
 
@@ -267,6 +279,7 @@ impl Scenario {
             solver_iterations: self.physics.solver_iterations,
             spring_theta: self.physics.spring_theta,
             hub: crate::plant::model::HubCondition::Free,
+            spring_scheme: self.physics.spring_scheme,
         }
     }
 }
