@@ -477,9 +477,9 @@ fn the_stability_check_refuses_the_explicit_springs_and_auto_falls_back() {
 /// either scheme, both shown), RMS of the difference over RMS of the reference, for the explicit
 /// and the implicit springs. Measured: against the explicit reference 4.1e-3 explicit, 1.4e-2
 /// implicit (3.5x); against the implicit one 4.5e-3 and 1.3e-2 (3.0x); the hub angle 3.6e-4 and
-/// 7.7e-4. Less than the 5x the issue expected; what is left of the explicit error is not numerical
-/// damping (below 1e-5 on mode 1, `explicit_springs_add_no_measurable_damping_to_mode_one`), and
-/// where it comes from was not measured. The test asks 2.5x and a hub angle within 1e-3.
+/// 7.7e-4. What is left of the explicit error is not numerical damping (below 1e-5 on mode 1,
+/// `explicit_springs_add_no_measurable_damping_to_mode_one`); where it comes from is not measured.
+/// The test asks 2.5x and a hub angle within 1e-3.
 #[test]
 fn explicit_springs_track_a_fine_reference_better_than_the_implicit_ones() {
     let model = BeamSpec { damping: Damping::FirstModeRatio(0.01), ..BeamSpec::default_device(8) }.build().unwrap();

@@ -43,8 +43,9 @@ _SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 _SHAPING = ("max_command", "max_angle_rad", "tracking_weight", "vibration_weight", "command_weight", "failure_reward")
 
 
-def _entropy_seed():
-    return int(np.random.SeedSequence().generate_state(1, np.uint64)[0])
+def _entropy_seeds(n):
+    """``n`` seeds from the operating system's entropy (each a 64-bit unsigned number)."""
+    return [int(s) for s in np.random.SeedSequence().generate_state(n, np.uint64)]
 
 
 class FlexlinkEnv(gym.Env):
@@ -191,7 +192,7 @@ class FlexlinkVectorEnv(VectorEnv):
     def reset(self, *, seed=None, options=None):
         """Starts every copy's episode; see the class for seeds."""
         if seed is None:
-            seeds = None if getattr(self, "_seeded", False) else [_entropy_seed() + i for i in range(self.num_envs)]
+            seeds = None if getattr(self, "_seeded", False) else _entropy_seeds(self.num_envs)
         elif isinstance(seed, (int, np.integer)):
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:

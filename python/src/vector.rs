@@ -6,14 +6,16 @@
 //! randomised values come from it, so a seed gives the same episodes whatever the other copies do),
 //! and its episode's scenario: the base one, or the base one with the randomised keys drawn afresh
 //! (`base (1 + pct/100 U(-1, 1))`, Monte Carlo's jitter) at each episode. A step sets every copy's
-//! command and runs the copies on a thread pool, the interpreter released, writing the observation,
+//! command and runs the copies on threads that own them ([`crate::lanes`]), the interpreter
+//! released, writing the observation,
 //! reward and flags into flat buffers that become NumPy arrays: nothing per copy passes through
 //! Python.
 
 use std::sync::Arc;
 
-use flexlink::closed_loop::overrides::value_at;
+use flexlink::closed_loop::overrides::{apply, value_at, Override};
 use flexlink::closed_loop::scenario::Loaded;
+use flexlink::closed_loop::sensors::G0;
 use flexlink::closed_loop::sim::{MetricsMode, Observation, Sim as LoopSim};
 use flexlink::io::scenario_file::from_text_without_replay;
 use flexlink::studies::monte_carlo::Jitter;
@@ -28,9 +30,6 @@ use rand_chacha::ChaCha8Rng;
 use crate::lanes::Lanes;
 use crate::scenario::{reference_bounds, Scenario};
 use crate::{run_error, scenario_error, RunError};
-
-/// Standard gravity (m/s^2), the accelerometer's range unit.
-const G0: f64 = 9.80665;
 
 /// The observation's entries, in order; a strain gauge's reading comes last where the scenario has
 /// one.
@@ -116,51 +115,45 @@ struct Randomised {
     base: f64,
 }
 
-/// Where episodes come from: the base scenario (and its table, defaults written out) and the keys
-/// drawn afresh for each.
+/// Where episodes come from: the base scenario (and its text with every default written out, so
+/// that a key of a table the file leaves to its defaults can be set alone) and the keys drawn
+/// afresh for each.
 struct Source {
     base: Arc<Loaded>,
-    table: toml::Table,
+    full_text: String,
     keys: Vec<Randomised>,
 }
 
 /// Starts a copy's next episode: draws, the scenario they make, a run seed, the first sample.
 fn start_episode(src: &Source, c: &mut Copy) -> Result<(), String> {
-    let (base, table, keys) = (&*src.base, &src.table, &src.keys[..]);
+    let keys = &src.keys[..];
     c.draws = keys.iter().map(|k| k.jitter.draw(k.base, &mut c.episodes)).collect();
     c.seed = c.episodes.next_u64();
-    if !keys.is_empty() {
-        let loaded = episode_scenario(base, table, keys, &c.draws).map_err(|e| {
-            let drawn: Vec<String> = keys.iter().zip(&c.draws).map(|(k, v)| format!("{}={v}", k.jitter.key)).collect();
+    let first = if keys.is_empty() {
+        c.sim.reset(Some(c.seed)).map_err(|e| e.to_string())?
+    } else {
+        let overrides: Vec<Override> =
+            keys.iter().zip(&c.draws).map(|(k, v)| Override::number(&k.jitter.key, *v)).collect();
+        let mut loaded = episode_scenario(src, &overrides).map_err(|e| {
+            let drawn: Vec<String> = overrides.iter().map(|o| format!("{}={}", o.key, o.value_text())).collect();
             format!("the randomised scenario ({}) was refused: {e}", drawn.join(", "))
         })?;
+        // The episode's run seed as the scenario's: the new loop starts on it (no reset after).
+        loaded.scenario.seed = c.seed;
         c.sim = LoopSim::new(Arc::new(loaded)).map_err(|e| e.to_string())?;
         c.sim.set_metrics(MetricsMode::Skipped);
-    }
-    let first = c.sim.reset(Some(c.seed)).map_err(|e| e.to_string())?;
+        c.sim.observation().copied()
+    };
     c.last = first.ok_or_else(|| "the scenario ends before its first control sample".to_string())?;
     c.ended = false;
     Ok(())
 }
 
-/// The base scenario, its defaults written out (so that a key of a table the file leaves to its
-/// defaults can be set alone), with `values` set at the randomised keys; its replayed clock and
-/// start kept.
-fn episode_scenario(base: &Loaded, table: &toml::Table, keys: &[Randomised], values: &[f64]) -> Result<Loaded, String> {
-    let mut t = table.clone();
-    for (k, v) in keys.iter().zip(values) {
-        let parts: Vec<&str> = k.jitter.key.split('.').collect();
-        let (last, path) = parts.split_last().ok_or("an empty key")?;
-        let mut at = &mut t;
-        for p in path {
-            at = at
-                .get_mut(*p)
-                .and_then(toml::Value::as_table_mut)
-                .ok_or_else(|| format!("{}: no table {p}", k.jitter.key))?;
-        }
-        at.insert((*last).to_string(), toml::Value::Float(*v));
-    }
-    let text = toml::to_string(&t).map_err(|e| e.to_string())?;
+/// The base scenario, its defaults written out, with `overrides` applied (as `--set` applies them);
+/// its replayed clock and start kept.
+fn episode_scenario(src: &Source, overrides: &[Override]) -> Result<Loaded, String> {
+    let base = &*src.base;
+    let text = apply(&src.full_text, overrides).map_err(|e| e.to_string())?;
     let dir = base.file.parent().unwrap_or(std::path::Path::new("."));
     let mut l = from_text_without_replay(&text, &base.file, dir).map_err(|e| e.to_string())?;
     l.sample_times_secs.clone_from(&base.sample_times_secs);
@@ -230,7 +223,8 @@ fn source(loaded: Arc<Loaded>, randomize: Option<&Bound<'_, PyDict>>) -> PyResul
         };
         keys.push(Randomised { jitter, base });
     }
-    Ok(Source { base: loaded, table, keys })
+    let full_text = toml::to_string(&table).map_err(|e| scenario_error(format!("{}: {e}", loaded.file.display())))?;
+    Ok(Source { base: loaded, full_text, keys })
 }
 
 /// A command to every copy of a share.
