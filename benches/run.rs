@@ -1,7 +1,7 @@
 //! Wall time of whole 10-s closed-loop runs:
 //! - the paper scenario (default model N = 8) on the rapier chain, with and without the MCAP, and on
 //!   the lumped backend, alone, with the MCAP and with the live view (no client, unpaced);
-//! - the hub PD on the default device against N (lumped 1..128, rapier 1..32) and against the loop
+//! - the hub PD on the default device against N (lumped 1..64, rapier 1..32) and against the loop
 //!   rate (300, 1200, 4800 Hz at N = 8);
 //! - the as-run intelligent experiment (rig model N = 16) on the lumped backend, its clock replayed
 //!   from the published log.
@@ -88,7 +88,9 @@ fn pd(n: usize, backend: &str, period_secs: f64) -> Loaded {
 fn against_n(c: &mut Criterion) {
     let mut g = c.benchmark_group("pd_10s_vs_n");
     g.sample_size(10);
-    for n in [1usize, 2, 4, 8, 16, 32, 64, 128] {
+    // To N = 64: at N = 128 the lumped backend refuses the default device (its one coupled block of
+    // 258 states is not diagonalisable to working accuracy; docs/performance.md).
+    for n in [1usize, 2, 4, 8, 16, 32, 64] {
         let l = pd(n, "lumped", 1.0 / 1200.0);
         g.bench_with_input(BenchmarkId::new("lumped", n), &n, |b, _| {
             b.iter(|| run(&l, &mut [], Hooks::default()).unwrap())
