@@ -161,6 +161,40 @@ pub fn power_spectral_density(signal: &[f64], dt_secs: f64) -> (Vec<f64>, Vec<f6
     (f, p.into_iter().map(|v| v * scale).collect())
 }
 
+/// Welch's average of modified periodograms, as `scipy.signal.welch` computes it with its defaults:
+/// segments of `segment` samples (the whole signal if it is shorter) overlapping by half, each
+/// de-meaned and tapered by a periodic Hann window, their one-sided densities averaged (unit squared
+/// per hertz). Returns `(frequencies in Hz, density)` from DC to Nyquist; empty below 2 samples.
+pub fn welch_psd(signal: &[f64], sample_hz: f64, segment: usize) -> (Vec<f64>, Vec<f64>) {
+    let m = segment.min(signal.len());
+    if m < 2 {
+        return (vec![], vec![]);
+    }
+    let step = m - m / 2;
+    let count = (signal.len() - m) / step + 1;
+    let w: Vec<f64> = (0..m).map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / m as f64).cos()).collect();
+    let scale = 1.0 / (sample_hz * w.iter().map(|v| v * v).sum::<f64>());
+    let fft = FftPlanner::<f64>::new().plan_fft_forward(m);
+    let bins = m / 2 + 1;
+    let mut psd = vec![0.0; bins];
+    let mut buf = vec![Complex::new(0.0, 0.0); m];
+    for k in 0..count {
+        let seg = &signal[k * step..k * step + m];
+        let mean = seg.iter().sum::<f64>() / m as f64;
+        for ((b, v), w) in buf.iter_mut().zip(seg).zip(&w) {
+            *b = Complex::new((v - mean) * w, 0.0);
+        }
+        fft.process(&mut buf);
+        for (j, p) in psd.iter_mut().enumerate() {
+            // One-sided: every bin but DC (and Nyquist, for an even segment) counts twice.
+            let twice = j > 0 && !(m.is_multiple_of(2) && j == m / 2);
+            *p += buf[j].norm_sqr() * scale * if twice { 2.0 } else { 1.0 };
+        }
+    }
+    psd.iter_mut().for_each(|p| *p /= count as f64);
+    ((0..bins).map(|j| j as f64 * sample_hz / m as f64).collect(), psd)
+}
+
 /// Fraction of the power of `(f, p)` in each band `[lo, hi)` (Hz).
 pub fn band_fractions(f: &[f64], p: &[f64], bands: &[(f64, f64)]) -> Vec<f64> {
     let total: f64 = p.iter().sum();
@@ -204,6 +238,20 @@ mod tests {
         assert_eq!(f.len(), 2, "{f:?}");
         assert!((f[0] / 6.4 - 1.0).abs() < 1e-4, "{f:?}");
         assert!((f[1] / 21.3 - 1.0).abs() < 1e-4, "{f:?}");
+    }
+
+    #[test]
+    fn welch_density_integrates_to_the_variance_and_peaks_at_the_tone() {
+        // A 13 Hz sine of amplitude 0.5 (variance 0.125) at 1 kHz for 6 s: Welch's density, 2048-sample
+        // segments, sums times its bin width to the variance within the window's leakage, and its
+        // largest bin is the one nearest 13 Hz.
+        let s: Vec<f64> = (0..6000).map(|i| 0.5 * (std::f64::consts::TAU * 13.0 * i as f64 / 1000.0).sin()).collect();
+        let (f, p) = super::welch_psd(&s, 1000.0, 2048);
+        assert_eq!(f.len(), 1025);
+        let var: f64 = p.iter().sum::<f64>() * (f[1] - f[0]);
+        assert!((var / 0.125 - 1.0).abs() < 2e-2, "{var}");
+        let k = (0..p.len()).max_by(|&a, &b| p[a].total_cmp(&p[b])).unwrap();
+        assert!((f[k] - 13.0).abs() <= 0.5 * (f[1] - f[0]), "{}", f[k]);
     }
 
     #[test]

@@ -265,8 +265,9 @@ fn the_costs_see_a_log_through_the_sensor_loops_own_filters() {
     let (_scratch, dir) = common::scratch("cal-sensor-loop");
     let scenario = "paper-as-run-intelligent-two-inertia-facts.toml";
     let heavy = flexlink_log_with(&dir, scenario, "hub_inertia_kgm2 = 1.6198e-4", "hub_inertia_kgm2 = 1.8e-2");
-    let windows =
-        |t: &Target| flexlink::studies::calibrate::assess(t, &[], Span::ALL, 0.5).unwrap().windows_hub_angle_rms_rad;
+    let windows = |t: &Target| {
+        flexlink::studies::calibrate::assess(t, &[], Span::ALL, 0.5, Span::ALL).unwrap().windows_hub_angle_rms_rad
+    };
     let w = windows(&heavy);
     eprintln!("windows at the truth, heavy hub: {w:.5} rad");
     assert!(w < 0.004, "{w}");

@@ -7,6 +7,7 @@ mod common;
 use flexlink::io::staged::Existing;
 use std::path::PathBuf;
 
+use flexlink::closed_loop::metrics::Span;
 use flexlink::closed_loop::run::run;
 use flexlink::closed_loop::run::Hooks;
 use flexlink::io::csv::CsvRecorder;
@@ -171,7 +172,7 @@ fn compare_a_run_with_its_own_log() {
     let (_scratch, d) = common::scratch("plot-cmp");
     let (m, c, _) = run_files(&d);
     let (a, b) = (read_run(&m).unwrap(), read_run(&c).unwrap());
-    let cmp = compare(&a, &b, "mcap", "csv").unwrap();
+    let cmp = compare(&a, &b, "mcap", "csv", Span::ALL).unwrap();
     assert!(cmp.hub_angle_rms_diff_rad < 1e-5, "{}", cmp.hub_angle_rms_diff_rad);
     assert!((cmp.itae_a.unwrap() / cmp.itae_b.unwrap() - 1.0).abs() < 1e-4, "{:?} vs {:?}", cmp.itae_a, cmp.itae_b);
     write(&cmp.figure, &d.join("cmp.svg"), Existing::Refuse).unwrap();
@@ -211,7 +212,7 @@ fn the_comparison_with_the_log_has_a_scale_on_every_axis() {
     run(&l, &mut [&mut csv], Hooks::default()).unwrap();
     csv.finish().unwrap();
     let (a, b) = (read_run(&c).unwrap(), read_run(&root.join("data/paper-logs/results_int.txt")).unwrap());
-    let cmp = compare(&a, &b, "ti", "results_int").unwrap();
+    let cmp = compare(&a, &b, "ti", "results_int", Span { from_secs: 4.0, to_secs: 10.0 }).unwrap();
     let svg = d.join("c.svg");
     let drawn = write(&cmp.figure, &svg, Existing::Refuse).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();

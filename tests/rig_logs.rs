@@ -67,7 +67,8 @@ fn the_shipped_as_run_scenarios_stay_within_their_measured_trace_errors() {
         let mut rec = RunLog::default();
         run(&l, &mut [&mut rec], Hooks::default()).unwrap();
         let logged = read_run(&root().join("data/paper-logs").join(log)).unwrap();
-        let c = flexlink::studies::compare::compare(&rec, &logged, k, log).unwrap();
+        let c = flexlink::studies::compare::compare(&rec, &logged, k, log, flexlink::closed_loop::metrics::Span::ALL)
+            .unwrap();
         assert!(c.hub_angle_rms_diff_rad < rms_max, "{k}: hub angle RMS {} rad", c.hub_angle_rms_diff_rad);
         assert!(
             (c.itae_a.unwrap() / c.itae_b.unwrap() - 1.0).abs() < itae_tol,

@@ -61,7 +61,7 @@ fn the_plant_alone_fits_each_log_within_its_bound() {
         ("intelligent", [0.000396, 0.092587, 0.024868, 0.147814, 0.189096, 0.006352, 3.227054], 0.03),
         ("adaptive", [0.000598, 0.108333, 0.053430, 0.095367, 0.234573, 0.120071, 3.393346], 0.045),
     ] {
-        let f = assess(&target(name), &with(&values), Span::ALL, 0.5).unwrap();
+        let f = assess(&target(name), &with(&values), Span::ALL, 0.5, Span::ALL).unwrap();
         report(name, &f);
         assert!(f.windows_hub_angle_rms_rad <= bound, "{name}: {f:?}");
         assert!(
@@ -88,7 +88,7 @@ fn fitted_on_the_first_six_seconds_the_last_four_are_predicted() {
     let values = [0.000327, 0.105276, 0.027431, 0.162004, 0.216938, 0.124696, 3.435632, -0.030240, 0.007901];
     let span: Span = "6..".parse().unwrap();
     for name in ["intelligent", "adaptive"] {
-        let f = assess(&target(name), &with_offset_restoring(&values), span, 0.5).unwrap();
+        let f = assess(&target(name), &with_offset_restoring(&values), span, 0.5, span).unwrap();
         report(name, &f);
         assert!(f.hub_angle_rms_rad <= 0.02, "{name}: {f:?}");
         assert!((f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0).abs() < 0.1, "{name}: {f:?}");
@@ -102,7 +102,7 @@ fn fitted_on_the_first_six_seconds_the_last_four_are_predicted() {
 #[test]
 fn fitted_on_the_intelligent_log_the_adaptive_run_is_predicted() {
     let values = [0.000396, 0.092587, 0.024868, 0.147814, 0.189096, 0.006352, 3.227054];
-    let f = assess(&target("adaptive"), &with(&values), Span::ALL, 0.5).unwrap();
+    let f = assess(&target("adaptive"), &with(&values), Span::ALL, 0.5, Span::ALL).unwrap();
     report("adaptive, predicted", &f);
     assert!(f.hub_angle_rms_rad <= 0.05 && (f.itae_sim.unwrap() / f.itae_log.unwrap() - 1.0).abs() <= 0.2, "{f:?}");
 }

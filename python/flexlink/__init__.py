@@ -10,7 +10,8 @@ A Rust core (the same code as the ``flexlink`` command line) with a thin layer:
 - ``VecSim(scenario, K)`` steps K copies of it in one call, scored for learning;
 - ``Estimator(scenario)`` gives the controller crate's estimators as the scenario configures them;
 - ``linearize(scenario)`` gives the plant as a linear model, continuous and discretised;
-- ``sweep(...)`` and ``calibrate(...)`` run studies;
+- ``sweep(...)`` and ``calibrate(...)`` run studies; ``chatter(time, u, span)`` measures a
+  command's chatter (a run's metrics carry it over the scenario's ``[metrics]`` span);
 - ``flexlink.gym.FlexlinkEnv`` and ``FlexlinkVectorEnv`` (with ``gymnasium`` installed) are its
   environments.
 
@@ -32,6 +33,7 @@ from ._flexlink import (
     Truth,
     VecSim,
     calibrate,
+    chatter,
     load,
     run,
     sweep,
@@ -53,6 +55,7 @@ __all__ = [
     "Truth",
     "VecSim",
     "calibrate",
+    "chatter",
     "linearize",
     "load",
     "run",

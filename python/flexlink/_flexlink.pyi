@@ -223,6 +223,11 @@ def sweep(
     seed: int = 1,
     jobs: int | None = None,
 ) -> dict[str, np.ndarray]: ...
+def chatter(
+    time: Sequence[float] | npt.NDArray[np.float64],
+    u: Sequence[float] | npt.NDArray[np.float64],
+    span: tuple[float, float] | None = None,
+) -> dict[str, Any] | None: ...
 def calibrate(
     targets: Sequence[tuple[_Path, _Path]],
     fit: Mapping[str, tuple[float, float]],
@@ -237,4 +242,6 @@ def calibrate(
     draws: int = ...,
     set: Mapping[str, Any] | None = None,
     deflection_weight: float = ...,
+    spectral_weight: float = ...,
+    chatter_span: tuple[float, float] | None = None,
 ) -> dict[str, Any]: ...

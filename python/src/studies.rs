@@ -105,7 +105,8 @@ pub fn sweep<'py>(
 #[pyo3(signature = (targets, fit, cost = "windows", window_secs = DEFAULT_WINDOW_SECS, validate = Vec::new(),
     fit_span = None, validate_span = None, starts = Options::default().starts, max_evals = Options::default().max_evals,
     budget_secs = Options::default().budget_secs, draws = Options::default().draws, set = None,
-    deflection_weight = Options::default().deflection_weight))]
+    deflection_weight = Options::default().deflection_weight, spectral_weight = Options::default().spectral_weight,
+    chatter_span = None))]
 pub fn calibrate<'py>(
     py: Python<'py>,
     targets: Vec<(PathBuf, PathBuf)>,
@@ -121,6 +122,8 @@ pub fn calibrate<'py>(
     draws: usize,
     set: Option<&Bound<'py, PyDict>>,
     deflection_weight: f64,
+    spectral_weight: f64,
+    chatter_span: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let fixed = overrides(set)?;
     let load = |(s, l): &(PathBuf, PathBuf)| -> PyResult<Target> {
@@ -151,6 +154,8 @@ pub fn calibrate<'py>(
         validate_span: span(validate_span)?,
         draws,
         deflection_weight,
+        spectral_weight,
+        chatter_span: chatter_span.map(|s| span(Some(s))).transpose()?,
     };
     let interrupt = Interrupt::new();
     let c = interruptible(py, &interrupt, || fit_logs(&targets, &params, &held_out, &options, &interrupt, &|_, _| {}))?
@@ -159,9 +164,42 @@ pub fn calibrate<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// The command's chatter of a record (flexlink's one definition, `closed_loop::metrics::chatter`):
+/// the command `u` at times `time` (s, any clock) held on a 1 kHz grid over `span` (`(from, to)` in
+/// seconds from the first sample; the whole record when `None`), less its 50-ms centred moving mean;
+/// the residual's RMS, its Welch density and the density's peak between 5 and 60 Hz. Returns a dict
+/// (`rms_u`, `peak_hz`, `freq_hz`, `psd`), or `None` where the span holds too few samples.
+#[pyfunction]
+#[pyo3(signature = (time, u, span = None))]
+pub fn chatter<'py>(
+    py: Python<'py>,
+    time: Vec<f64>,
+    u: Vec<f64>,
+    span: Option<(f64, f64)>,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    if time.len() != u.len() {
+        return Err(scenario_error(format!("time has {} samples and u {}: they must match", time.len(), u.len())));
+    }
+    if time.iter().any(|t| !t.is_finite()) || time.windows(2).any(|w| w[1] < w[0]) {
+        return Err(scenario_error("time must be finite and never decrease"));
+    }
+    let span = match span {
+        None => Span::ALL,
+        Some((a, b)) => Span::new(a, b).map_err(scenario_error)?,
+    };
+    let Some(c) = flexlink::closed_loop::metrics::chatter(&time, &u, span) else { return Ok(None) };
+    let d = PyDict::new(py);
+    d.set_item("rms_u", c.rms_u)?;
+    d.set_item("peak_hz", c.peak_hz)?;
+    d.set_item("freq_hz", PyArray1::from_vec(py, c.freq_hz))?;
+    d.set_item("psd", PyArray1::from_vec(py, c.psd))?;
+    Ok(Some(d))
+}
+
 /// Adds the studies to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(chatter, m)?)?;
     Ok(())
 }

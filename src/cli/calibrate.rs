@@ -59,6 +59,15 @@ pub struct CalibrateArgs {
     /// its scenario a strain gauge (1: as the hub angle; 0: the hub alone, the gauge only validates).
     #[arg(long, default_value_t = Options::default().deflection_weight)]
     pub deflection_weight: f64,
+    /// The weight of the spectral term in the closed-loop costs: the RMS log-ratio of the
+    /// simulated and logged command-chatter spectra over 5-60 Hz plus their peaks' relative
+    /// difference (docs/calibration.md); 0 leaves it out.
+    #[arg(long, default_value_t = Options::default().spectral_weight)]
+    pub spectral_weight: f64,
+    /// The part of each log the spectral term and the reported chatter compare, FROM..TO (e.g.
+    /// 4..10); the fit span (the validation span for held-out logs) by default.
+    #[arg(long, value_name = "FROM..TO")]
+    pub chatter_span: Option<Span>,
     /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.
     /// physics.backend=lumped (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
@@ -151,13 +160,15 @@ pub(super) fn calibrate_cmd(a: &CalibrateArgs, s: &super::Session) -> Result<()>
         validate_span: a.validate_span.unwrap_or(Span::ALL),
         draws: a.draws,
         deflection_weight: a.deflection_weight,
+        spectral_weight: a.spectral_weight,
+        chatter_span: a.chatter_span,
     };
     let progress = Progress::new("calibrate", s.verbosity);
     let budget = options.max_evals.max(1) as f64;
     let tick = |n: usize, c: f64| {
         progress.update(n as f64 / budget, Milestone::No, || format!("{n} evaluations, cost {c:.5}"));
     };
-    options.check().context("--budget-secs, --deflection-weight")?;
+    options.check().context("--budget-secs, --deflection-weight, --spectral-weight")?;
     let c = calibrate(&targets, fit, &held_out, &options, interrupt, &tick)?;
     progress.finish();
     if a.json {
@@ -209,9 +220,21 @@ fn fit_line(name: &str, f: &TargetFit) -> String {
         _ => "no ITAE (the log has no reference)".to_string(),
     };
     let deflection = f.deflection_rms_rad.map_or(String::new(), |d| format!(", link deflection RMS {d:.5} rad"));
+    let chatter = match (f.chatter_rms_sim, f.chatter_rms_log, f.chatter_peak_hz_sim, f.chatter_peak_hz_log) {
+        (Some(rs), Some(rl), Some(ps), Some(pl)) => {
+            let to = if f.chatter_to_secs.is_finite() { format!("{:.1}", f.chatter_to_secs) } else { "end".into() };
+            format!(
+                "; chatter over {:.1}-{to} s: {rs:.3} vs {rl:.3} u RMS ({:+.0}%), peak {ps:.2} vs {pl:.2} Hz ({:+.1}%)",
+                f.chatter_from_secs,
+                100.0 * (rs / rl - 1.0),
+                100.0 * (ps / pl - 1.0)
+            )
+        }
+        _ => String::new(),
+    };
     format!(
         "  {name} {}: {:.1}-{:.1} s: hub angle RMS {:.4} rad closed loop ({:.4} rad plant alone, in windows){deflection}, \
-         {itae}",
+         {itae}{chatter}",
         f.log, f.from_secs, f.to_secs, f.hub_angle_rms_rad, f.windows_hub_angle_rms_rad,
     )
 }

@@ -156,7 +156,8 @@ pub(super) fn run_scenario(a: &RunArgs, s: &Session) -> Result<()> {
     // Compared before anything is committed: a failure here too leaves no output.
     let against = match (&loaded.replayed_log, &outputs.record) {
         (Some((path, log)), Some(record)) => {
-            Some((path.clone(), compare(record, log, &file, &path.display().to_string())?))
+            let span = loaded.scenario.metrics.chatter_span();
+            Some((path.clone(), compare(record, log, &file, &path.display().to_string(), span)?))
         }
         _ => None,
     };
@@ -225,7 +226,9 @@ fn summary_json(s: &Summary, against: Option<&(PathBuf, Comparison)>, pil: Optio
         obj.insert(
             "against_log".into(),
             serde_json::json!({"log": path.display().to_string(), "hub_angle_rms_diff_rad": c.hub_angle_rms_diff_rad,
-                "itae_run": c.itae_a, "itae_log": c.itae_b}),
+                "itae_run": c.itae_a, "itae_log": c.itae_b,
+                "chatter_rms_u_log": c.chatter_b.as_ref().map(|c| c.rms_u),
+                "chatter_peak_hz_log": c.chatter_b.as_ref().map(|c| c.peak_hz)}),
         );
     }
     Ok(v.to_string())
@@ -258,13 +261,27 @@ fn print_summary(
         1e3 * s.tip_deflection_rms_m,
         s.tip_accel_rms_mps2
     )?;
+    if s.chatter_rms_u.is_finite() {
+        let m = &sc.metrics;
+        let to = m.chatter_to_secs.map_or("the end".to_string(), |t| format!("{t} s"));
+        outln!(
+            "  command chatter {:.3} u RMS, peak {:.2} Hz (from {} s to {to})",
+            s.chatter_rms_u,
+            s.chatter_peak_hz,
+            m.chatter_from_secs
+        )?;
+    }
     if let Some((path, c)) = against {
+        let chat = c
+            .chatter_b
+            .as_ref()
+            .map_or(String::new(), |c| format!("; the log's chatter {:.3} u RMS, peak {:.2} Hz", c.rms_u, c.peak_hz));
         let itae = match (c.itae_a, c.itae_b) {
             (Some(a), Some(b)) => format!("; ITAE {a:.3} here, {b:.3} logged ({:+.1}%)", 100.0 * (a / b - 1.0)),
             _ => String::new(),
         };
         outln!(
-            "  against the logged run {}: hub angle RMS difference {:.4} rad{itae}",
+            "  against the logged run {}: hub angle RMS difference {:.4} rad{itae}{chat}",
             path.display(),
             c.hub_angle_rms_diff_rad,
         )?;

@@ -354,7 +354,7 @@ impl State {
             u_applied,
             external_nm: 0.0,
             last_act: ActuatorOutput::default(),
-            metrics: Metrics::default(),
+            metrics: Metrics::with_chatter_span(sc.metrics.chatter_span()),
             metrics_mode: MetricsMode::Kept,
             dt_max_ns: secs_to_ns(dt_max).max(1),
             reach_m: (model.tip_m[0].powi(2) + model.tip_m[1].powi(2)).sqrt(),

@@ -5,7 +5,7 @@
 
 use super::{Scenario, ScenarioError};
 use crate::plant::chain::ChainParams;
-use crate::plant::range::{at_least, at_most, positive, OutOfRange};
+use crate::plant::range::{at_least, at_most, nonneg, positive, OutOfRange};
 
 /// The scenario error for `key` of `file`.
 pub(crate) fn invalid(file: &str, key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
@@ -40,6 +40,13 @@ impl Scenario {
         self.log.validate().map_err(|e| e.below("log"))?;
         positive("output.scene_hz", self.output.scene_hz)?;
         at_most("output.scene_hz", self.output.scene_hz, 1e3, "Hz")?;
+        nonneg("metrics.chatter_from_secs", self.metrics.chatter_from_secs)?;
+        if let Some(to) = self.metrics.chatter_to_secs {
+            if to.is_nan() || to <= self.metrics.chatter_from_secs {
+                let reason = format!("must be above metrics.chatter_from_secs ({})", self.metrics.chatter_from_secs);
+                return Err(OutOfRange::new("metrics.chatter_to_secs", reason));
+            }
+        }
         self.check_work()
     }
 

@@ -108,6 +108,26 @@ impl Default for OutputParams {
     }
 }
 
+/// How the run's metrics are taken (docs/scenarios.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsParams {
+    /// Start of the span the command's chatter is measured over (s from the first sample).
+    /// (default: `0`)
+    pub chatter_from_secs: f64,
+    /// End of that span (s from the first sample). (default: the run's end)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chatter_to_secs: Option<f64>,
+}
+
+impl MetricsParams {
+    /// The chatter's span.
+    pub fn chatter_span(&self) -> crate::closed_loop::metrics::Span {
+        let to_secs = self.chatter_to_secs.unwrap_or(f64::INFINITY);
+        crate::closed_loop::metrics::Span { from_secs: self.chatter_from_secs, to_secs }
+    }
+}
+
 /// Bounds on the work a scenario may ask for, checked before a run starts.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -169,6 +189,9 @@ pub struct Scenario {
     /// Output options.
     #[serde(default)]
     pub output: OutputParams,
+    /// How the metrics are taken.
+    #[serde(default)]
+    pub metrics: MetricsParams,
     /// Bounds on the work the run may take.
     #[serde(default)]
     pub limits: LimitParams,

@@ -6,7 +6,7 @@ use crate::closed_loop::overrides::ELEMENTS_KEY;
 use crate::io::error::{IoError, Result};
 
 use super::{Axis, Figure, Mark, Panel, Scale, Style, Trace, Width};
-use crate::closed_loop::metrics::{metric, COLUMNS};
+use crate::closed_loop::metrics::{metric, Chatter, COLUMNS};
 use crate::closed_loop::runlog::{RunLog, TipAccel};
 
 fn trace(name: &str, x: &[f64], y: &[f64]) -> Trace {
@@ -234,9 +234,40 @@ pub fn histogram_figure(csv: &str, name: &str, bins: usize, marks: &[Mark]) -> R
     Ok(Figure { panels: vec![panel], columns: 1, width: Width::Single })
 }
 
+/// The command's chatter spectra of two runs ([`crate::closed_loop::metrics::chatter`]), 2-100 Hz
+/// on logarithmic axes, each run's peak marked and named with its RMS in the legend: the panel
+/// [`comparison_figure`] ends with.
+pub fn chatter_panel(a: Option<&Chatter>, b: Option<&Chatter>, name_a: &str, name_b: &str) -> Panel {
+    let mut traces = Vec::new();
+    let mut marks = Vec::new();
+    for (c, name, colour) in [(a, name_a, 0), (b, name_b, 1)] {
+        let Some(c) = c else { continue };
+        let keep: Vec<usize> = (0..c.freq_hz.len()).filter(|&k| (2.0..=100.0).contains(&c.freq_hz[k])).collect();
+        let pick = |v: &[f64]| keep.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+        let legend = format!("{name}: peak {:.1} Hz, RMS {:.3} u", c.peak_hz, c.rms_u);
+        traces.push(coloured(&legend, &pick(&c.freq_hz), &pick(&c.psd), colour));
+        marks.push(Mark { x: c.peak_hz, label: String::new() });
+    }
+    Panel {
+        title: "command chatter spectrum".into(),
+        x: Axis { label: "frequency (Hz)".into(), scale: Scale::Log10 },
+        y: Axis { label: "density (u²/Hz)".into(), scale: Scale::Log10 },
+        traces,
+        marks,
+    }
+}
+
 /// Two runs on shared axes: hub angles (A's reference too), their difference `diff` at times
-/// `diff_t`, and both commands. `name_a`, `name_b` are short (a file's stem).
-pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, diff_t: &[f64], diff: &[f64]) -> Figure {
+/// `diff_t`, both commands, and, where `chatter` holds a spectrum, the commands' chatter spectra.
+/// `name_a`, `name_b` are short (a file's stem).
+pub fn comparison_figure(
+    a: &RunLog,
+    b: &RunLog,
+    names: (&str, &str),
+    diff: (&[f64], &[f64]),
+    chatter: (Option<&Chatter>, Option<&Chatter>),
+) -> Figure {
+    let ((name_a, name_b), (diff_t, diff)) = (names, diff);
     // One colour per run across every panel: A, B, the reference; the difference solid and heavier,
     // as legible as the traces above it.
     let (ca, cb, cref, cdiff) = (0, 1, 6, 4);
@@ -265,7 +296,12 @@ pub fn comparison_figure(a: &RunLog, b: &RunLog, name_a: &str, name_b: &str, dif
                 "command (u)",
                 vec![coloured(name_a, &a.time_s, &a.command_u, ca), coloured(name_b, &b.time_s, &b.command_u, cb)],
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            (chatter.0.is_some() || chatter.1.is_some()).then(|| chatter_panel(chatter.0, chatter.1, name_a, name_b)),
+        )
+        .collect(),
         columns: 1,
         width: Width::Double,
     }

@@ -7,7 +7,9 @@ use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference
 
 use super::law::law_commands;
 use super::rig_filter::{AngleFilter, RigFilter};
+use super::search::Options;
 use super::target::{in_span, windows, Span, Target};
+use crate::closed_loop::metrics::{chatter, CHATTER_BAND_HZ};
 use crate::closed_loop::overrides::Override;
 use crate::closed_loop::run::{run, run_with, Hooks};
 use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
@@ -269,24 +271,53 @@ pub(super) fn closed_loop_error(t: &Target, sim: &Traces, span: Span, deflection
     rms_diff(&a, &la) / spread(&la) + rms_diff(&s, &ls) / spread(&ls) + link
 }
 
-/// The cost of one target with the overrides over `span`.
-pub(super) fn target_cost(
-    t: &Target,
-    o: &[Override],
-    cost: CostKind,
-    span: Span,
-    deflection_weight: f64,
-) -> Result<f64> {
+/// The spectral term of the closed-loop cost: how far the simulated command's chatter spectrum is
+/// from the logged one over `span` ([`crate::closed_loop::metrics::chatter`], each on the log's own
+/// clock). The RMS over the bins from 5 to 60 Hz of the natural logarithm of the densities' ratio,
+/// plus the peak frequencies' relative difference `|f_sim / f_log - 1|`. A simulation without
+/// chatter (its density below a millionth of the log's mean in the band) counts as that floor.
+/// `None` where the log's span is too short to have a spectrum.
+pub fn spectral_error(t: &Target, sim_u: &[f64], span: Span) -> Option<f64> {
+    let log = t.log_chatter(span)?;
+    let n = sim_u.len().min(t.log.len());
+    let Some(sim) = chatter(&t.log.time_s[..n], &sim_u[..n], span) else { return Some(f64::INFINITY) };
+    let band: Vec<usize> = (0..log.psd.len().min(sim.psd.len()))
+        .filter(|&k| log.freq_hz[k] >= CHATTER_BAND_HZ.0 && log.freq_hz[k] <= CHATTER_BAND_HZ.1)
+        .collect();
+    if band.is_empty() || sim.freq_hz.len() != log.freq_hz.len() {
+        return Some(f64::INFINITY);
+    }
+    let floor = 1e-6 * band.iter().map(|&k| log.psd[k]).sum::<f64>() / band.len() as f64;
+    let ms = band.iter().map(|&k| ((sim.psd[k] + floor) / (log.psd[k] + floor)).ln().powi(2)).sum::<f64>()
+        / band.len() as f64;
+    Some(ms.sqrt() + (sim.peak_hz / log.peak_hz - 1.0).abs())
+}
+
+/// The cost of one target with the overrides, as `options` ask: its cost over the fit span, the
+/// deflection's weight, and the spectral term's weight over the chatter span.
+pub(super) fn target_cost(t: &Target, o: &[Override], options: &Options) -> Result<f64> {
+    let (cost, span, deflection_weight) = (options.cost, options.fit_span, options.deflection_weight);
+    let spectral = |sim: &Traces| -> f64 {
+        if options.spectral_weight > 0.0 {
+            let span = options.chatter_span.unwrap_or(span);
+            options.spectral_weight * spectral_error(t, &sim.u, span).unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    };
     Ok(match cost {
         CostKind::Windows(secs) => {
             let (s, l) = simulate_windows(t, o, span, secs)?;
             rms_diff(&s, &l)
         }
-        CostKind::ClosedLoop => closed_loop_error(t, &simulate(t, o)?, span, deflection_weight),
+        CostKind::ClosedLoop => {
+            let sim = simulate(t, o)?;
+            closed_loop_error(t, &sim, span, deflection_weight) + spectral(&sim)
+        }
         CostKind::Both(secs) => {
             let sim = simulate(t, o)?;
             let (s, l) = simulate_windows(t, o, span, secs)?;
-            closed_loop_error(t, &sim, span, deflection_weight) + rms_diff(&s, &l) / spread(&l)
+            closed_loop_error(t, &sim, span, deflection_weight) + rms_diff(&s, &l) / spread(&l) + spectral(&sim)
         }
         CostKind::Law => {
             let u = law_commands(t, o)?;

@@ -194,9 +194,13 @@ pub fn calibrate(
         CostKind::Windows(s) | CostKind::Both(s) => s,
         CostKind::ClosedLoop | CostKind::Law => DEFAULT_WINDOW_SECS,
     };
-    let fits = targets.par_iter().map(|t| assess(t, &o, options.fit_span, window)).collect::<Result<Vec<_>>>()?;
-    let validations =
-        held_out.par_iter().map(|t| assess(t, &o, options.validate_span, window)).collect::<Result<Vec<_>>>()?;
+    let scored = |ts: &[Target], span: Span| {
+        ts.par_iter()
+            .map(|t| assess(t, &o, span, window, options.chatter_span.unwrap_or(span)))
+            .collect::<Result<Vec<_>>>()
+    };
+    let fits: Vec<_> = scored(targets, options.fit_span)?;
+    let validations: Vec<_> = scored(held_out, options.validate_span)?;
     let spreads = held_out
         .iter()
         .map(|t| uncertainty_spread(t, fit, &best, &curvature, options.draws, options.validate_span))

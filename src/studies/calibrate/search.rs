@@ -35,6 +35,11 @@ pub struct Options {
     /// deflection and its scenario a strain gauge: 1 weighs it as the hub angle, 0 fits the hub
     /// alone (and the gauge only validates).
     pub deflection_weight: f64,
+    /// The weight of the spectral term ([`super::costs::spectral_error`]) in the closed-loop costs
+    /// (`closed-loop`, `both`): 0 leaves it out.
+    pub spectral_weight: f64,
+    /// The part of each fitted log the spectral term compares; the fit span when `None`.
+    pub chatter_span: Option<Span>,
 }
 
 impl Default for Options {
@@ -48,6 +53,8 @@ impl Default for Options {
             validate_span: Span::ALL,
             draws: 32,
             deflection_weight: 1.0,
+            spectral_weight: 0.0,
+            chatter_span: None,
         }
     }
 }
@@ -69,6 +76,23 @@ impl Options {
             return Err(StudyError::Value {
                 option: "deflection_weight",
                 value: self.deflection_weight.to_string(),
+                reason,
+            });
+        }
+        if !(self.spectral_weight.is_finite() && self.spectral_weight >= 0.0) {
+            let reason = "must be a number >= 0".into();
+            return Err(StudyError::Value {
+                option: "spectral_weight",
+                value: self.spectral_weight.to_string(),
+                reason,
+            });
+        }
+        if self.spectral_weight > 0.0 && !matches!(self.cost, CostKind::ClosedLoop | CostKind::Both(_)) {
+            let reason =
+                "the spectral term compares the closed loop's command: use the closed-loop or both cost".into();
+            return Err(StudyError::Value {
+                option: "spectral_weight",
+                value: self.spectral_weight.to_string(),
                 reason,
             });
         }
@@ -117,7 +141,7 @@ impl Problem<'_> {
             .targets
             .par_iter()
             .map(|t| {
-                match target_cost(t, &o, self.options.cost, self.options.fit_span, self.options.deflection_weight) {
+                match target_cost(t, &o, &self.options) {
                     Ok(e) if e.is_finite() => e,
                     // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
                     _ => 1e3,

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::derivatives::{local_derivatives, local_slope_curvature};
 use super::rig_filter::RigFilter;
+use crate::closed_loop::metrics::{chatter, Chatter};
 use crate::closed_loop::overrides::{apply, Override};
 use crate::closed_loop::runlog::RunLog;
 use crate::closed_loop::scenario::Loaded;
@@ -64,14 +65,7 @@ impl FitParam {
     }
 }
 
-/// A time range of a log, in its own seconds from its first sample: `FROM..TO`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Span {
-    /// Start (s).
-    pub from_secs: f64,
-    /// End (s).
-    pub to_secs: f64,
-}
+pub use crate::closed_loop::metrics::Span;
 
 impl std::str::FromStr for Span {
     type Err = StudyError;
@@ -100,15 +94,10 @@ impl Span {
         }
         Ok(Span { from_secs, to_secs })
     }
-
-    /// The whole log.
-    pub const ALL: Span = Span { from_secs: 0.0, to_secs: f64::INFINITY };
-
-    /// Whether a time from the log's start lies in the span.
-    pub fn contains(&self, t_from_start: f64) -> bool {
-        t_from_start >= self.from_secs && t_from_start < self.to_secs
-    }
 }
+
+/// A log's chatter over a span, shared by the evaluations that compare with it.
+type LogChatter = Option<std::sync::Arc<Chatter>>;
 
 /// One logged experiment and the scenario that describes it.
 #[derive(Clone, Debug)]
@@ -128,6 +117,8 @@ pub struct Target {
     /// The logged angle's second and third derivatives at every sample, from the log alone
     /// (formed on first use, then shared by every evaluation of the windows cost).
     angle_derivatives: std::sync::OnceLock<Vec<(f64, f64)>>,
+    /// The log's command chatter over the span last asked for (formed on first use).
+    log_chatter: std::sync::Arc<std::sync::Mutex<Option<(Span, LogChatter)>>>,
 }
 
 impl Target {
@@ -144,6 +135,7 @@ impl Target {
             fixed: Vec::new(),
             angle_times: std::sync::OnceLock::new(),
             angle_derivatives: std::sync::OnceLock::new(),
+            log_chatter: std::sync::Arc::default(),
         })
     }
 
@@ -153,6 +145,20 @@ impl Target {
         let dir = self.scenario.parent().unwrap_or(Path::new("."));
         // The fit replays the target's log itself: the scenario's own replay_log is not read again.
         Ok(from_text_without_replay(&text, &self.scenario, dir)?)
+    }
+
+    /// The log's command chatter over `span` (`None` where the span is too short), computed once
+    /// per span.
+    pub fn log_chatter(&self, span: Span) -> Option<std::sync::Arc<Chatter>> {
+        let mut cache = self.log_chatter.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        match &*cache {
+            Some((s, c)) if *s == span => c.clone(),
+            _ => {
+                let c = chatter(&self.log.time_s, &self.log.command_u, span).map(std::sync::Arc::new);
+                *cache = Some((span, c.clone()));
+                c
+            }
+        }
     }
 
     /// The log's first sample time (s).

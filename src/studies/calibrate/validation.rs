@@ -7,10 +7,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use super::costs::{rms_diff, simulate, simulate_windows, Traces};
+use super::costs::{rms_diff, simulate, simulate_windows, spectral_error, Traces};
 use super::identifiability::Curvature;
 use super::search::overrides;
 use super::target::{in_span, FitParam, Span, Target};
+use crate::closed_loop::metrics::chatter;
 use crate::closed_loop::overrides::Override;
 use crate::closed_loop::runlog::RunLog;
 
@@ -37,6 +38,20 @@ pub struct TargetFit {
     pub itae_sim: Option<f64>,
     /// ITAE of the log.
     pub itae_log: Option<f64>,
+    /// The closed loop's command chatter over the chatter span: RMS (`None` where too short).
+    pub chatter_rms_sim: Option<f64>,
+    /// The log's.
+    pub chatter_rms_log: Option<f64>,
+    /// The closed loop's chatter peak (Hz).
+    pub chatter_peak_hz_sim: Option<f64>,
+    /// The log's.
+    pub chatter_peak_hz_log: Option<f64>,
+    /// The spectral term ([`super::costs::spectral_error`]) of the closed loop against the log.
+    pub spectral_error: Option<f64>,
+    /// The chatter span (s from the log's start; its end may be infinite: the log's end).
+    pub chatter_from_secs: f64,
+    /// Its end.
+    pub chatter_to_secs: f64,
     /// The part of the log compared.
     pub from_secs: f64,
     /// End of the part compared.
@@ -83,8 +98,15 @@ fn span_run(t: &Target, idx: &[usize], theta: &[f64]) -> RunLog {
     }
 }
 
-/// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows.
-pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) -> Result<TargetFit> {
+/// How target `t` fits with `overrides` over `span`: closed loop, and the plant alone in windows;
+/// the command's chatter over `chatter_span`.
+pub fn assess(
+    t: &Target,
+    overrides: &[Override],
+    span: Span,
+    window_secs: f64,
+    chatter_span: Span,
+) -> Result<TargetFit> {
     let sim = simulate(t, overrides)?;
     let (a, u) = (&sim.angle, &sim.u);
     let idx = span_samples(t, span, a.len());
@@ -93,7 +115,17 @@ pub fn assess(t: &Target, overrides: &[Override], span: Span, window_secs: f64) 
     let sub = |theta: &[f64]| span_run(t, &idx, theta);
     let t0 = t.t0();
     let last = idx.last().map_or(0.0, |&i| t.log.time_s[i] - t0);
+    let n = u.len().min(t.log.len());
+    let sim_chatter = chatter(&t.log.time_s[..n], &u[..n], chatter_span);
+    let log_chatter = t.log_chatter(chatter_span);
     Ok(TargetFit {
+        chatter_rms_sim: sim_chatter.as_ref().map(|c| c.rms_u),
+        chatter_rms_log: log_chatter.as_ref().map(|c| c.rms_u),
+        chatter_peak_hz_sim: sim_chatter.as_ref().map(|c| c.peak_hz),
+        chatter_peak_hz_log: log_chatter.as_ref().map(|c| c.peak_hz),
+        spectral_error: spectral_error(t, u, chatter_span).filter(|e| e.is_finite()),
+        chatter_from_secs: chatter_span.from_secs,
+        chatter_to_secs: chatter_span.to_secs,
         log: t.log_file.display().to_string(),
         hub_angle_rms_rad: rms_diff(&pick(a), &pick(&t.log.hub_angle_rad)),
         u_rms: rms_diff(&pick(u), &pick(&t.log.command_u)),
@@ -228,14 +260,14 @@ mod tests {
         };
         let span = Span::new(6.0, f64::INFINITY).unwrap();
         let o = overrides(&fit, &best);
-        let on_span = assess(&t, &o, span, DEFAULT_WINDOW_SECS).unwrap();
+        let on_span = assess(&t, &o, span, DEFAULT_WINDOW_SECS, span).unwrap();
         let s = uncertainty_spread(&t, &fit, &best, &c, 3, span).unwrap();
         assert_eq!(s.draws, 3);
         assert_eq!(s.itae_p10, on_span.itae_sim);
         assert_eq!(s.itae_p90, on_span.itae_sim);
         assert_eq!(s.hub_angle_rms_p50_rad, on_span.hub_angle_rms_rad);
         // The whole log's ITAE is another number: the one the draws were scored on before.
-        let whole = assess(&t, &o, Span::ALL, DEFAULT_WINDOW_SECS).unwrap();
+        let whole = assess(&t, &o, Span::ALL, DEFAULT_WINDOW_SECS, Span::ALL).unwrap();
         let (a, b) = (on_span.itae_sim.unwrap(), whole.itae_sim.unwrap());
         assert!((a / b - 1.0).abs() > 0.2, "span {a}, whole {b}");
         // Held against the span's logged ITAE too.
