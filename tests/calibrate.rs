@@ -278,3 +278,68 @@ fn the_costs_see_a_log_through_the_sensor_loops_own_filters() {
     let refused = law_commands(&light, &[]).unwrap_err().to_string();
     assert!(refused.contains("truth.toml") && refused.contains("sensor loop"), "{refused}");
 }
+
+/// The spectral term recovers a hub inertia the time-domain cost alone does not. The truth: the
+/// shipped two-inertia rig (`paper-as-run-intelligent-two-inertia.toml`, the real log's clock,
+/// noise on) with a hub 7.5x heavier (8e-4 kg m^2), a 6-ms drive lag, and an amplifier offset of
+/// +0.15 u where the fitted scenario keeps its -0.06 u: a model error the fit cannot take up, as on
+/// a real rig. Fitted closed loop from the same box, the hub inertia, the drive's gain, damping
+/// and lag free: the time-domain cost alone ends at a hub 5-10x too light whose loop chatters near
+/// 30 Hz (the log: 15 Hz); with the spectral term over 4-10 s the hub inertia and the lag come
+/// back within 10% and the chatter's peak within 3%.
+#[test]
+fn the_spectral_term_recovers_a_hub_inertia_the_time_domain_cost_does_not() {
+    let (_scratch, dir) = common::scratch("cal-spectral");
+    let root = common::root();
+    let shipped = root.join("scenarios/paper-as-run-intelligent-two-inertia.toml");
+    let text = std::fs::read_to_string(&shipped).unwrap().replace("../", &format!("{}/", root.display()));
+    let fitted = dir.join("fitted.toml");
+    std::fs::write(&fitted, &text).unwrap();
+    let o = |k: &str, v: &str| flexlink::closed_loop::overrides::Override::parse(&format!("{k}={v}")).unwrap();
+    let truth = [
+        o("model.beam.hub_inertia_kgm2", "8e-4"),
+        o("actuator.drive.lag_secs", "6e-3"),
+        o("actuator.offset_u", "0.15"),
+        o("seed", "7"),
+    ];
+    let loaded = flexlink::io::scenario_file::load_with(&fitted, &truth).unwrap();
+    let log = dir.join("made.csv");
+    let mut csv = CsvRecorder::create(&log, Existing::Replace).unwrap();
+    run(&loaded, &mut [&mut csv], Hooks::default()).unwrap();
+    csv.finish().unwrap();
+    let fit = vec![
+        "model.beam.hub_inertia_kgm2=0.5e-4..2e-3".parse::<FitParam>().unwrap(),
+        "actuator.drive.gain_nm_per_u=0.05..0.14".parse::<FitParam>().unwrap(),
+        "actuator.drive.damping_nms_per_rad=0.01..0.04".parse::<FitParam>().unwrap(),
+        "actuator.drive.lag_secs=1e-3..1e-2".parse::<FitParam>().unwrap(),
+    ];
+    let span = Span { from_secs: 4.0, to_secs: 10.0 };
+    let fit_with = |spectral_weight: f64| {
+        let options = Options {
+            cost: CostKind::ClosedLoop,
+            draws: 0,
+            spectral_weight,
+            chatter_span: Some(span),
+            ..Options::default()
+        };
+        let target = Target::load(&fitted, &log).unwrap();
+        calibrate(&[target], &fit, &[], &options, &Default::default(), &|_, _| {}).unwrap()
+    };
+    let report = |name: &str, c: &flexlink::studies::calibrate::Calibration| {
+        let f = &c.targets[0];
+        eprintln!(
+            "{name}: J_h {:.3e}, lag {:.2} ms; chatter peak {:.2} Hz (log {:.2})",
+            c.params[0].value,
+            1e3 * c.params[3].value,
+            f.chatter_peak_hz_sim.unwrap(),
+            f.chatter_peak_hz_log.unwrap()
+        );
+        (c.params[0].value, c.params[3].value, f.chatter_peak_hz_sim.unwrap() / f.chatter_peak_hz_log.unwrap())
+    };
+    let (j_time, _, _) = report("time domain alone", &fit_with(0.0));
+    let (j, lag, peak) = report("with the spectral term", &fit_with(1.0));
+    assert!(j_time < 8e-4 / 3.0, "time domain alone: J_h = {j_time}");
+    assert!((j / 8e-4 - 1.0).abs() < 0.1, "with the spectral term: J_h = {j}");
+    assert!((lag / 6e-3 - 1.0).abs() < 0.1, "with the spectral term: lag = {lag}");
+    assert!((peak - 1.0).abs() < 0.03, "with the spectral term: peak ratio {peak}");
+}

@@ -29,8 +29,67 @@ const RECIPES: &[Recipe] = &[
         figure: "paper-as-run-intelligent.png",
         commands: &[
             &["run", "scenarios/paper-as-run-intelligent.toml", "--out", "{tmp}/simulated.mcap", "--quiet"],
-            &["compare", "{tmp}/simulated.mcap", "data/paper-logs/results_int.txt", "--out", "{out}"],
+            &[
+                "compare",
+                "{tmp}/simulated.mcap",
+                "data/paper-logs/results_int.txt",
+                "--span",
+                "4..10",
+                "--out",
+                "{out}",
+            ],
         ],
+    },
+    // The command's chatter of the heavy-hub rig against the intelligent log, with their spectra.
+    Recipe {
+        figure: "rig-chatter-heavy-hub.png",
+        commands: &[
+            &["run", "scenarios/paper-as-run-intelligent-heavy-hub.toml", "--out", "{tmp}/heavy-hub.mcap", "--quiet"],
+            &[
+                "compare",
+                "{tmp}/heavy-hub.mcap",
+                "data/paper-logs/results_int.txt",
+                "--span",
+                "4..10",
+                "--out",
+                "{out}",
+            ],
+        ],
+    },
+    // The same for the two-inertia rig's light hub.
+    Recipe {
+        figure: "rig-chatter-two-inertia.png",
+        commands: &[
+            &[
+                "run",
+                "scenarios/paper-as-run-intelligent-two-inertia.toml",
+                "--out",
+                "{tmp}/two-inertia.mcap",
+                "--quiet",
+            ],
+            &[
+                "compare",
+                "{tmp}/two-inertia.mcap",
+                "data/paper-logs/results_int.txt",
+                "--span",
+                "4..10",
+                "--out",
+                "{out}",
+            ],
+        ],
+    },
+    // The loop broken at the command for the light and the heavy hub, the log's chatter marked.
+    Recipe {
+        figure: "rig-loop-bode.png",
+        commands: &[&[
+            "bode",
+            "scenarios/paper-as-run-intelligent-two-inertia.toml",
+            "scenarios/paper-as-run-intelligent-heavy-hub.toml",
+            "--mark",
+            "13.11=log 13.1 Hz",
+            "--out",
+            "{out}",
+        ]],
     },
     // How many elements matter: the elements study's table (docs/figures/elements-study.csv, made
     // by the sweep docs/studies.md gives).

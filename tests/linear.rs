@@ -179,3 +179,72 @@ fn a_restoring_torque_makes_the_hub_a_pendulum_and_balances_the_drive() {
     let got = last.unwrap();
     assert!((got - want).abs() < 1e-6, "{got} vs {want}");
 }
+
+/// The loop's response measures the controller on its own clock: a proportional hub law through
+/// the front end's first-order angle filter (`hub_filter_secs = 20 ms`, stepped exactly every
+/// 1 ms; at the default 1/1200 s the loop's whole-microsecond timestamps would jitter its step) gives `-kp a / (1 - (1 - a) e^(-jwT))`, `a = 1 - e^(-T/tau)`, at every frequency, and
+/// nothing from the accelerometer it does not read.
+#[test]
+fn the_loop_response_measures_a_filtered_proportional_law_exactly() {
+    use flexlink::closed_loop::loop_response::loop_response;
+    use nalgebra::Complex;
+    let text = r#"
+[model]
+beam = {}
+elements = 4
+[physics]
+backend = "lumped"
+[controller]
+kind = "pid"
+kp = 6.0
+kd = 0.0
+ki = 0.0
+[controller.estimator]
+hub_filter_secs = 0.02
+[timing]
+period_secs = 1e-3
+"#;
+    let loaded = from_text(text, Path::new("pid.toml"), Path::new(".")).unwrap();
+    let r = loop_response(&loaded, &[2.0, 13.0, 60.0, 200.0]).unwrap();
+    let (t, tau) = (1e-3_f64, 0.02_f64);
+    let a = 1.0 - (-t / tau).exp();
+    for p in &r.points {
+        let z1 = Complex::from_polar(1.0, -std::f64::consts::TAU * p.freq_hz * t);
+        let want = -6.0 * a / (Complex::new(1.0, 0.0) - z1 * (1.0 - a));
+        assert!((p.law_angle - want).norm() < 1e-9 * want.norm(), "{} Hz: {} against {want}", p.freq_hz, p.law_angle);
+        assert!(p.law_accel.norm() < 1e-9, "{} Hz: {}", p.freq_hz, p.law_accel);
+    }
+}
+
+/// The loop's -180-degree crossover, with the law's gain inside its boundary layer, is where the
+/// simulated rig chatters (the describing-function argument of docs/rig-prediction.md): for the
+/// two-inertia rig (`paper-as-run-intelligent-two-inertia.toml`) at its fitted hub and at two
+/// heavier ones, the crossover lies within 1 Hz of the simulated command's chatter peak over 4-10 s
+/// (28.3 / 28.9 Hz, 21.7 / 22.1 Hz, 14.9 / 15.4 Hz when written). At the logged 13 Hz the fitted
+/// rig's loop is near -75 degrees: its light hub leads there.
+#[test]
+fn the_loops_crossover_is_where_the_two_inertia_rig_chatters() {
+    use flexlink::closed_loop::loop_response::{log_frequencies, loop_response};
+    use flexlink::closed_loop::overrides::Override;
+    use flexlink::closed_loop::run::{run, Hooks};
+    let path = common::root().join("scenarios/paper-as-run-intelligent-two-inertia.toml");
+    for hub in [None, Some("3e-4"), Some("8e-4")] {
+        let sets: Vec<Override> =
+            hub.map(|j| Override::parse(&format!("model.beam.hub_inertia_kgm2={j}")).unwrap()).into_iter().collect();
+        let loaded = flexlink::io::scenario_file::load_with(&path, &sets).unwrap();
+        let r = loop_response(&loaded, &log_frequencies(5.0, 60.0, 80)).unwrap();
+        let cross = r.oscillation().expect("a crossover with |L| > 1").freq_hz;
+        let summary = run(&loaded, &mut [], Hooks::default()).unwrap().summary;
+        eprintln!("hub {hub:?}: crossover {cross:.2} Hz, simulated chatter {:.2} Hz", summary.chatter_peak_hz);
+        assert!(
+            (cross - summary.chatter_peak_hz).abs() < 1.0,
+            "hub {hub:?}: {cross} against {}",
+            summary.chatter_peak_hz
+        );
+        if hub.is_none() {
+            let p =
+                r.points.iter().min_by(|a, b| (a.freq_hz - 13.0).abs().total_cmp(&(b.freq_hz - 13.0).abs())).unwrap();
+            assert!((-90.0..-60.0).contains(&p.phase_deg()), "{} deg at {} Hz", p.phase_deg(), p.freq_hz);
+        }
+    }
+}

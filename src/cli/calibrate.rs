@@ -65,7 +65,8 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = Options::default().spectral_weight)]
     pub spectral_weight: f64,
     /// The part of each log the spectral term and the reported chatter compare, FROM..TO (e.g.
-    /// 4..10); the fit span (the validation span for held-out logs) by default.
+    /// 4..10), within the fit span (for held-out logs, within the validation span, or that span
+    /// where they do not overlap); the fit span (the validation span) by default.
     #[arg(long, value_name = "FROM..TO")]
     pub chatter_span: Option<Span>,
     /// An override of every target's and held-out scenario before fitting, KEY=VALUE, e.g.

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 use flexlink::closed_loop::interrupt::Interrupt;
 
+mod bode;
 mod calibrate;
 mod compare;
 mod completions;
@@ -20,6 +21,7 @@ mod run;
 mod schema;
 mod sweep;
 
+pub use bode::BodeArgs;
 pub use calibrate::CalibrateArgs;
 pub use compare::CompareArgs;
 pub use completions::CompletionsArgs;
@@ -85,6 +87,8 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// The plant as a linear model (A, B, C, D; continuous and ZOH at the control period) as .npz or .json.
     Linearize(LinearizeArgs),
+    /// The loop broken at the command (linear plant times the scenario's controller): its -180-degree crossovers and Bode plot.
+    Bode(BodeArgs),
     /// The scenario's plant, actuator and sensors as an FMI 2.0 co-simulation FMU (Simulink, OpenModelica, FMPy).
     Fmu(FmuArgs),
     /// Open-loop response to a hub torque pulse, as CSV on stdout (time, q, q').
@@ -113,6 +117,7 @@ pub fn run(cli: &Cli, interrupt: &Interrupt) -> Result<()> {
         Command::Compare(a) => compare::compare_runs(a, &s),
         Command::SweepMerge(a) => sweep::sweep_merge(a, &s),
         Command::Linearize(a) => linearize::linearize_cmd(a, &s),
+        Command::Bode(a) => bode::bode(a, &s),
         Command::Fmu(a) => fmu::fmu(a, &s),
         Command::Modes(a) => modes::modes(a),
         Command::Pulse(a) => pulse::pulse(a),

@@ -15,6 +15,7 @@ pub mod clock;
 pub mod controllers;
 pub mod interrupt;
 pub mod linear;
+pub mod loop_response;
 pub mod metrics;
 pub mod overrides;
 pub mod pil;

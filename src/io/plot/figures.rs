@@ -6,6 +6,7 @@ use crate::closed_loop::overrides::ELEMENTS_KEY;
 use crate::io::error::{IoError, Result};
 
 use super::{Axis, Figure, Mark, Panel, Scale, Style, Trace, Width};
+use crate::closed_loop::loop_response::LoopResponse;
 use crate::closed_loop::metrics::{metric, Chatter, COLUMNS};
 use crate::closed_loop::runlog::{RunLog, TipAccel};
 
@@ -304,6 +305,56 @@ pub fn comparison_figure(
         .collect(),
         columns: 1,
         width: Width::Double,
+    }
+}
+
+/// Loops' Bode plots ([`crate::closed_loop::loop_response`]), each named (a scenario's stem): `|L|`
+/// with the unit gain, and the phase of `L` (unwrapped from the lowest frequency) with -180
+/// degrees; each loop's oscillation crossover ([`LoopResponse::oscillation`]) and `marks` (a logged
+/// chatter frequency) drawn across both. One column wide.
+pub fn bode_figure(loops: &[(&str, &LoopResponse)], marks: &[Mark]) -> Figure {
+    let mut gains = Vec::new();
+    let mut phases = Vec::new();
+    let mut all_marks: Vec<Mark> = Vec::new();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, (name, r)) in loops.iter().enumerate() {
+        let f: Vec<f64> = r.points.iter().map(|p| p.freq_hz).collect();
+        let gain: Vec<f64> = r.points.iter().map(|p| p.open_loop.norm()).collect();
+        let mut phase: Vec<f64> = Vec::with_capacity(f.len());
+        for p in &r.points {
+            let mut v = p.phase_deg();
+            if let Some(&prev) = phase.last() {
+                v -= 360.0 * ((v - prev) / 360.0).round();
+            }
+            phase.push(v);
+        }
+        lo = lo.min(f.first().copied().unwrap_or(lo));
+        hi = hi.max(f.last().copied().unwrap_or(hi));
+        gains.push(Trace { emphasis: true, ..coloured(name, &f, &gain, i) });
+        phases.push(Trace { emphasis: true, ..coloured(name, &f, &phase, i) });
+        if let Some(c) = r.oscillation() {
+            all_marks.push(Mark { x: c.freq_hz, label: format!("{:.1} Hz", c.freq_hz) });
+        }
+    }
+    all_marks.extend(marks.iter().cloned());
+    let ends = [lo, hi];
+    let level = |name: &str, v: f64| coloured(name, &ends, &[v, v], 6);
+    gains.push(level("|L| = 1", 1.0));
+    phases.push(level("−180°", -180.0));
+    let panel = |title: &str, y: Axis, traces: Vec<Trace>| Panel {
+        title: title.into(),
+        x: Axis { label: "frequency (Hz)".into(), scale: Scale::Log10 },
+        y,
+        traces,
+        marks: all_marks.clone(),
+    };
+    Figure {
+        panels: vec![
+            panel("loop gain", Axis { label: "|L|".into(), scale: Scale::Log10 }, gains),
+            panel("loop phase", Axis::linear("phase of L (deg)"), phases),
+        ],
+        columns: 1,
+        width: Width::Single,
     }
 }
 

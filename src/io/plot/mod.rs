@@ -17,7 +17,7 @@ pub mod figures;
 pub mod render;
 pub mod ticks;
 
-pub use figures::{comparison_figure, histogram_figure, run_figure, sweep_figure};
+pub use figures::{bode_figure, comparison_figure, histogram_figure, run_figure, sweep_figure};
 pub use render::Drawn;
 pub use ticks::Scale;
 

@@ -317,13 +317,24 @@ fn data_svg(out: &mut String, p: &Panel, id: usize, f: &Frame) {
         );
     }
     let _ = writeln!(out, "</g>");
+    // Labels of marks close together go on rows below one another, so none overlaps another.
+    let mut placed: Vec<(f64, f64, usize)> = Vec::new();
     for m in &p.marks {
+        if m.label.is_empty() {
+            continue;
+        }
         let x = mx.of(m.x);
+        let width = 0.6 * TICK_PT * m.label.chars().count() as f64 + 4.0;
+        // A label runs to the right of its mark: two overlap when the left one reaches the other.
+        let clear =
+            |&(px, pw, pr): &(f64, f64, usize), r: usize| pr != r || if x >= px { x - px > pw } else { px - x > width };
+        let row = (0..).find(|&r| placed.iter().all(|p| clear(p, r))).unwrap_or(0);
+        placed.push((x, width, row));
         let _ = writeln!(
             out,
             r##"<text x="{:.2}" y="{:.2}" font-size="{TICK_PT}">{}</text>"##,
             x + 2.0,
-            py0 + 8.0,
+            py0 + 8.0 + row as f64 * (TICK_PT + 2.0),
             esc(&m.label)
         );
     }

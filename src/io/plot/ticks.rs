@@ -174,8 +174,10 @@ pub fn offset_text(t: &Ticks) -> String {
 pub fn log10(lo: f64, hi: f64) -> Ticks {
     let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
     let inside = |v: f64| (lo * 0.999..=hi * 1.001).contains(&v);
-    let every = ((b - a) / 6 + 1).max(1);
-    let decades: Vec<i32> = (a..=b).filter(|k| (k - a) % every == 0).filter(|k| inside(10f64.powi(*k))).collect();
+    // Every decade inside, thinned to at most the most ticks an axis takes.
+    let all: Vec<i32> = (a..=b).filter(|k| inside(10f64.powi(*k))).collect();
+    let every = all.len().div_ceil(*TICKS_PER_AXIS.end()).max(1);
+    let decades: Vec<i32> = all.into_iter().step_by(every).collect();
     if decades.len() >= *TICKS_PER_AXIS.start() {
         let plain = decades.iter().all(|k| (-2..=3).contains(k));
         let marks = decades

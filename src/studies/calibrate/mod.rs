@@ -143,6 +143,17 @@ pub struct Calibration {
     pub wall_secs: f64,
 }
 
+/// The span the report's chatter is measured over for a log scored over `span`: the chatter span
+/// within it where the two overlap (a held-out span after the fitted one is scored over itself).
+fn chatter_over(options: &Options, span: Span) -> Span {
+    match options.chatter_span {
+        Some(c) if c.from_secs.max(span.from_secs) < c.to_secs.min(span.to_secs) => {
+            Span { from_secs: c.from_secs.max(span.from_secs), to_secs: c.to_secs.min(span.to_secs) }
+        }
+        _ => span,
+    }
+}
+
 /// Fits `fit` to `targets` and predicts `held_out`; `tick(evaluations, cost)` after each
 /// evaluation.
 pub fn calibrate(
@@ -195,9 +206,7 @@ pub fn calibrate(
         CostKind::ClosedLoop | CostKind::Law => DEFAULT_WINDOW_SECS,
     };
     let scored = |ts: &[Target], span: Span| {
-        ts.par_iter()
-            .map(|t| assess(t, &o, span, window, options.chatter_span.unwrap_or(span)))
-            .collect::<Result<Vec<_>>>()
+        ts.par_iter().map(|t| assess(t, &o, span, window, chatter_over(options, span))).collect::<Result<Vec<_>>>()
     };
     let fits: Vec<_> = scored(targets, options.fit_span)?;
     let validations: Vec<_> = scored(held_out, options.validate_span)?;

@@ -38,7 +38,9 @@ pub struct Options {
     /// The weight of the spectral term ([`super::costs::spectral_error`]) in the closed-loop costs
     /// (`closed-loop`, `both`): 0 leaves it out.
     pub spectral_weight: f64,
-    /// The part of each fitted log the spectral term compares; the fit span when `None`.
+    /// The part of each fitted log the spectral term compares; the fit span when `None`. The
+    /// report's chatter is over it within the span scored (a held-out span it does not overlap is
+    /// scored over itself).
     pub chatter_span: Option<Span>,
 }
 
