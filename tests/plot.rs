@@ -219,7 +219,15 @@ fn the_comparison_with_the_log_has_a_scale_on_every_axis() {
     assert_eq!(drawn.axis_ticks.len(), cmp.figure.panels.len());
     for (p, axes) in cmp.figure.panels.iter().zip(&drawn.axis_ticks) {
         for labels in axes {
-            let numeric = labels.iter().filter(|l| l.replace('\u{2212}', "-").parse::<f64>().is_ok()).count();
+            // A number, or a power of ten with a superscript exponent (`10⁻³`).
+            let number = |l: &str| {
+                let plain = l.replace('\u{2212}', "-");
+                let power = l.strip_prefix("10").filter(|e| !e.is_empty()).map(|e| {
+                    e.chars().all(|c| "⁻⁰¹²³⁴⁵⁶⁷⁸⁹".contains(c))
+                });
+                plain.parse::<f64>().is_ok() || power == Some(true)
+            };
+            let numeric = labels.iter().filter(|l| number(l)).count();
             assert!(numeric >= 3, "{}: {labels:?}", p.title);
             for l in labels {
                 assert!(text.contains(&format!(">{l}<")), "{l:?} not drawn");

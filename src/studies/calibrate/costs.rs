@@ -7,7 +7,6 @@ use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference
 
 use super::law::law_commands;
 use super::rig_filter::{AngleFilter, RigFilter};
-use super::search::Options;
 use super::target::{in_span, windows, Span, Target};
 use crate::closed_loop::metrics::{chatter, CHATTER_BAND_HZ};
 use crate::closed_loop::overrides::Override;
@@ -293,10 +292,25 @@ pub fn spectral_error(t: &Target, sim_u: &[f64], span: Span) -> Option<f64> {
     Some(ms.sqrt() + (sim.peak_hz / log.peak_hz - 1.0).abs())
 }
 
-/// The cost of one target with the overrides, as `options` ask: its cost over the fit span, the
+/// What a target's cost compares: the search's options that shape it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Scoring {
+    /// The cost.
+    pub cost: CostKind,
+    /// The part of the log it sees.
+    pub span: Span,
+    /// The link deflection's weight in the closed-loop costs.
+    pub deflection_weight: f64,
+    /// The spectral term's weight in the closed-loop costs.
+    pub spectral_weight: f64,
+    /// The part of the log the spectral term compares; `span` when `None`.
+    pub chatter_span: Option<Span>,
+}
+
+/// The cost of one target with the overrides, as `options` ask: its cost over its span, the
 /// deflection's weight, and the spectral term's weight over the chatter span.
-pub(super) fn target_cost(t: &Target, o: &[Override], options: &Options) -> Result<f64> {
-    let (cost, span, deflection_weight) = (options.cost, options.fit_span, options.deflection_weight);
+pub(super) fn target_cost(t: &Target, o: &[Override], options: &Scoring) -> Result<f64> {
+    let (cost, span, deflection_weight) = (options.cost, options.span, options.deflection_weight);
     let spectral = |sim: &Traces| -> f64 {
         if options.spectral_weight > 0.0 {
             let span = options.chatter_span.unwrap_or(span);

@@ -8,7 +8,7 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 
-use super::costs::{target_cost, CostKind};
+use super::costs::{target_cost, CostKind, Scoring};
 use super::target::{FitParam, Span, Target};
 use crate::closed_loop::interrupt::Interrupt;
 use crate::closed_loop::overrides::Override;
@@ -62,6 +62,17 @@ impl Default for Options {
 }
 
 impl Options {
+    /// What they make a fitted target's cost compare.
+    pub(super) fn scoring(&self) -> Scoring {
+        Scoring {
+            cost: self.cost,
+            span: self.fit_span,
+            deflection_weight: self.deflection_weight,
+            spectral_weight: self.spectral_weight,
+            chatter_span: self.chatter_span,
+        }
+    }
+
     /// Checks the options a caller assembled: a positive finite budget, a windows cost's window
     /// positive and finite (no start is taken as one).
     pub fn check(&self) -> Result<()> {
@@ -143,7 +154,7 @@ impl Problem<'_> {
             .targets
             .par_iter()
             .map(|t| {
-                match target_cost(t, &o, &self.options) {
+                match target_cost(t, &o, &self.options.scoring()) {
                     Ok(e) if e.is_finite() => e,
                     // An invalid combination (e.g. stiction below Coulomb) or a diverged run: a wall.
                     _ => 1e3,
