@@ -222,9 +222,10 @@ fn the_comparison_with_the_log_has_a_scale_on_every_axis() {
             // A number, or a power of ten with a superscript exponent (`10⁻³`).
             let number = |l: &str| {
                 let plain = l.replace('\u{2212}', "-");
-                let power = l.strip_prefix("10").filter(|e| !e.is_empty()).map(|e| {
-                    e.chars().all(|c| "⁻⁰¹²³⁴⁵⁶⁷⁸⁹".contains(c))
-                });
+                let power = l
+                    .strip_prefix("10")
+                    .filter(|e| !e.is_empty())
+                    .map(|e| e.chars().all(|c| "⁻⁰¹²³⁴⁵⁶⁷⁸⁹".contains(c)));
                 plain.parse::<f64>().is_ok() || power == Some(true)
             };
             let numeric = labels.iter().filter(|l| number(l)).count();

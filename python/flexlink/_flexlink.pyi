@@ -21,6 +21,7 @@ __all__ = [
     "VecSim",
     "Truth",
     "calibrate",
+    "chatter",
     "linearize",
     "load",
     "run",
