@@ -271,3 +271,45 @@ fn completions_for_bash_and_zsh() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(page.contains(".TH flexlink") && page.contains("sweep") && page.contains("completions"), "{page:.300}");
 }
+
+/// The spectral term and the loop's Bode plot refuse what they cannot do, naming the option, and
+/// write nothing: a spectral term over a span a log cannot fill, or with a cost that has no closed
+/// loop; a Bode range the control rate cannot reach.
+#[test]
+fn the_spectral_term_and_bode_refuse_bad_input_by_name() {
+    let (_scratch, dir) = common::scratch("cli-spectral");
+    let root = common::root();
+    let target = format!(
+        "{},{}",
+        root.join("scenarios/paper-as-run-intelligent-two-inertia.toml").display(),
+        root.join("data/paper-logs/results_int.txt").display()
+    );
+    let calibrate = |extra: &[&str]| {
+        flexlink()
+            .args(["calibrate", "--target", &target, "--fit", "model.beam.hub_inertia_kgm2=1e-4..2e-3"])
+            .args(["--draws", "0", "--max-evals", "4", "--starts", "1"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = calibrate(&["--cost", "closed-loop", "--spectral-weight", "1", "--chatter-span", "4..4.1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("chatter_span") && err.contains("too few samples"), "{err}");
+    let o = calibrate(&["--cost", "windows", "--spectral-weight", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("spectral_weight") && err.contains("closed-loop"), "{err}");
+    let fig = dir.join("bode.svg");
+    let o = flexlink()
+        .arg("bode")
+        .arg(root.join("scenarios/hub-pd.toml"))
+        .args(["--to-hz", "900", "--out"])
+        .arg(&fig)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("900") && err.contains("half the control rate"), "{err}");
+    assert!(!fig.exists());
+    let o = flexlink().arg("bode").arg(root.join("scenarios/hub-pd.toml")).args(["--mark", "x"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--mark") && err.contains("positive frequency"), "{err}");
+}

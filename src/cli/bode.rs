@@ -115,6 +115,14 @@ pub(super) fn bode(a: &BodeArgs, s: &Session) -> Result<()> {
     let mut loops = Vec::new();
     for path in &a.scenarios {
         let loaded = load_with(path, &a.sets)?;
+        let nyquist = 0.5 / loaded.scenario.timing.period_secs;
+        if a.to_hz >= nyquist {
+            anyhow::bail!(
+                "--to-hz {}: must lie below half the control rate of {} ({nyquist} Hz)",
+                a.to_hz,
+                path.display()
+            );
+        }
         let r = loop_response(&loaded, &freqs).with_context(|| format!("the loop of {}", path.display()))?;
         loops.push((path, r));
     }

@@ -143,6 +143,23 @@ pub struct Calibration {
     pub wall_secs: f64,
 }
 
+/// Refuses a spectral term over a span where a fitted log has too few samples for a spectrum
+/// (the search would otherwise see no term at all).
+fn check_chatter_spans(targets: &[Target], options: &Options) -> Result<()> {
+    if options.spectral_weight <= 0.0 {
+        return Ok(());
+    }
+    let span = options.chatter_span.unwrap_or(options.fit_span);
+    match targets.iter().find(|t| t.log_chatter(span).is_none()) {
+        Some(t) => Err(StudyError::Value {
+            option: "chatter_span",
+            value: format!("{}..{}", span.from_secs, span.to_secs),
+            reason: format!("{} holds too few samples there for a chatter spectrum", t.log_file.display()),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// The span the report's chatter is measured over for a log scored over `span`: the chatter span
 /// within it where the two overlap (a held-out span after the fitted one is scored over itself).
 fn chatter_over(options: &Options, span: Span) -> Span {
@@ -168,6 +185,7 @@ pub fn calibrate(
         return Err(StudyError::Nothing { what: "fit", reason: "give at least one parameter and one logged target" });
     }
     options.check()?;
+    check_chatter_spans(targets, options)?;
     let started = Instant::now();
     let problem = |budget_secs: f64| Problem {
         targets,
