@@ -220,7 +220,7 @@ period_secs = 1e-3
 /// simulated rig chatters (the describing-function argument of docs/rig-prediction.md): for the
 /// two-inertia rig (`paper-as-run-intelligent-two-inertia.toml`) at its fitted hub and at two
 /// heavier ones, the crossover lies within 1 Hz of the simulated command's chatter peak over 4-10 s
-/// (28.3 / 28.9 Hz, 21.7 / 22.1 Hz, 14.9 / 15.4 Hz when written). At the logged 13 Hz the fitted
+/// (measured: 28.3 / 28.9 Hz, 21.7 / 22.1 Hz, 14.9 / 15.4 Hz). At the logged 13 Hz the fitted
 /// rig's loop is near -75 degrees: its light hub leads there.
 #[test]
 fn the_loops_crossover_is_where_the_two_inertia_rig_chatters() {

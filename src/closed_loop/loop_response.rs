@@ -89,6 +89,11 @@ pub struct LoopResponse {
 }
 
 impl LoopResponse {
+    /// The loop's phase at each frequency (degrees), unwrapped from the lowest.
+    pub fn unwrapped_phase_deg(&self) -> Vec<f64> {
+        unwrapped_phase_deg(&self.points)
+    }
+
     /// The crossover where the loop can oscillate: the lowest one with `|L| > 1`; `None` if none.
     pub fn oscillation(&self) -> Option<Crossover> {
         self.crossovers.iter().copied().find(|c| c.gain > 1.0)
@@ -191,19 +196,7 @@ pub fn loop_response(loaded: &Loaded, freqs_hz: &[f64]) -> Result<LoopResponse, 
 /// The -180-degree crossings between neighbouring points: the phase unwrapped from the first
 /// point, every pass of `-180 - 360 k`, interpolated linearly in phase against log frequency.
 fn crossovers(points: &[LoopPoint]) -> Vec<Crossover> {
-    let mut phase: Vec<f64> = Vec::with_capacity(points.len());
-    for p in points {
-        let mut v = p.phase_deg();
-        if let Some(&prev) = phase.last() {
-            while v - prev > 180.0 {
-                v -= 360.0;
-            }
-            while v - prev < -180.0 {
-                v += 360.0;
-            }
-        }
-        phase.push(v);
-    }
+    let phase = unwrapped_phase_deg(points);
     let mut out = Vec::new();
     for i in 1..points.len() {
         let (p0, p1) = (phase[i - 1], phase[i]);
@@ -226,6 +219,20 @@ fn crossovers(points: &[LoopPoint]) -> Vec<Crossover> {
         }
     }
     out
+}
+
+/// The loop's phase at each point (degrees), unwrapped from the first: each within 180 degrees of
+/// the one before.
+fn unwrapped_phase_deg(points: &[LoopPoint]) -> Vec<f64> {
+    let mut phase: Vec<f64> = Vec::with_capacity(points.len());
+    for p in points {
+        let v = p.phase_deg();
+        phase.push(match phase.last() {
+            Some(&prev) => v - 360.0 * ((v - prev) / 360.0).round(),
+            None => v,
+        });
+    }
+    phase
 }
 
 /// `count` frequencies spaced evenly on a logarithmic axis from `lo_hz` to `hi_hz`.

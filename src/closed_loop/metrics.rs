@@ -59,7 +59,8 @@ fn itae_step(tp: f64, ep: f64, t: f64, e: f64) -> f64 {
 /// Accumulates [`Summary`] from samples.
 #[derive(Clone, Debug, Default)]
 pub struct Metrics {
-    chatter_span: Span,
+    /// Where the chatter is measured; `None` (the default): it is not.
+    chatter_span: Option<Span>,
     /// The commands from the last sample at or before the chatter span's start: `(time since the
     /// first sample, u)`.
     commands: Vec<(f64, f64)>,
@@ -74,9 +75,10 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Metrics whose chatter is measured over `span`.
+    /// Metrics whose chatter is measured over `span` (the default measures none: its two figures
+    /// are NaN and no command is kept).
     pub fn with_chatter_span(span: Span) -> Self {
-        Self { chatter_span: span, ..Self::default() }
+        Self { chatter_span: Some(span), ..Self::default() }
     }
 
     /// Adds the modal energies of one sample (J): the first flexible mode's and the others' sum.
@@ -98,9 +100,9 @@ impl Metrics {
         }
         self.last = Some((t, e));
         let rel = t - self.t0;
-        if rel <= self.chatter_span.to_secs {
+        if let Some(span) = self.chatter_span.filter(|span| rel <= span.to_secs) {
             // Before the span only the latest command matters: it is the one held at its start.
-            if rel <= self.chatter_span.from_secs && self.commands.len() == 1 {
+            if rel <= span.from_secs && self.commands.len() == 1 {
                 self.commands[0] = (rel, u);
             } else {
                 self.commands.push((rel, u));
@@ -126,9 +128,11 @@ impl Metrics {
     /// The summary so far, with the wall time filled in.
     pub fn summary(&self, wall_secs: f64) -> Summary {
         let n = self.s.samples.max(1) as f64;
-        let (t, u): (Vec<f64>, Vec<f64>) = self.commands.iter().copied().unzip();
         // The commands kept are timed from the first sample, which may be gone.
-        let c = chatter_from(&t, &u, 0.0, self.chatter_span);
+        let c = self.chatter_span.and_then(|span| {
+            let (t, u): (Vec<f64>, Vec<f64>) = self.commands.iter().copied().unzip();
+            chatter_from(&t, &u, 0.0, span)
+        });
         Summary {
             chatter_rms_u: c.as_ref().map_or(f64::NAN, |c| c.rms_u),
             chatter_peak_hz: c.as_ref().map_or(f64::NAN, |c| c.peak_hz),

@@ -320,14 +320,7 @@ pub fn bode_figure(loops: &[(&str, &LoopResponse)], marks: &[Mark]) -> Figure {
     for (i, (name, r)) in loops.iter().enumerate() {
         let f: Vec<f64> = r.points.iter().map(|p| p.freq_hz).collect();
         let gain: Vec<f64> = r.points.iter().map(|p| p.open_loop.norm()).collect();
-        let mut phase: Vec<f64> = Vec::with_capacity(f.len());
-        for p in &r.points {
-            let mut v = p.phase_deg();
-            if let Some(&prev) = phase.last() {
-                v -= 360.0 * ((v - prev) / 360.0).round();
-            }
-            phase.push(v);
-        }
+        let phase = r.unwrapped_phase_deg();
         lo = lo.min(f.first().copied().unwrap_or(lo));
         hi = hi.max(f.last().copied().unwrap_or(hi));
         gains.push(Trace { emphasis: true, ..coloured(name, &f, &gain, i) });

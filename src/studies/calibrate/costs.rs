@@ -8,7 +8,7 @@ use flexlink_controller::{Command, Controller, Estimates, Measurement, Reference
 use super::law::law_commands;
 use super::rig_filter::{AngleFilter, RigFilter};
 use super::target::{in_span, windows, Span, Target};
-use crate::closed_loop::metrics::{chatter, CHATTER_BAND_HZ};
+use crate::closed_loop::metrics::{chatter, Chatter, CHATTER_BAND_HZ};
 use crate::closed_loop::overrides::Override;
 use crate::closed_loop::run::{run, run_with, Hooks};
 use crate::closed_loop::sample::{LoopSample, RecordError, Recorder};
@@ -272,24 +272,29 @@ pub(super) fn closed_loop_error(t: &Target, sim: &Traces, span: Span, deflection
 
 /// The spectral term of the closed-loop cost: how far the simulated command's chatter spectrum is
 /// from the logged one over `span` ([`crate::closed_loop::metrics::chatter`], each on the log's own
-/// clock). The RMS over the bins from 5 to 60 Hz of the natural logarithm of the densities' ratio,
-/// plus the peak frequencies' relative difference `|f_sim / f_log - 1|`. A simulation without
-/// chatter (its density below a millionth of the log's mean in the band) counts as that floor.
-/// `None` where the log's span is too short to have a spectrum.
+/// clock; [`spectral_distance`]). `None` where the log's span is too short to have a spectrum.
 pub fn spectral_error(t: &Target, sim_u: &[f64], span: Span) -> Option<f64> {
     let log = t.log_chatter(span)?;
     let n = sim_u.len().min(t.log.len());
-    let Some(sim) = chatter(&t.log.time_s[..n], &sim_u[..n], span) else { return Some(f64::INFINITY) };
+    Some(spectral_distance(&log, chatter(&t.log.time_s[..n], &sim_u[..n], span).as_ref()))
+}
+
+/// The RMS over the bins from 5 to 60 Hz of the natural logarithm of two chatter densities' ratio,
+/// simulated over logged, plus their peak frequencies' relative difference `|f_sim / f_log - 1|`.
+/// A simulation without chatter (its density below a millionth of the log's mean in the band)
+/// counts as that floor; one without a spectrum (too short), or on other bins, is infinitely far.
+pub fn spectral_distance(log: &Chatter, sim: Option<&Chatter>) -> f64 {
+    let Some(sim) = sim else { return f64::INFINITY };
     let band: Vec<usize> = (0..log.psd.len().min(sim.psd.len()))
         .filter(|&k| log.freq_hz[k] >= CHATTER_BAND_HZ.0 && log.freq_hz[k] <= CHATTER_BAND_HZ.1)
         .collect();
     if band.is_empty() || sim.freq_hz.len() != log.freq_hz.len() {
-        return Some(f64::INFINITY);
+        return f64::INFINITY;
     }
     let floor = 1e-6 * band.iter().map(|&k| log.psd[k]).sum::<f64>() / band.len() as f64;
     let ms = band.iter().map(|&k| ((sim.psd[k] + floor) / (log.psd[k] + floor)).ln().powi(2)).sum::<f64>()
         / band.len() as f64;
-    Some(ms.sqrt() + (sim.peak_hz / log.peak_hz - 1.0).abs())
+    ms.sqrt() + (sim.peak_hz / log.peak_hz - 1.0).abs()
 }
 
 /// What a target's cost compares: the search's options that shape it.

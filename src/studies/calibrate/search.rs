@@ -76,38 +76,29 @@ impl Options {
     /// Checks the options a caller assembled: a positive finite budget, a windows cost's window
     /// positive and finite (no start is taken as one).
     pub fn check(&self) -> Result<()> {
+        let refuse = |option: &'static str, v: f64, reason: &str| {
+            Err(StudyError::Value { option, value: v.to_string(), reason: reason.into() })
+        };
         let positive = |option: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(StudyError::Value { option, value: v.to_string(), reason: "must be a positive number".into() })
+                refuse(option, v, "must be a positive number")
+            }
+        };
+        let weight = |option: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                refuse(option, v, "must be a number >= 0")
             }
         };
         positive("budget_secs", self.budget_secs)?;
-        if !(self.deflection_weight.is_finite() && self.deflection_weight >= 0.0) {
-            let reason = "must be a number >= 0".into();
-            return Err(StudyError::Value {
-                option: "deflection_weight",
-                value: self.deflection_weight.to_string(),
-                reason,
-            });
-        }
-        if !(self.spectral_weight.is_finite() && self.spectral_weight >= 0.0) {
-            let reason = "must be a number >= 0".into();
-            return Err(StudyError::Value {
-                option: "spectral_weight",
-                value: self.spectral_weight.to_string(),
-                reason,
-            });
-        }
+        weight("deflection_weight", self.deflection_weight)?;
+        weight("spectral_weight", self.spectral_weight)?;
         if self.spectral_weight > 0.0 && !matches!(self.cost, CostKind::ClosedLoop | CostKind::Both(_)) {
-            let reason =
-                "the spectral term compares the closed loop's command: use the closed-loop or both cost".into();
-            return Err(StudyError::Value {
-                option: "spectral_weight",
-                value: self.spectral_weight.to_string(),
-                reason,
-            });
+            let reason = "the spectral term compares the closed loop's command: use the closed-loop or both cost";
+            return refuse("spectral_weight", self.spectral_weight, reason);
         }
         if let CostKind::Windows(w) | CostKind::Both(w) = self.cost {
             positive("window_secs", w)?;

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use super::costs::{rms_diff, simulate, simulate_windows, spectral_error, Traces};
+use super::costs::{rms_diff, simulate, simulate_windows, spectral_distance, Traces};
 use super::identifiability::Curvature;
 use super::search::overrides;
 use super::target::{in_span, FitParam, Span, Target};
@@ -123,7 +123,10 @@ pub fn assess(
         chatter_rms_log: log_chatter.as_ref().map(|c| c.rms_u),
         chatter_peak_hz_sim: sim_chatter.as_ref().map(|c| c.peak_hz),
         chatter_peak_hz_log: log_chatter.as_ref().map(|c| c.peak_hz),
-        spectral_error: spectral_error(t, u, chatter_span).filter(|e| e.is_finite()),
+        spectral_error: log_chatter
+            .as_ref()
+            .map(|l| spectral_distance(l, sim_chatter.as_ref()))
+            .filter(|e| e.is_finite()),
         chatter_from_secs: chatter_span.from_secs,
         chatter_to_secs: chatter_span.to_secs,
         log: t.log_file.display().to_string(),
