@@ -102,22 +102,13 @@ class FlexlinkEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._truth_names = tuple(self._core.truth_names)
         self._randomized = tuple(self._core.randomized)
-        self._params = {}
-
-    def _info(self, t, truth, error=None):
-        info = dict(zip(self._truth_names, truth))
-        info["t_secs"] = t
-        info.update(self._params)
-        if error is not None:
-            info["error"] = error
-        return info
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        obs, table, _ = self._core.reset([int(self.np_random.integers(0, 2**63 - 1))])
-        row = table[:, 0].tolist()
-        self._params = dict(zip(self._randomized, row[5:]))
-        return obs[0], self._info(row[0], row[1:5])
+        obs, infos = self._core.reset([int(self.np_random.integers(0, 2**63 - 1))])
+        # The step's info, in its order: the truth, the time, the episode's randomised values.
+        info = {key: float(infos[key][0]) for key in (*self._truth_names, "t_secs", *self._randomized)}
+        return obs[0], info
 
     def reward(self, hub_angle_rad, reference_rad, tip_deflection_m, u):
         """The reward of a step arriving at that encoder angle, reference and true tip deflection
@@ -125,12 +116,7 @@ class FlexlinkEnv(gym.Env):
         return self._core.reward(hub_angle_rad, reference_rad, tip_deflection_m, u)
 
     def step(self, action):
-        try:
-            a = float(action[0])
-        except (TypeError, IndexError):
-            a = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
-        obs, reward, terminated, truncated, t, truth, error = self._core.step1(a)
-        return obs, reward, terminated, truncated, self._info(t, truth, error)
+        return self._core.step1(action)
 
 
 class FlexlinkVectorEnv(VectorEnv):
@@ -166,28 +152,11 @@ class FlexlinkVectorEnv(VectorEnv):
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._columns = ("t_secs", *self._core.truth_names, *self._core.randomized)
-        mask = np.ones(self.num_envs, dtype=bool)
-        mask.flags.writeable = False
-        self._masks = {"_" + name: mask for name in (*self._columns, "run_seed")}
 
     @property
     def threads(self):
         """Threads the copies are stepped on."""
         return self._core.threads
-
-    def _infos(self, rows, seeds, errors=()):
-        """gymnasium's vector infos from the core's table, its rows the time, the truth, the draws."""
-        infos = dict(zip(self._columns, rows))
-        infos.update(self._masks)
-        infos["run_seed"] = seeds
-        if errors:
-            error = np.full(self.num_envs, None, dtype=object)
-            where = np.zeros(self.num_envs, dtype=bool)
-            for i, e in errors:
-                error[i], where[i] = e, True
-            infos["error"], infos["_error"] = error, where
-        return infos
 
     def reset(self, *, seed=None, options=None):
         """Starts every copy's episode; see the class for seeds."""
@@ -199,17 +168,13 @@ class FlexlinkVectorEnv(VectorEnv):
             seeds = [int(s) for s in seed]
         if seeds is not None:
             self._np_random_seed = seeds[0]
-        obs, table, run_seeds = self._core.reset(seeds)
+        obs, infos = self._core.reset(seeds)
         self._seeded = True
-        return obs, self._infos(table, run_seeds)
+        return obs, infos
 
     def step(self, actions):
         """One action per copy, ``(num_envs,)`` or ``(num_envs, 1)``, each in [-1, 1]."""
-        if type(actions) is not np.ndarray or not actions.flags.c_contiguous:
-            actions = np.ascontiguousarray(actions, dtype=np.float32)
-        obs, table, flags, seeds, errors = self._core.step(actions)
-        rewards, *rows = table
-        return obs, rewards, flags[0], flags[1], self._infos(rows, seeds, errors)
+        return self._core.step(actions)
 
     def close_extras(self, **kwargs):
         self._core = None

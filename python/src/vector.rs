@@ -19,11 +19,11 @@ use flexlink::closed_loop::sensors::G0;
 use flexlink::closed_loop::sim::{MetricsMode, Observation, Sim as LoopSim};
 use flexlink::io::scenario_file::from_text_without_replay;
 use flexlink::studies::monte_carlo::Jitter;
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArrayDyn};
+use numpy::ndarray::ArrayView2;
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, ToPyArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyFloat, PyString};
 use rand::{Rng as _, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -64,15 +64,34 @@ impl Shaping {
         -(self.tracking_weight * e + self.vibration_weight * v + self.command_weight * c * c)
     }
 
-    /// The observation of `o`, clipped to the bounds.
-    fn observe(&self, o: &Observation, out: &mut [f32]) {
-        let s = &o.sensors;
-        let r = &o.reference;
-        let values = [s.hub_angle_rad, s.tip_accel_mps2, r.pos_rad, r.vel_radps, r.acc_radps2];
-        for (i, v) in values.iter().chain(s.link_deflection_rad.as_ref()).enumerate().take(out.len()) {
-            out[i] = (*v as f32).clamp(-self.high[i], self.high[i]);
+    /// What a copy gives out of sample `o`: its observation clipped to the bounds, the truth, the
+    /// time.
+    fn seen(&self, o: &Observation) -> Seen {
+        let (s, r, t) = (&o.sensors, &o.reference, &o.truth);
+        let values = [
+            s.hub_angle_rad,
+            s.tip_accel_mps2,
+            r.pos_rad,
+            r.vel_radps,
+            r.acc_radps2,
+            s.link_deflection_rad.unwrap_or(0.0),
+        ];
+        let mut obs = [0f32; 6];
+        for ((x, v), h) in obs.iter_mut().zip(values).zip(&self.high) {
+            *x = (v as f32).clamp(-h, *h);
         }
+        let truth = [t.hub_angle_rad, t.hub_rate_radps, t.tip_deflection_m, t.tip_accel_mps2];
+        Seen { obs, truth, t_secs: o.t_secs }
     }
+}
+
+/// What a copy's last sample gives out: its observation row (the first `width` entries), the
+/// truth ([`TRUTH`]), the time (s).
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    obs: [f32; 6],
+    truth: [f64; 4],
+    t_secs: f64,
 }
 
 /// One copy: its loop, its stream of episodes, this episode's draws.
@@ -83,8 +102,8 @@ struct Copy {
     draws: Vec<f64>,
     /// This episode's run seed.
     seed: u64,
-    /// The sample waiting for the command.
-    last: Observation,
+    /// What the sample waiting for the command gives out.
+    last: Seen,
     /// The episode ended at the last step: the next step starts the next episode (autoreset).
     ended: bool,
 }
@@ -108,6 +127,18 @@ enum Autoreset {
     Disabled,
 }
 
+impl Autoreset {
+    fn named(mode: &str) -> PyResult<Self> {
+        match mode {
+            "NextStep" => Ok(Autoreset::NextStep),
+            "Disabled" => Ok(Autoreset::Disabled),
+            other => Err(PyValueError::new_err(format!(
+                "autoreset_mode {other:?}: \"NextStep\" (gymnasium's default) or \"Disabled\""
+            ))),
+        }
+    }
+}
+
 /// The randomised keys, with the base value each is drawn around.
 #[derive(Clone, Debug)]
 struct Randomised {
@@ -125,7 +156,7 @@ struct Source {
 }
 
 /// Starts a copy's next episode: draws, the scenario they make, a run seed, the first sample.
-fn start_episode(src: &Source, c: &mut Copy) -> Result<(), String> {
+fn start_episode(src: &Source, shaping: &Shaping, c: &mut Copy) -> Result<(), String> {
     let keys = &src.keys[..];
     c.draws = keys.iter().map(|k| k.jitter.draw(k.base, &mut c.episodes)).collect();
     c.seed = c.episodes.next_u64();
@@ -144,7 +175,8 @@ fn start_episode(src: &Source, c: &mut Copy) -> Result<(), String> {
         c.sim.set_metrics(MetricsMode::Skipped);
         c.sim.observation().copied()
     };
-    c.last = first.ok_or_else(|| "the scenario ends before its first control sample".to_string())?;
+    let first = first.ok_or_else(|| "the scenario ends before its first control sample".to_string())?;
+    c.last = shaping.seen(&first);
     c.ended = false;
     Ok(())
 }
@@ -168,11 +200,11 @@ fn step_copy(src: &Source, shaping: &Shaping, autoreset: Autoreset, c: &mut Copy
         if autoreset == Autoreset::Disabled {
             return Err("the episode has ended: reset the environment".into());
         }
-        start_episode(src, c)?;
+        start_episode(src, shaping, c)?;
         return Ok(Outcome::default());
     }
     let u = shaping.max_command * a.clamp(-1.0, 1.0);
-    let out = match c.sim.step(u) {
+    let out = match c.sim.step_ref(u) {
         Err(e) => Outcome {
             reward: shaping.failure_reward,
             terminated: true,
@@ -181,12 +213,12 @@ fn step_copy(src: &Source, shaping: &Shaping, autoreset: Autoreset, c: &mut Copy
         },
         Ok(None) => Outcome { truncated: true, ..Outcome::default() },
         Ok(Some(o)) => {
-            c.last = o;
+            c.last = shaping.seen(o);
             if o.sensors.hub_angle_rad.abs() > shaping.max_angle_rad {
                 let error = format!("the hub left |angle| <= {} rad", shaping.max_angle_rad);
                 Outcome { reward: shaping.failure_reward, terminated: true, error: Some(error), ..Outcome::default() }
             } else {
-                Outcome { reward: shaping.reward(&o, u), ..Outcome::default() }
+                Outcome { reward: shaping.reward(o, u), ..Outcome::default() }
             }
         }
     };
@@ -227,24 +259,28 @@ fn source(loaded: Arc<Loaded>, randomize: Option<&Bound<'_, PyDict>>) -> PyResul
     Ok(Source { base: loaded, full_text, keys })
 }
 
-/// A command to every copy of a share.
+/// What a command asks of a share's copies.
 enum Command {
     /// Seeds (one per copy of the share) or none (each copy's stream goes on), then the episodes.
     Reset(Option<Vec<u64>>),
-    /// One action per copy of the share.
-    Step(Vec<f64>),
+    /// The actions in [`Rows::actions`].
+    Step,
 }
 
-/// What a share gives back: per copy, its observation row (`width` entries), time, truth row, draws,
-/// run seed and, for a step, its outcome.
+/// The buffers a share fills, passed to it with each command and given back (kept from call to
+/// call: a step allocates nothing). In: a step's actions, one per copy of the share. Out: per copy,
+/// its observation row (`width` entries); by quantity, each a row over the share's copies, the
+/// table (a step's reward, then the time, the truth (4) and the randomised values (J)), the flags
+/// (`terminated`, then `truncated`); the run seeds; the copies that failed, by their index among
+/// all copies.
 #[derive(Default)]
 struct Rows {
+    actions: Vec<f64>,
     obs: Vec<f32>,
-    t: Vec<f64>,
-    truth: Vec<f64>,
-    draws: Vec<f64>,
+    table: Vec<f64>,
+    flags: Vec<bool>,
     seeds: Vec<u64>,
-    outcomes: Vec<Outcome>,
+    errors: Vec<(usize, String)>,
 }
 
 /// The copies one thread owns, from copy `offset` on, and what they are stepped with.
@@ -257,40 +293,54 @@ struct Share {
     width: usize,
 }
 
-/// One command on a share's copies; an error names its copy.
-fn run_share(s: &mut Share, command: Command) -> Result<Rows, String> {
+/// One command on a share's copies, written into `rows`; an error that stops the command names its
+/// copy.
+fn run_share(s: &mut Share, (command, mut rows): (Command, Rows)) -> Result<Rows, String> {
     let named = |i: usize, e: String| format!("copy {}: {e}", s.offset + i);
-    let mut rows = Rows::default();
+    let n = s.copies.len();
+    let step = matches!(command, Command::Step);
+    let cols = usize::from(step) + 1 + TRUTH.len() + s.src.keys.len();
+    rows.table.resize(cols * n, 0.0);
+    rows.flags.clear();
+    rows.errors.clear();
     match command {
         Command::Reset(seeds) => {
             for (i, c) in s.copies.iter_mut().enumerate() {
                 if let Some(seeds) = &seeds {
                     c.episodes = ChaCha8Rng::seed_from_u64(seeds[i]);
                 }
-                start_episode(&s.src, c).map_err(|e| named(i, e))?;
+                start_episode(&s.src, &s.shaping, c).map_err(|e| named(i, e))?;
             }
         }
-        Command::Step(actions) => {
-            for (i, (c, a)) in s.copies.iter_mut().zip(actions).enumerate() {
-                let o = step_copy(&s.src, &s.shaping, s.autoreset, c, a).map_err(|e| named(i, e))?;
-                rows.outcomes.push(o);
+        Command::Step => {
+            rows.flags.resize(2 * n, false);
+            let (rewards, _) = rows.table.split_at_mut(n);
+            let (terminated, truncated) = rows.flags.split_at_mut(n);
+            for (i, (c, a)) in s.copies.iter_mut().zip(&rows.actions).enumerate() {
+                let o = step_copy(&s.src, &s.shaping, s.autoreset, c, *a).map_err(|e| named(i, e))?;
+                (rewards[i], terminated[i], truncated[i]) = (o.reward, o.terminated, o.truncated);
+                if let Some(e) = o.error {
+                    rows.errors.push((s.offset + i, e));
+                }
             }
         }
     }
-    let n = s.copies.len();
-    rows.obs = vec![0f32; n * s.width];
-    for (c, o) in s.copies.iter().zip(rows.obs.chunks_exact_mut(s.width)) {
-        s.shaping.observe(&c.last, o);
-        let t = &c.last.truth;
-        rows.truth.extend([t.hub_angle_rad, t.hub_rate_radps, t.tip_deflection_m, t.tip_accel_mps2]);
-        rows.t.push(c.last.t_secs);
-        rows.draws.extend_from_slice(&c.draws);
+    rows.obs.resize(n * s.width, 0.0);
+    rows.seeds.clear();
+    let quantities = &mut rows.table[usize::from(step) * n..];
+    for (i, (c, o)) in s.copies.iter().zip(rows.obs.chunks_exact_mut(s.width)).enumerate() {
+        let last = &c.last;
+        o.copy_from_slice(&last.obs[..s.width]);
+        quantities[i] = last.t_secs;
+        for (q, v) in last.truth.iter().chain(&c.draws).enumerate() {
+            quantities[(q + 1) * n + i] = *v;
+        }
         rows.seeds.push(c.seed);
     }
     Ok(rows)
 }
 
-type Shares = Lanes<Share, Command, Result<Rows, String>>;
+type Shares = Lanes<Share, (Command, Rows), Result<Rows, String>>;
 
 /// K copies of the closed loop stepped together: `reset(seeds)`, `step(actions)`.
 #[pyclass(module = "flexlink")]
@@ -300,68 +350,180 @@ pub(crate) struct VecSim {
     lanes: Shares,
     /// Copies per share, in order.
     sizes: Vec<usize>,
+    /// Each share's buffers, between commands.
+    buffers: Vec<Rows>,
+    /// The shares' buffers gathered, copies in order (kept from call to call).
+    gathered: Rows,
+    /// The infos' keys, made once: the time, the truth, the randomised keys, `run_seed`; each
+    /// one's mask key (`_key`); the mask, every copy, read-only.
+    keys: Vec<Py<PyString>>,
+    mask_keys: Vec<Py<PyString>>,
+    mask: Py<PyAny>,
     num_envs: usize,
     width: usize,
     /// `reset` has been called.
     started: bool,
 }
 
-/// What a reset or a step returns, in as few arrays as it goes (each array costs a microsecond or
-/// two to make): the observations (K, D) float32; a float64 table (5 + J, K), rows over the copies:
-/// the time (s), the truth (4) and the randomised values (J), a step's reward as a first row before
-/// them; and the episodes' run seeds.
-type Sample<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyArray1<u64>>);
-
 impl VecSim {
-    /// Runs one command per share (the copies' slice of `per_copy` each), the interpreter released.
-    fn run<T: Clone>(
-        &mut self,
-        py: Python<'_>,
-        per_copy: Option<&[T]>,
-        command: impl Fn(Option<Vec<T>>) -> Command,
-    ) -> Result<Rows, String> {
+    /// Steps every share with its part of `actions`, or with `None` resets them (with their part
+    /// of `seeds`, if given), the interpreter released; then gathers their buffers.
+    fn run(&mut self, py: Python<'_>, actions: Option<&[f64]>, seeds: Option<&[u64]>) -> Result<(), String> {
         let mut commands = Vec::with_capacity(self.sizes.len());
         let mut at = 0;
-        for n in &self.sizes {
-            commands.push(command(per_copy.map(|v| v[at..at + n].to_vec())));
+        for (n, mut rows) in self.sizes.iter().zip(std::mem::take(&mut self.buffers)) {
+            rows.actions.clear();
+            let command = match actions {
+                Some(a) => {
+                    rows.actions.extend_from_slice(&a[at..at + n]);
+                    Command::Step
+                }
+                None => Command::Reset(seeds.map(|s| s[at..at + n].to_vec())),
+            };
+            commands.push((command, rows));
             at += n;
         }
         let lanes = &mut self.lanes;
         let shares = py.detach(|| lanes.run(commands))?;
-        let mut all = Rows::default();
+        let mut failed = None;
         for r in shares {
-            let r = r?;
-            all.obs.extend(r.obs);
-            all.t.extend(r.t);
-            all.truth.extend(r.truth);
-            all.draws.extend(r.draws);
-            all.seeds.extend(r.seeds);
-            all.outcomes.extend(r.outcomes);
+            match r {
+                Ok(rows) => self.buffers.push(rows),
+                Err(e) => {
+                    failed = failed.or(Some(e));
+                    self.buffers.push(Rows::default());
+                }
+            }
         }
-        Ok(all)
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        self.gather();
+        Ok(())
     }
 
-    fn sample<'py>(&self, py: Python<'py>, rows: Rows, rewards: Option<&[f64]>) -> PyResult<Sample<'py>> {
-        let (k, j) = (self.num_envs, self.src.keys.len());
-        // By quantity, each a row over the copies: what Python splits into `infos` without copies.
-        let cols = usize::from(rewards.is_some()) + 1 + TRUTH.len() + j;
-        let mut table = Vec::with_capacity(k * cols);
-        if let Some(r) = rewards {
-            table.extend_from_slice(r);
+    /// The shares' buffers into `gathered`: the observations copy after copy, the table's and
+    /// the flags' rows over all copies.
+    fn gather(&mut self) {
+        let k = self.num_envs;
+        let cols = self.buffers[0].table.len() / self.sizes[0];
+        let g = &mut self.gathered;
+        g.obs.clear();
+        g.seeds.clear();
+        g.errors.clear();
+        for r in &self.buffers {
+            g.obs.extend_from_slice(&r.obs);
+            g.seeds.extend_from_slice(&r.seeds);
+            g.errors.extend(r.errors.iter().cloned());
         }
-        table.extend_from_slice(&rows.t);
-        for c in 0..TRUTH.len() {
-            table.extend((0..k).map(|i| rows.truth[TRUTH.len() * i + c]));
+        let flags = self.buffers[0].flags.len() / self.sizes[0];
+        g.table.resize(cols * k, 0.0);
+        g.flags.resize(flags * k, false);
+        let mut at = 0;
+        for (n, r) in self.sizes.iter().zip(&self.buffers) {
+            for (q, row) in r.table.chunks_exact(*n).enumerate() {
+                g.table[q * k + at..q * k + at + n].copy_from_slice(row);
+            }
+            for (q, row) in r.flags.chunks_exact(*n).enumerate() {
+                g.flags[q * k + at..q * k + at + n].copy_from_slice(row);
+            }
+            at += n;
         }
-        for c in 0..j {
-            table.extend((0..k).map(|i| rows.draws[j * i + c]));
-        }
-        Ok((
-            Array2::from_shape_vec((k, self.width), rows.obs).map_err(run_error)?.into_pyarray(py).into_any(),
-            Array2::from_shape_vec((cols, k), table).map_err(run_error)?.into_pyarray(py).into_any(),
-            PyArray1::from_vec(py, rows.seeds),
-        ))
     }
+
+    /// The gathered observations, (K, D) float32.
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let view = ArrayView2::from_shape((self.num_envs, self.width), &self.gathered.obs).map_err(run_error)?;
+        Ok(view.to_pyarray(py).into_any())
+    }
+
+    /// gymnasium's vector infos of the gathered sample from its table's rows `quantities` (the
+    /// time, the truth, the randomised values): per key an array over the copies and its `_key`
+    /// mask, `run_seed`, and `error` with its mask where a copy failed.
+    fn infos<'py>(&self, py: Python<'py>, quantities: &[f64]) -> PyResult<Bound<'py, PyDict>> {
+        let k = self.num_envs;
+        let d = PyDict::new(py);
+        let mask = self.mask.bind(py);
+        for ((key, masked), row) in self.keys.iter().zip(&self.mask_keys).zip(quantities.chunks_exact(k)) {
+            d.set_item(key.bind(py), PyArray1::from_slice(py, row))?;
+            d.set_item(masked.bind(py), mask)?;
+        }
+        let (key, masked) = (&self.keys[self.keys.len() - 1], &self.mask_keys[self.keys.len() - 1]);
+        d.set_item(key.bind(py), PyArray1::from_slice(py, &self.gathered.seeds))?;
+        d.set_item(masked.bind(py), mask)?;
+        if !self.gathered.errors.is_empty() {
+            let mut error: Vec<Py<PyAny>> = (0..k).map(|_| py.None()).collect();
+            let mut failed = vec![false; k];
+            for (i, e) in &self.gathered.errors {
+                error[*i] = PyString::new(py, e).into_any().unbind();
+                failed[*i] = true;
+            }
+            d.set_item("error", PyArray1::from_vec(py, error))?;
+            d.set_item("_error", PyArray1::from_vec(py, failed))?;
+        }
+        Ok(d)
+    }
+}
+
+/// Refuses a value that is not a finite number, or not above `above` where given.
+fn check_finite(values: &[(&str, f64)], above: Option<f64>) -> PyResult<()> {
+    for (name, v) in values {
+        match above {
+            Some(low) if !(v.is_finite() && *v > low) => {
+                return Err(PyValueError::new_err(format!("{name} = {v}: a finite number > {low}")))
+            }
+            None if !v.is_finite() => return Err(PyValueError::new_err(format!("{name} = {v}: a finite number"))),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The infos' keys of `src`'s episodes (the time, the truth, the randomised keys, `run_seed`), their
+/// mask keys and the mask of `k` copies, read-only.
+#[allow(clippy::type_complexity)]
+fn info_keys(py: Python<'_>, src: &Source, k: usize) -> PyResult<(Vec<Py<PyString>>, Vec<Py<PyString>>, Py<PyAny>)> {
+    let names: Vec<String> = std::iter::once("t_secs")
+        .chain(TRUTH)
+        .map(str::to_string)
+        .chain(src.keys.iter().map(|k| k.jitter.key.clone()))
+        .chain(std::iter::once("run_seed".to_string()))
+        .collect();
+    let keys = names.iter().map(|n| PyString::intern(py, n).unbind()).collect();
+    let mask_keys = names.iter().map(|n| PyString::intern(py, &format!("_{n}")).unbind()).collect();
+    let mask = PyArray1::from_vec(py, vec![true; k]);
+    mask.getattr("flags")?.setattr("writeable", false)?;
+    Ok((keys, mask_keys, mask.into_any().unbind()))
+}
+
+/// The actions of a step as float64: a contiguous float32 array (as gymnasium's action space
+/// samples them) or float64 one read as it is, anything else through `numpy.ascontiguousarray`.
+fn actions_of(actions: &Bound<'_, PyAny>, k: usize) -> PyResult<Vec<f64>> {
+    let shape = || PyValueError::new_err(format!("actions: an array of {k} numbers"));
+    let a: Vec<f64> = if let Some(v) = actions
+        .cast::<PyArrayDyn<f32>>()
+        .ok()
+        .and_then(|a| a.try_readonly().ok())
+        .and_then(|a| a.as_slice().ok().map(|s| s.iter().map(|x| f64::from(*x)).collect()))
+    {
+        v
+    } else if let Some(v) =
+        actions.cast::<PyArrayDyn<f64>>().ok().and_then(|a| a.try_readonly().ok()).and_then(|a| a.to_vec().ok())
+    {
+        v
+    } else {
+        let numpy = actions.py().import("numpy")?;
+        let a = numpy.call_method1("ascontiguousarray", (actions, "float64")).map_err(|_| shape())?;
+        let a = a.cast::<PyArrayDyn<f64>>().map_err(|_| shape())?;
+        a.try_readonly().map_err(|_| shape())?.to_vec().map_err(|_| shape())?
+    };
+    if a.len() != k {
+        return Err(PyValueError::new_err(format!("actions: {} given for {k} copies", a.len())));
+    }
+    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!("actions[{i}] = {}: not a finite number", a[i])));
+    }
+    Ok(a)
 }
 
 #[pymethods]
@@ -374,6 +536,7 @@ impl VecSim {
         randomize = None, autoreset_mode = "NextStep", threads = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         scenario: &Scenario,
         num_envs: usize,
         max_command: f64,
@@ -386,35 +549,20 @@ impl VecSim {
         autoreset_mode: &str,
         threads: Option<usize>,
     ) -> PyResult<Self> {
-        let autoreset = match autoreset_mode {
-            "NextStep" => Autoreset::NextStep,
-            "Disabled" => Autoreset::Disabled,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "autoreset_mode {other:?}: \"NextStep\" (gymnasium's default) or \"Disabled\""
-                )))
-            }
-        };
+        let autoreset = Autoreset::named(autoreset_mode)?;
         let loaded = scenario.loaded.clone();
         let sc = &loaded.scenario;
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs: at least 1 copy"));
         }
-        for (name, v) in [("max_command", max_command), ("max_angle_rad", max_angle_rad)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(PyValueError::new_err(format!("{name} = {v}: a finite number > 0")));
-            }
-        }
-        for (name, v) in [
+        check_finite(&[("max_command", max_command), ("max_angle_rad", max_angle_rad)], Some(0.0))?;
+        let weights = [
             ("tracking_weight", tracking_weight),
             ("vibration_weight", vibration_weight),
             ("command_weight", command_weight),
             ("failure_reward", failure_reward),
-        ] {
-            if !v.is_finite() {
-                return Err(PyValueError::new_err(format!("{name} = {v}: a finite number")));
-            }
-        }
+        ];
+        check_finite(&weights, None)?;
         let src = source(loaded.clone(), randomize)?;
         // The tip's distance from the hub axis: the link's length.
         let length = loaded.model.tip_m[0].hypot(loaded.model.tip_m[1]);
@@ -451,7 +599,7 @@ impl VecSim {
             for _ in 0..*n {
                 let mut sim = LoopSim::new(loaded.clone()).map_err(run_error)?;
                 sim.set_metrics(MetricsMode::Skipped);
-                let last = sim.observation().copied().unwrap_or_default();
+                let last = sim.observation().map(|o| shaping.seen(o)).unwrap_or_default();
                 let episodes = ChaCha8Rng::seed_from_u64(0);
                 copies.push(Copy { sim, episodes, draws: Vec::new(), seed: 0, last, ended: true });
             }
@@ -460,7 +608,22 @@ impl VecSim {
             offset += n;
         }
         let lanes = Lanes::new(shares, run_share).map_err(run_error)?;
-        Ok(Self { src, shaping, lanes, sizes, num_envs, width, started: false })
+        let buffers = sizes.iter().map(|_| Rows::default()).collect();
+        let (keys, mask_keys, mask) = info_keys(py, &src, num_envs)?;
+        Ok(Self {
+            src,
+            shaping,
+            lanes,
+            sizes,
+            buffers,
+            gathered: Rows::default(),
+            keys,
+            mask_keys,
+            mask,
+            num_envs,
+            width,
+            started: false,
+        })
     }
 
     /// Number of copies.
@@ -520,10 +683,14 @@ impl VecSim {
     }
 
     /// Starts every copy's episode stream from its seed (one per copy) and its first episode, or
-    /// with no seeds every copy's next episode of its stream. Returns `(observations, table,
-    /// run_seeds)`, the table's rows the time, the truth and the randomised values.
+    /// with no seeds every copy's next episode of its stream. Returns gymnasium's `(observations,
+    /// infos)`.
     #[pyo3(signature = (seeds = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<Vec<u64>>) -> PyResult<Sample<'py>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         if let Some(seeds) = &seeds {
             if seeds.len() != self.num_envs {
                 let n = self.num_envs;
@@ -532,17 +699,15 @@ impl VecSim {
         } else if !self.started {
             return Err(PyValueError::new_err("seeds: the first reset seeds every copy's stream of episodes"));
         }
-        let rows = self.run(py, seeds.as_deref(), Command::Reset).map_err(scenario_error)?;
+        self.run(py, None, seeds.as_deref()).map_err(scenario_error)?;
         self.started = true;
-        self.sample(py, rows, None)
+        Ok((self.observations(py)?, self.infos(py, &self.gathered.table)?))
     }
 
-    /// Applies one action per copy (`actions[i]` in [-1, 1], a fraction of `max_command`) and runs
-    /// each to its next sample; a copy whose episode ended at the last step starts its next one
-    /// instead (with autoreset: reward 0, neither flag set). Returns `(observations, table, flags,
-    /// run_seeds, errors)`: the table's rows are the reward, the time, the truth and the randomised
-    /// values, the flags' `terminated` and `truncated` (2, K), `errors` a list of `(copy, reason)`
-    /// for the copies that failed.
+    /// Applies one action per copy (`actions[i]` in [-1, 1], a fraction of `max_command`; any
+    /// array-like of K numbers) and runs each to its next sample; a copy whose episode ended at the
+    /// last step starts its next one instead (with autoreset: reward 0, neither flag set). Returns
+    /// gymnasium's `(observations, rewards, terminated, truncated, infos)`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -550,67 +715,68 @@ impl VecSim {
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<(
         Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyAny>,
-        Bound<'py, PyArray1<u64>>,
-        Vec<(usize, String)>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyDict>,
     )> {
         if !self.started {
             return Err(RunError::new_err("step before reset: reset the environment first"));
         }
         let k = self.num_envs;
-        let shape = || PyValueError::new_err(format!("actions: a contiguous float32 or float64 array of {k} numbers"));
-        // float32 as gymnasium's action space samples it, or float64; any shape of K numbers.
-        let a: Vec<f64> = if let Ok(a) = actions.extract::<PyReadonlyArrayDyn<'py, f32>>() {
-            a.as_slice().map_err(|_| shape())?.iter().map(|x| f64::from(*x)).collect()
-        } else if let Ok(a) = actions.extract::<PyReadonlyArrayDyn<'py, f64>>() {
-            a.as_slice().map_err(|_| shape())?.to_vec()
-        } else {
-            return Err(shape());
-        };
-        if a.len() != k {
-            return Err(PyValueError::new_err(format!("actions: {} given for {k} copies", a.len())));
-        }
-        if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-            return Err(PyValueError::new_err(format!("actions[{i}] = {}: not a finite number", a[i])));
-        }
-        let mut rows = self.run(py, Some(&a), |v| Command::Step(v.unwrap_or_default())).map_err(RunError::new_err)?;
-        let outcomes = std::mem::take(&mut rows.outcomes);
-        let rewards: Vec<f64> = outcomes.iter().map(|o| o.reward).collect();
-        let mut flags: Vec<bool> = outcomes.iter().map(|o| o.terminated).collect();
-        flags.extend(outcomes.iter().map(|o| o.truncated));
-        let (obs, table, seeds) = self.sample(py, rows, Some(&rewards))?;
-        let flags = Array2::from_shape_vec((2, self.num_envs), flags).map_err(run_error)?.into_pyarray(py).into_any();
-        let errors: Vec<(usize, String)> =
-            outcomes.iter().enumerate().filter_map(|(i, o)| o.error.clone().map(|e| (i, e))).collect();
-        Ok((obs, table, flags, seeds, errors))
+        let a = actions_of(actions, k)?;
+        self.run(py, Some(&a), None).map_err(RunError::new_err)?;
+        let g = &self.gathered;
+        let (rewards, quantities) = g.table.split_at(k);
+        let (terminated, truncated) = g.flags.split_at(k);
+        Ok((
+            self.observations(py)?,
+            PyArray1::from_slice(py, rewards),
+            PyArray1::from_slice(py, terminated),
+            PyArray1::from_slice(py, truncated),
+            self.infos(py, quantities)?,
+        ))
     }
 
-    /// [`VecSim::step`] of a single copy, without arrays but the observation's: `(observation,
-    /// reward, terminated, truncated, t_secs, truth, error)`.
+    /// [`VecSim::step`] of a single copy, as gymnasium's `Env.step` returns it: `(observation,
+    /// reward, terminated, truncated, info)`, the info's values numbers (the truth, the time, the
+    /// randomised values) and `error` on a failure. The action: a number or an array of one.
     #[allow(clippy::type_complexity)]
     fn step1<'py>(
         &mut self,
         py: Python<'py>,
-        action: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, f64, [f64; 4], Option<String>)> {
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>)> {
         if self.num_envs != 1 {
             return Err(PyValueError::new_err(format!("step1 steps one copy; this has {}", self.num_envs)));
         }
         if !self.started {
             return Err(RunError::new_err("step before reset: reset the environment first"));
         }
+        let action = match action.cast::<PyFloat>() {
+            Ok(x) => x.value(),
+            Err(_) => actions_of(action, 1)?[0],
+        };
         if !action.is_finite() {
             return Err(PyValueError::new_err(format!("action = {action}: not a finite number")));
         }
         let s = self.lanes.first_mut();
         let c = &mut s.copies[0];
         let o = step_copy(&s.src, &s.shaping, s.autoreset, c, action).map_err(RunError::new_err)?;
-        let mut obs = vec![0f32; s.width];
-        s.shaping.observe(&c.last, &mut obs);
-        let t = &c.last.truth;
-        let truth = [t.hub_angle_rad, t.hub_rate_radps, t.tip_deflection_m, t.tip_accel_mps2];
-        Ok((PyArray1::from_vec(py, obs), o.reward, o.terminated, o.truncated, c.last.t_secs, truth, o.error))
+        let last = c.last;
+        let info = PyDict::new(py);
+        let j = c.draws.len();
+        for (key, v) in self.keys[1..1 + TRUTH.len()].iter().zip(last.truth) {
+            info.set_item(key.bind(py), v)?;
+        }
+        info.set_item(self.keys[0].bind(py), last.t_secs)?;
+        for (key, v) in self.keys[1 + TRUTH.len()..1 + TRUTH.len() + j].iter().zip(&c.draws) {
+            info.set_item(key.bind(py), v)?;
+        }
+        if let Some(e) = o.error {
+            info.set_item("error", e)?;
+        }
+        Ok((PyArray1::from_slice(py, &last.obs[..s.width]), o.reward, o.terminated, o.truncated, info))
     }
 
     fn __repr__(&self) -> String {

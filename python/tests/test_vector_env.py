@@ -183,3 +183,22 @@ def test_bad_input_is_refused_by_name():
     with pytest.raises(flexlink.ScenarioError, match="resistance_ohm"):
         for s in range(20):
             bad.reset(seed=s)
+
+
+def test_a_failed_copy_terminates_with_its_reason_in_infos():
+    # Copy 1 pushed hard leaves |angle| <= 0.01 rad; copy 0 at rest stays. Actions as a plain list.
+    env = FlexlinkVectorEnv(scenario(), num_envs=2, max_angle_rad=0.01, failure_reward=-7.0)
+    env.reset(seed=0)
+    for _ in range(40):
+        obs, rew, term, trunc, info = env.step([0.0, 1.0])
+        if term.any():
+            break
+    assert term.tolist() == [False, True] and not trunc.any()
+    assert rew[1] == -7.0 and rew.dtype == np.float64
+    assert info["_error"].tolist() == [False, True]
+    assert info["error"][0] is None and "0.01 rad" in info["error"][1]
+    # The next step starts copy 1's next episode and reports no error.
+    _, rew, term, _, info = env.step([0.0, 0.0])
+    assert rew[1] == 0.0 and not term.any() and "error" not in info
+    with pytest.raises(ValueError, match="actions"):
+        env.step("not numbers")

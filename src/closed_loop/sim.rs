@@ -235,10 +235,17 @@ impl<L: Borrow<Loaded>> Sim<L> {
     /// when the run has ended). For a controller outside the controller crate: the record shows `u`
     /// and takes the sensor outputs as what it used.
     pub fn step(&mut self, u: f64) -> Result<Option<Observation>, RunError> {
-        let obs = self.st.current.ok_or_else(|| RunError::Ended { time_secs: self.st.clock.t_secs() })?;
+        Ok(self.step_ref(u)?.copied())
+    }
+
+    /// [`Sim::step`], the next sample lent rather than copied out (a caller that reads a few of its
+    /// values at every sample: the learning environments).
+    pub fn step_ref(&mut self, u: f64) -> Result<Option<&Observation>, RunError> {
+        let obs = self.st.current.as_ref().ok_or_else(|| RunError::Ended { time_secs: self.st.clock.t_secs() })?;
         let dt = self.st.last_sample_secs.map_or(0.0, |t| obs.t_secs - t);
-        let command = bare_command(u, &obs, dt);
-        self.apply(Applied { u, command: &command, weights: &[] }, &mut [])
+        let command = bare_command(u, obs, dt);
+        self.apply_in_place(Applied { u, command: &command, weights: &[] }, &mut [])?;
+        Ok(self.st.current.as_ref())
     }
 
     /// Applies a command at the current sample, hands the sample to the recorders, and runs to the
@@ -248,6 +255,12 @@ impl<L: Borrow<Loaded>> Sim<L> {
         applied: Applied,
         recorders: &mut [&mut dyn Recorder],
     ) -> Result<Option<Observation>, RunError> {
+        self.apply_in_place(applied, recorders)?;
+        Ok(self.st.current)
+    }
+
+    /// [`Sim::apply`], the next sample left in `current`.
+    fn apply_in_place(&mut self, applied: Applied, recorders: &mut [&mut dyn Recorder]) -> Result<(), RunError> {
         let sc = &self.loaded.borrow().scenario;
         let st = &mut self.st;
         let obs = st.current.take().ok_or_else(|| RunError::Ended { time_secs: st.clock.t_secs() })?;
@@ -258,8 +271,7 @@ impl<L: Borrow<Loaded>> Sim<L> {
         st.record_sample(sc, &obs, &applied, recorders)?;
         st.last_sample_secs = Some(obs.t_secs);
         st.clock.schedule_next_control(&sc.timing, &mut st.rng);
-        st.run_to_next_sample(sc)?;
-        Ok(st.current)
+        st.run_to_next_sample(sc)
     }
 
     /// Applies command `u` at the current sample and runs, the command held, to `until_ns` (the

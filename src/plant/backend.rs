@@ -311,12 +311,13 @@ impl Plant {
             }
             (Engine::Lumped(l), Some(rows)) => {
                 l.peek(offset_secs);
-                let a = match axis {
-                    Axis::Tangential => l.peeked_output(&rows.tangential),
+                let (angle, _) = l.hub_rows();
+                let [hub_angle_rad, d, tangential] = l.peeked_outputs([angle, &rows.deflection, &rows.tangential]);
+                let accel_mps2 = match axis {
+                    Axis::Tangential => tangential,
                     Axis::Radial => straight_radial(&rows.tip, l.peeked_state().1),
                 };
-                let deflection_m = rows.tip.deflection_rest_m + l.peeked_output(&rows.deflection);
-                InStep { hub_angle_rad: l.peeked_hub_angle_rad(), accel_mps2: a, deflection_m }
+                InStep { hub_angle_rad, accel_mps2, deflection_m: rows.tip.deflection_rest_m + d }
             }
             (Engine::Lumped(_), None) => unreachable!("a lumped plant has its rows"),
         }
@@ -324,9 +325,11 @@ impl Plant {
 
     /// The acceleration the sensor reads now along `axis`.
     pub fn accel_mps2(&mut self, axis: Axis) -> f64 {
-        match axis {
-            Axis::Tangential => self.tip(TipAxes::Tangential).tangential_mps2,
-            Axis::Radial => self.tip(TipAxes::WithRadial).radial_mps2,
+        match (axis, &self.engine, &self.lumped_rows) {
+            // One row: the tip's deflection is not needed.
+            (Axis::Tangential, Engine::Lumped(l), Some(rows)) => l.output(&rows.tangential),
+            (Axis::Tangential, ..) => self.tip(TipAxes::Tangential).tangential_mps2,
+            (Axis::Radial, ..) => self.tip(TipAxes::WithRadial).radial_mps2,
         }
     }
 

@@ -20,8 +20,14 @@ pub struct OutputRow {
 
 impl OutputRow {
     pub(super) fn value(&self, z: &[C64], eta0: f64, tau: f64) -> f64 {
-        let s: f64 = self.coef.iter().zip(z).map(|(r, z)| r.re * z.re - r.im * z.im).sum();
-        s + self.eta0 * eta0 + self.tau * tau
+        // The real and imaginary products summed apart: two independent sums, which the compiler
+        // packs into one vector register.
+        let (mut re, mut im) = (0.0, 0.0);
+        for (r, z) in self.coef.iter().zip(z) {
+            re += r.re * z.re;
+            im += r.im * z.im;
+        }
+        (re - im) + self.eta0 * eta0 + self.tau * tau
     }
 }
 

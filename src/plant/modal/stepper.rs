@@ -24,10 +24,12 @@ struct StepCoeffs {
     e: Vec<C64>,
     /// `beta h phi_1(lambda h)`.
     g: Vec<C64>,
-    /// For the modes that carry the rigid rate: `h phi_1(lambda h)`, the integral of
-    /// `e^{lambda s}` over the step, and `beta h^2 phi_2(lambda h)`, that of the forced response.
-    f: Vec<C64>,
-    p: Vec<C64>,
+    /// The rigid position's increment over the step, `Re(rf . z) + rp u` from the step's start:
+    /// per mode `r h phi_1(lambda h)` (`r` its weight in the rigid rate, zero for a mode that does
+    /// not carry it), the integral of its share of the rate over the step, and `Re(sum r beta h^2
+    /// phi_2(lambda h))`, that of the forced response.
+    rf: Vec<C64>,
+    rp: f64,
 }
 
 impl StepCoeffs {
@@ -52,14 +54,15 @@ impl StepCoeffs {
                 None => form.beta[i] * h,
             };
         }
-        self.f.clear();
-        self.p.clear();
-        for &(i, _) in &form.rigid_rate {
+        self.rf.clear();
+        self.rf.resize(k, C64::default());
+        self.rp = 0.0;
+        for &(i, r) in &form.rigid_rate {
             let x = form.lambda[i] * h;
             let (_, em1) = exp_and_expm1(x);
             let (p1, p2) = phi12(x, em1);
-            self.f.push(p1 * h);
-            self.p.push(form.beta[i] * p2 * h * h);
+            self.rf[i] = r * p1 * h;
+            self.rp += (r * form.beta[i] * p2 * h * h).re;
         }
     }
 }
@@ -71,6 +74,8 @@ impl StepCoeffs {
 struct Recent {
     slots: Vec<StepCoeffs>,
     next: usize,
+    /// The slot found last.
+    last: usize,
     capacity: usize,
 }
 
@@ -82,11 +87,16 @@ const PEEK_OFFSETS: usize = 32;
 
 impl Recent {
     fn new(capacity: usize) -> Self {
-        Self { slots: Vec::with_capacity(capacity), next: 0, capacity }
+        Self { slots: Vec::with_capacity(capacity), next: 0, last: 0, capacity }
     }
 
     fn get(&mut self, form: &ModalForm, h: f64) -> &StepCoeffs {
+        // The length used last first: a regular clock's steps come in runs of one length.
+        if self.slots.get(self.last).is_some_and(|c| c.h == h) {
+            return &self.slots[self.last];
+        }
         if let Some(i) = self.slots.iter().position(|c| c.h == h) {
+            self.last = i;
             return &self.slots[i];
         }
         let i = if self.slots.len() < self.capacity {
@@ -98,21 +108,28 @@ impl Recent {
             i
         };
         self.slots[i].fill(form, h);
+        self.last = i;
         &self.slots[i]
     }
 }
 
 /// One step of the modal state under a held torque `u`; returns the rigid position's increment.
-fn advance(form: &ModalForm, c: &StepCoeffs, z: &mut [C64], u: f64) -> f64 {
-    // The rigid position integrates its rate over the step, from the step's start.
-    let mut d_eta0 = 0.0;
-    for (j, &(k, r)) in form.rigid_rate.iter().enumerate() {
-        d_eta0 += (r * (z[k] * c.f[j] + c.p[j] * u)).re;
+fn advance(c: &StepCoeffs, z: &mut [C64], u: f64) -> f64 {
+    // The rigid position integrates its rate over the step, from the step's start: read each mode
+    // before it moves.
+    let (mut re, mut im) = (0.0, 0.0);
+    for (((zk, e), g), rf) in z.iter_mut().zip(&c.e).zip(&c.g).zip(&c.rf) {
+        re += rf.re * zk.re;
+        im += rf.im * zk.im;
+        *zk = C64::new(e.re * zk.re - e.im * zk.im + g.re * u, e.re * zk.im + e.im * zk.re + g.im * u);
     }
-    for ((zk, e), g) in z.iter_mut().zip(&c.e).zip(&c.g) {
-        *zk = e * *zk + g * u;
-    }
-    d_eta0
+    (re - im) + c.rp * u
+}
+
+/// The values of output rows at modal state `z`, `eta0` under held torque `tau` (row by row: the
+/// modes stay in cache, and a row's pass has no bounds to check).
+fn outputs_at<const R: usize>(z: &[C64], eta0: f64, tau: f64, rows: [&OutputRow; R]) -> [f64; R] {
+    rows.map(|r| r.value(z, eta0, tau))
 }
 
 /// The lumped model as a simulation backend: exact for piecewise-constant torque, over a fixed step
@@ -201,7 +218,7 @@ impl ModalStepper {
             self.eta0_start = self.eta0;
         }
         let c = self.coeffs.get(&self.form, dt_secs);
-        self.eta0 += advance(&self.form, c, &mut self.z, hub_torque_nm);
+        self.eta0 += advance(c, &mut self.z, hub_torque_nm);
         self.peeked_at = f64::NAN;
         self.reconstructed = false;
         self.tau = hub_torque_nm;
@@ -238,7 +255,7 @@ impl ModalStepper {
         }
         let c = self.peek_coeffs.get(&self.form, offset_secs);
         self.z_peek.copy_from_slice(&self.z_start);
-        self.eta0_peek = self.eta0_start + advance(&self.form, c, &mut self.z_peek, self.tau);
+        self.eta0_peek = self.eta0_start + advance(c, &mut self.z_peek, self.tau);
         self.peeked_at = offset_secs;
     }
 
@@ -247,19 +264,14 @@ impl ModalStepper {
         row.value(&self.z, self.eta0, self.tau)
     }
 
-    /// The values of several output rows now, in one pass over the modes.
+    /// The values of several output rows now.
     pub fn outputs<const R: usize>(&self, rows: [&OutputRow; R]) -> [f64; R] {
-        let mut out = [0.0; R];
-        for (k, z) in self.z.iter().enumerate() {
-            for (o, r) in out.iter_mut().zip(&rows) {
-                let c = r.coef[k];
-                *o += c.re * z.re - c.im * z.im;
-            }
-        }
-        for (o, r) in out.iter_mut().zip(&rows) {
-            *o += r.eta0 * self.eta0 + r.tau * self.tau;
-        }
-        out
+        outputs_at(&self.z, self.eta0, self.tau, rows)
+    }
+
+    /// The values of several output rows at the peeked time.
+    pub fn peeked_outputs<const R: usize>(&self, rows: [&OutputRow; R]) -> [f64; R] {
+        outputs_at(&self.z_peek, self.eta0_peek, self.tau, rows)
     }
 
     /// The value of an output row at the peeked time.
