@@ -36,6 +36,8 @@ use crate::{run_error, scenario_error, RunError};
 const OBSERVATION: [&str; 5] =
     ["hub_angle_rad", "tip_accel_mps2", "reference_rad", "reference_radps", "reference_radps2"];
 const GAUGE: &str = "link_deflection_rad";
+/// The most entries an observation has: [`OBSERVATION`] and the gauge.
+const MOST: usize = OBSERVATION.len() + 1;
 
 /// The truth reported beside each observation (`infos`), in order.
 const TRUTH: [&str; 4] = ["hub_angle_rad", "hub_rate_radps", "tip_deflection_m", "tip_accel_mps2"];
@@ -76,7 +78,7 @@ impl Shaping {
             r.acc_radps2,
             s.link_deflection_rad.unwrap_or(0.0),
         ];
-        let mut obs = [0f32; 6];
+        let mut obs = [0f32; MOST];
         for ((x, v), h) in obs.iter_mut().zip(values).zip(&self.high) {
             *x = (v as f32).clamp(-h, *h);
         }
@@ -89,7 +91,7 @@ impl Shaping {
 /// truth ([`TRUTH`]), the time (s).
 #[derive(Clone, Copy, Debug, Default)]
 struct Seen {
-    obs: [f32; 6],
+    obs: [f32; MOST],
     truth: [f64; 4],
     t_secs: f64,
 }
